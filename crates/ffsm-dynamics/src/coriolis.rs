@@ -38,7 +38,7 @@
 //! above), so `Ḣ* − 2C* = Pᵀ (Ḣ − 2C) P` is skew-symmetric: the property the
 //! SDRE factorization `A(x)` needs.
 
-use crate::free_floating::ff_core;
+use crate::free_floating::{ff_core, ff_reduced};
 use crate::kinematics::{
     base_pass, check_data, check_finite6, check_pose, check_vec, inertia_pass, to_base,
     velocity_pass,
@@ -181,24 +181,39 @@ pub fn reduced_coriolis_matrix(
     Ok(())
 }
 
-/// `½ (h)×̄ − sym(I crm(v))`: the matrix `B_i` of the module documentation for a body with
-/// inertia `bi` (base coordinates) and velocity `v`, using `crf(v) I = −(I crm(v))ᵀ`.
+/// The blocks of `B_i = ½ (h)×̄ − sym(I crm(v))` (the matrix of the module documentation) for a
+/// body with inertia `bi` (base coordinates; first moment `c`, rotational inertia `I_o`) and
+/// velocity `v = [v; ω]`, with `I v = [p; ℓ]`: writing `I = [[m 1, −[c]×], [[c]×, I_o]]` and
+/// `crm(v) = [[[ω]×, [v]×], [0, [ω]×]]`, `[a]×[b]× = b aᵀ − (a·b) 1` gives
+/// `B_i = [[0, −[p]×], [0, B₂₂]]` with
+/// `B₂₂ = (c·v) 1 − ½ (v cᵀ + c vᵀ) − ½ (I_o[ω]× + (I_o[ω]×)ᵀ) − ½ [ℓ]×`
+/// (so `B_i v = v ×* I v`). Returns `(p, B₂₂)`.
 #[inline]
-fn body_b_matrix(bi: &crate::data::RigidInertia, v: &Motion) -> ffsm_spatial::Mat6 {
-    let im = bi.to_matrix();
-    let x = im * v.crm();
-    let h = bi.mul(v);
-    let hl = skew(&h.lin) * 0.5;
-    let ha = skew(&h.ang) * 0.5;
-    let mut b = (x + x.transpose()) * -0.5;
-    for r in 0..3 {
-        for c in 0..3 {
-            b[(r, 3 + c)] -= hl[(r, c)];
-            b[(3 + r, c)] -= hl[(r, c)];
-            b[(3 + r, 3 + c)] -= ha[(r, c)];
+fn body_b_blocks(
+    bi: &crate::data::RigidInertia,
+    v: &Motion,
+) -> (ffsm_spatial::Vec3, ffsm_spatial::Mat3) {
+    let f = bi.mul(v);
+    let (c, vl, w) = (bi.h, v.lin, v.ang);
+    // I_o [ω]×: row i is (I_o row i) × ω (I_o symmetric)
+    let mut iw = ffsm_spatial::Mat3::zeros();
+    for i in 0..3 {
+        let r = bi.io.column(i).cross(&w);
+        for j in 0..3 {
+            iw[(i, j)] = r[j];
         }
     }
-    b
+    let cv = c.dot(&vl);
+    let l = f.ang;
+    let lx = skew(&l);
+    let mut b = ffsm_spatial::Mat3::zeros();
+    for j in 0..3 {
+        for i in 0..3 {
+            b[(i, j)] = -0.5 * (vl[i] * c[j] + c[i] * vl[j] + iw[(i, j)] + iw[(j, i)] + lx[(i, j)])
+                + if i == j { cv } else { 0.0 };
+        }
+    }
+    (f.lin, b)
 }
 
 #[inline]
@@ -212,34 +227,35 @@ fn col6(m: &nalgebra::DMatrix<f64>, k: usize) -> ffsm_spatial::Vec6 {
     ffsm_spatial::Vec6::new(c[0], c[1], c[2], c[3], c[4], c[5])
 }
 
-#[inline]
-fn put6(m: &mut nalgebra::DMatrix<f64>, k: usize, v: &ffsm_spatial::Vec6) {
-    let mut c = m.column_mut(k);
-    for r in 0..6 {
-        c[r] = v[r];
-    }
-}
-
-/// `C*` by composite sums in O(n²) (after `ff_core`): see [`reduced_coriolis_recursive`].
+/// `C*` by composite sums in O(n²) (after `ff_core`): see [`reduced_coriolis_recursive`]; each
+/// entry is one 24-term inner product of a row vector Φ_r and one of three column vectors Ψ_c.
 pub(crate) fn c_star_recursive(data: &mut Data) {
     let nb = data.nb;
     let n = nb - 1;
-    // Composite B matrices BC_k = Σ_{i ∈ subtree(k)} B_i (parents precede children), stored in
-    // the ABA scratch `aba_ia` (overwritten by every ABA call, read by nothing else).
+    // Composite B matrices BC_k = Σ_{i ∈ subtree(k)} B_i = [[0, −[P_k]×], [0, B₂₂_k]] (parents
+    // precede children).
     for i in 0..nb {
-        data.aba_ia[i] = body_b_matrix(&data.b_i[i], &data.b_v[i]);
+        data.cor_b[i] = body_b_blocks(&data.b_i[i], &data.b_v[i]);
     }
     for i in (1..nb).rev() {
         let p = data.consts[i].parent;
-        let c = data.aba_ia[i];
-        data.aba_ia[p] += c;
+        let (pc, bc) = data.cor_b[i];
+        data.cor_b[p].0 += pc;
+        data.cor_b[p].1 += bc;
     }
-    // α_r = IC_{b_r} s_r (the base-coordinate H_bm column), β_r = BC_{b_r}ᵀ s_r.
+    // Φ_r = [u_r; α_r; β_r; s_r] with α_r = IC_{b_r} s_r (the base-coordinate H_bm column) and
+    // β_r = BC_{b_r}ᵀ s_r = [0; P × s_lin + B₂₂ᵀ s_ang] (stored: its angular half).
     for r in 0..n {
         let br = r + 1;
-        let s = v6(&data.b_s[br]);
-        let beta = data.aba_ia[br].tr_mul(&s);
-        put6(&mut data.cor_jd, r, &beta);
+        let s = data.b_s[br];
+        let (pc, bc) = &data.cor_b[br];
+        let ba = pc.cross(&s.lin) + bc.tr_mul(&s.ang);
+        let phi = &mut data.cor_phi[r];
+        phi[..6].copy_from_slice(&data.b_jbm.as_slice()[6 * r..6 * r + 6]);
+        phi[6..12].copy_from_slice(&data.b_hbm.as_slice()[6 * r..6 * r + 6]);
+        phi[12..15].copy_from_slice(ba.as_slice());
+        phi[15..18].copy_from_slice(s.lin.as_slice());
+        phi[18..21].copy_from_slice(s.ang.as_slice());
     }
     // Ancestor sets as bit masks (anc[i] bit a ⇔ a ⪯ i) when the tree has at most 64 bodies.
     let mut anc = [0u64; 64];
@@ -259,7 +275,13 @@ pub(crate) fn c_star_recursive(data: &mut Data) {
     };
     let vo = data.b_v[0].lin;
     let ic0 = data.b_ic[0];
-    let bc0 = data.aba_ia[0];
+    let bc0 = data.cor_b[0];
+    // BC_k x = [−P_k × x_ang; B₂₂_k x_ang]
+    let bc_mul = |b: &(ffsm_spatial::Vec3, ffsm_spatial::Mat3), x: &Motion| {
+        let a = b.1 * x.ang;
+        let l = -b.0.cross(&x.ang);
+        ffsm_spatial::Vec6::new(l.x, l.y, l.z, a.x, a.y, a.z)
+    };
     for c in 0..n {
         let bc = c + 1;
         let u = col6(&data.b_jbm, c);
@@ -278,22 +300,51 @@ pub(crate) fn c_star_recursive(data: &mut Data) {
         let sdm = data.b_v[bc].cross_motion(&sm);
         let sd = v6(&sdm);
         // g_c = IC_{b_c} ṡ_c + BC_{b_c} s_c, f0_c = IC_0 w_c + BC_0 u_c + g_c.
-        let g = v6_force(&data.b_ic[bc].mul(&sdm)) + data.aba_ia[bc] * s;
-        let f0 = v6_force(&ic0.mul(&wm)) + bc0 * u + g;
-        for r in 0..n {
-            let br = r + 1;
-            let ur = col6(&data.b_jbm, r);
-            let alpha = col6(&data.b_hbm, r);
-            let beta = col6(&data.cor_jd, r);
-            let mut v = ur.dot(&f0) + alpha.dot(&w) + beta.dot(&u);
-            if is_anc(data, bc, br) {
-                v += alpha.dot(&sd) + beta.dot(&s);
-            } else if is_anc(data, br, bc) {
-                v += v6(&data.b_s[br]).dot(&g);
-            }
-            data.c_star_matrix[(r, c)] = v;
+        let g = v6_force(&data.b_ic[bc].mul(&sdm)) + bc_mul(&data.cor_b[bc], &sm);
+        let f0 = v6_force(&ic0.mul(&wm)) + bc_mul(&bc0, &um) + g;
+        // C*[r, c] = Φ_r · Ψ_c: Ψ_c = [f0; w; u_ang; 0] (r, c unrelated),
+        // [f0; w + ṡ; u_ang + s_ang; 0] (c ⪯ r) or [f0; w; u_ang; g] (r ≺ c).
+        let psi = &mut data.cor_psi[c];
+        for p in psi.iter_mut() {
+            p[..6].copy_from_slice(f0.as_slice());
+            p[6..12].copy_from_slice(w.as_slice());
+            p[12..15].copy_from_slice(&u.as_slice()[3..]);
+            p[15..].fill(0.0);
+        }
+        for k in 0..6 {
+            psi[1][6 + k] += sd[k];
+            psi[2][15 + k] = g[k];
+        }
+        for k in 0..3 {
+            psi[1][12 + k] += s[3 + k];
         }
     }
+    for c in 0..n {
+        let bc = c + 1;
+        for r in 0..n {
+            let br = r + 1;
+            let rel = if is_anc(data, bc, br) {
+                1
+            } else if is_anc(data, br, bc) {
+                2
+            } else {
+                0
+            };
+            data.c_star_matrix[(r, c)] = dot24(&data.cor_phi[r], &data.cor_psi[c][rel]);
+        }
+    }
+}
+
+/// Inner product of two 24-vectors in four lanes (fixed sizes, so it vectorizes).
+#[inline(always)]
+fn dot24(a: &[f64; 24], b: &[f64; 24]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    for i in 0..6 {
+        for k in 0..4 {
+            acc[k] += a[4 * i + k] * b[4 * i + k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3])
 }
 
 #[inline]
@@ -332,6 +383,28 @@ pub fn reduced_coriolis_recursive(
     check_vec("qd", qd, n)?;
     // ff_core leaves b_v at the zero-momentum twist and b_ic at the composite inertias.
     ff_core(data, base_pose, q, qd)?;
+    c_star_recursive(data);
+    Ok(())
+}
+
+/// `H*` (`data.ff.h_star`, paper eq. 5), `J_bm` (`data.ff.j_bm`, Σ_I axes, paper eq. 4) and
+/// `C*` (`data.c_star_matrix`, as [`reduced_coriolis_recursive`]): what a state-dependent
+/// factorization `A = [[0, 1], [0, −H*⁻¹C*]]`, `B = [0; H*⁻¹]`, `C = [0, J_bm]` of the reduced
+/// model needs, without the RNEA bias and the other outputs of `data.ff` (which keep their
+/// previous values). Same numbers as [`reduced_coriolis_recursive`], bit for bit.
+pub fn reduced_sdc_terms(
+    model: &Model,
+    data: &mut Data,
+    base_pose: &Transform,
+    q: &[f64],
+    qd: &[f64],
+) -> Result<(), DynamicsError> {
+    check_data(model, data)?;
+    check_pose(base_pose)?;
+    let n = data.nb - 1;
+    check_vec("q", q, n)?;
+    check_vec("qd", qd, n)?;
+    ff_reduced(data, base_pose, q, qd)?;
     c_star_recursive(data);
     Ok(())
 }
@@ -394,6 +467,11 @@ mod tests {
                 .collect();
             reduced_coriolis_matrix(&m, &mut d1, &pose, &q, &qd).unwrap();
             reduced_coriolis_recursive(&m, &mut d2, &pose, &q, &qd).unwrap();
+            let mut d3 = Data::new(&m);
+            reduced_sdc_terms(&m, &mut d3, &pose, &q, &qd).unwrap();
+            assert_eq!(d3.c_star_matrix, d2.c_star_matrix);
+            assert_eq!(d3.ff.h_star, d2.ff.h_star);
+            assert_eq!(d3.ff.j_bm, d2.ff.j_bm);
             let scale = d1.c_star_matrix.amax().max(1e-300);
             let e = (&d1.c_star_matrix - &d2.c_star_matrix).amax() / scale;
             worst = worst.max(e);

@@ -222,6 +222,13 @@ pub struct Data {
     pub(crate) cor_jd: DMatrix<f64>,
     pub(crate) cor_tmp: DMatrix<f64>,
     pub(crate) cor_cp: DMatrix<f64>,
+    /// Recursive `C*`: per body the composite `(Σ p_i, Σ B22_i)` of `B_i = [[0, −[p_i]×], [0, B22_i]]`
+    /// over its subtree (`coriolis::c_star_recursive`).
+    pub(crate) cor_b: Vec<(Vec3, Mat3)>,
+    /// Recursive `C*`: per joint r the row vector `Φ_r`, per joint c the three column vectors
+    /// `Ψ_c` (c, r unrelated / c ⪯ r / r ≺ c).
+    pub(crate) cor_phi: Vec<[f64; 24]>,
+    pub(crate) cor_psi: Vec<[[f64; 24]; 3]>,
     /// Cholesky factor of `H*` (lower triangle) and a right-hand side, for the reduced model.
     pub(crate) red_l: DMatrix<f64>,
     pub(crate) red_rhs: DVector<f64>,
@@ -299,6 +306,9 @@ impl Data {
             cor_jd: DMatrix::zeros(6, n + 6),
             cor_tmp: DMatrix::zeros(6, n + 6),
             cor_cp: DMatrix::zeros(n + 6, n),
+            cor_b: vec![(Vec3::zeros(), Mat3::zeros()); nb],
+            cor_phi: vec![[0.0; 24]; n],
+            cor_psi: vec![[[0.0; 24]; 3]; n],
             red_l: DMatrix::zeros(n, n),
             red_rhs: DVector::zeros(n),
             body_pose: vec![Transform::identity(); nb],

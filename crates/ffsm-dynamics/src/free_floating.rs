@@ -50,6 +50,41 @@ pub(crate) fn mul6(m: &nalgebra::DMatrix<f64>, x: &[f64]) -> Motion {
     }
 }
 
+/// The part of [`ff_core`] the reduced joint-space model needs: kinematics, CRBA, `J_bm`, the
+/// zero-momentum velocities (returned: the base twist in base coordinates, paper eq. 4), `H*`
+/// (paper eq. 5) and `J_bm` in Σ_I axes. Arguments already checked.
+pub(crate) fn ff_reduced(
+    data: &mut Data,
+    base_pose: &Transform,
+    q: &[f64],
+    qd: &[f64],
+) -> Result<Motion, DynamicsError> {
+    let n = data.nb - 1;
+    data.base_pose = *base_pose;
+    base_pass(data, q);
+    inertia_pass(data);
+    crba_base(data);
+    jbm_base(data)?;
+    // ẋ_bᵇ = J_bmᵇ q̇ (paper eq. 4, base coordinates).
+    let v0 = mul6(&data.b_jbm, qd);
+    velocity_pass(data, &v0, qd);
+    // H* = H_m − H_bmᵀ H_b⁻¹ H_bm = H_m + H_bmᵀ J_bm (paper eq. 5), symmetric by construction.
+    for j in 0..n {
+        let jc = data.b_jbm.column(j);
+        for i in 0..=j {
+            let hc = data.b_hbm.column(i);
+            let mut s = data.ff.h_m[(i, j)];
+            for k in 0..6 {
+                s += hc[k] * jc[k];
+            }
+            data.ff.h_star[(i, j)] = s;
+            data.ff.h_star[(j, i)] = s;
+        }
+    }
+    rotate_columns(&base_pose.rot, &data.b_jbm, &mut data.ff.j_bm);
+    Ok(v0)
+}
+
 /// Everything of paper eq. 1, 2, 4, 5 that does not depend on a frame:
 /// `H_b`, `H_bm`, `H_m`, `J_bm`, the zero-momentum base twist, `c_b`, `c_m`
 /// at that twist, `H*`, `c*`, centre of mass, momentum and kinetic energy.
@@ -61,14 +96,7 @@ pub(crate) fn ff_core(
     qd: &[f64],
 ) -> Result<(), DynamicsError> {
     let n = data.nb - 1;
-    data.base_pose = *base_pose;
-    base_pass(data, q);
-    inertia_pass(data);
-    crba_base(data);
-    jbm_base(data)?;
-    // ẋ_bᵇ = J_bmᵇ q̇ (paper eq. 4, base coordinates).
-    let v0 = mul6(&data.b_jbm, qd);
-    velocity_pass(data, &v0, qd);
+    let v0 = ff_reduced(data, base_pose, q, qd)?;
     let a0 = base_spatial_acc(base_pose, &v0, &Motion::zero());
     let mut c_m = std::mem::take(&mut data.ff.c_m);
     rnea_base(data, &a0, qd, None, c_m.as_mut_slice());
@@ -85,23 +113,9 @@ pub(crate) fn ff_core(
             + col[5] * cb.ang.z;
         data.ff.c_star[j] = data.ff.c_m[j] + dot;
     }
-    // H* = H_m − H_bmᵀ H_b⁻¹ H_bm = H_m + H_bmᵀ J_bm (paper eq. 5), symmetric by construction.
-    for j in 0..n {
-        let jc = data.b_jbm.column(j);
-        for i in 0..=j {
-            let hc = data.b_hbm.column(i);
-            let mut s = data.ff.h_m[(i, j)];
-            for k in 0..6 {
-                s += hc[k] * jc[k];
-            }
-            data.ff.h_star[(i, j)] = s;
-            data.ff.h_star[(j, i)] = s;
-        }
-    }
     // Outputs in the conventions.
     crba_outputs(data);
     let r = base_pose.rot;
-    rotate_columns(&r, &data.b_jbm, &mut data.ff.j_bm);
     data.ff.c_b = wrench_to_world(base_pose, &cb).to_vector();
     data.ff.base_twist = Motion {
         lin: r * v0.lin,

@@ -67,7 +67,9 @@ mod urdf;
 pub use aba::aba;
 #[doc(hidden)]
 pub use builder::model_from_bodies;
-pub use coriolis::{coriolis_matrix, reduced_coriolis_matrix, reduced_coriolis_recursive};
+pub use coriolis::{
+    coriolis_matrix, reduced_coriolis_matrix, reduced_coriolis_recursive, reduced_sdc_terms,
+};
 pub use crba::crba;
 pub use data::{Data, FreeFloatingTerms};
 pub use dynamics_error::DynamicsError;

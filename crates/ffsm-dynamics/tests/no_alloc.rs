@@ -99,6 +99,8 @@ fn exercise(m: &Model, ee: usize) {
     no_alloc!(reduced_forward_dynamics(m, &mut d, &pose, &q, &qd, &tau));
     no_alloc!(coriolis_matrix(m, &mut d, &pose, &q, &twist, &qd));
     no_alloc!(reduced_coriolis_matrix(m, &mut d, &pose, &q, &qd));
+    no_alloc!(reduced_coriolis_recursive(m, &mut d, &pose, &q, &qd));
+    no_alloc!(reduced_sdc_terms(m, &mut d, &pose, &q, &qd));
     no_alloc!(zero_momentum_base_twist(m, &mut d, &pose, &q, &qd));
     no_alloc!(momentum(m, &mut d, &pose, &q, &twist, &qd));
     no_alloc!(kinetic_energy(m, &mut d, &pose, &q, &twist, &qd));
