@@ -6,7 +6,7 @@ use crate::SdreError;
 use crate::system::{SdcMatrices, SdcSystem};
 use crate::taylor::SeparableBasis;
 use crate::util::check_len;
-use ffsm_dynamics::{Data, Model, reduced_coriolis_recursive};
+use ffsm_dynamics::{Data, Model, reduced_coriolis_recursive, reduced_sdc_terms};
 use ffsm_spatial::Transform;
 use nalgebra::{DMatrix, DVector};
 
@@ -39,6 +39,7 @@ pub struct FreeFloatingArm {
     qd: Vec<f64>,
     hinv: DMatrix<f64>,
     chol: DMatrix<f64>,
+    linv: DMatrix<f64>,
     w: DVector<f64>,
 }
 
@@ -75,6 +76,7 @@ impl FreeFloatingArm {
             qd: vec![0.0; n],
             hinv: DMatrix::zeros(n, n),
             chol: DMatrix::zeros(n, n),
+            linv: DMatrix::zeros(n, n),
             w: DVector::zeros(n),
         })
     }
@@ -89,8 +91,10 @@ impl FreeFloatingArm {
         &self.model
     }
 
-    /// The dynamics workspace after the last evaluation (H*, c*, J_bm, C* in `data().ff` and
-    /// `data().c_star_matrix`).
+    /// The dynamics workspace after the last evaluation: `data().ff.h_star`, `data().ff.j_bm`
+    /// and `data().c_star_matrix` (H*, J_bm, C*) always; the other fields of `data().ff` (c* among
+    /// them) only after an [`inverse_dynamics`](Self::inverse_dynamics) call or an evaluation
+    /// that used the eq. 19 factorization (the Coriolis one skips the RNEA bias).
     pub fn data(&self) -> &Data {
         &self.data
     }
@@ -162,13 +166,14 @@ impl FreeFloatingArm {
     /// H*⁻¹ = L⁻ᵀL⁻¹ by Cholesky H* = LLᵀ into `self.hinv` (no allocation, n divisions).
     fn invert_h(&mut self) -> Result<(), SdreError> {
         let n = self.n;
-        let h = &self.data.ff.h_star;
-        let l = &mut self.chol;
+        let h = self.data.ff.h_star.as_slice();
+        // L (H* = L Lᵀ) row-major in `chol`: row i is l[i n..i n + n], so every inner product
+        // below runs over contiguous memory.
+        let l = self.chol.as_mut_slice();
         for j in 0..n {
-            let mut d = h[(j, j)];
-            for k in 0..j {
-                d -= l[(j, k)] * l[(j, k)];
-            }
+            let rest = &mut l[j * n..];
+            let (lj, below) = rest.split_at_mut(n);
+            let d = h[j * n + j] - dot(&lj[..j], &lj[..j]);
             if d.is_nan() || d <= 0.0 {
                 return Err(SdreError::NotDefinite {
                     what: "H* (reduced inertia)",
@@ -177,57 +182,41 @@ impl FreeFloatingArm {
                 });
             }
             let d = d.sqrt();
-            l[(j, j)] = d;
-            for i in j + 1..n {
-                let mut s = h[(i, j)];
-                for k in 0..j {
-                    s -= l[(i, k)] * l[(j, k)];
-                }
-                l[(i, j)] = s / d;
+            lj[j] = d;
+            let inv_d = 1.0 / d;
+            for (r, li) in below.chunks_exact_mut(n).enumerate() {
+                let i = j + 1 + r;
+                li[j] = (h[j * n + i] - dot(&li[..j], &lj[..j])) * inv_d;
             }
         }
-        // Reciprocal diagonal (kept in w): the solves below multiply instead of divide.
+        // L⁻¹ (lower) row-major in `linv`, row by row: L⁻¹[i, :] = (e_i − Σ_{k<i} L[i, k] L⁻¹[k, :]) / L[i, i].
+        let li = self.linv.as_mut_slice();
+        li.fill(0.0);
         for i in 0..n {
-            self.w[i] = 1.0 / l[(i, i)];
-        }
-        // H⁻¹ = L⁻ᵀ L⁻¹: first L⁻¹ (lower) into the upper-free part of `hinv` column by column
-        // (forward substitution on e_c), then H⁻¹[i, c] = Σ_{k ≥ max(i, c)} L⁻¹[k, i] L⁻¹[k, c].
-        let li = &mut self.hinv;
-        for c in 0..n {
-            for i in 0..c {
-                li[(i, c)] = 0.0;
-            }
-            li[(c, c)] = self.w[c];
-            for i in c + 1..n {
-                let mut s = 0.0;
-                for k in c..i {
-                    s -= l[(i, k)] * li[(k, c)];
-                }
-                li[(i, c)] = s * self.w[i];
-            }
-        }
-        // H⁻¹[i, c], i ≤ c, reads L⁻¹ rows ≥ c only; the results go to `chol`'s unused strict
-        // upper triangle (the diagonal to `w`) and are copied into `hinv` at the end.
-        for c in 0..n {
-            for i in 0..=c {
-                let mut s = 0.0;
-                for k in c..n {
-                    s += li[(k, i)] * li[(k, c)];
-                }
-                if i < c {
-                    l[(i, c)] = s;
-                } else {
-                    self.w[c] = s;
+            let (prev, rest) = li.split_at_mut(i * n);
+            let row = &mut rest[..n];
+            row[i] = 1.0;
+            for k in 0..i {
+                let c = l[i * n + k];
+                for (x, &y) in row[..=k].iter_mut().zip(&prev[k * n..k * n + k + 1]) {
+                    *x -= c * y;
                 }
             }
-        }
-        for c in 0..n {
-            for i in 0..c {
-                let v = l[(i, c)];
-                li[(i, c)] = v;
-                li[(c, i)] = v;
+            let inv_d = 1.0 / l[i * n + i];
+            for x in row[..=i].iter_mut() {
+                *x *= inv_d;
             }
-            li[(c, c)] = self.w[c];
+        }
+        // H⁻¹ = L⁻ᵀ L⁻¹ = Σ_k L⁻¹[k, :]ᵀ L⁻¹[k, :] (row k has k + 1 leading entries), column by column.
+        let hi = self.hinv.as_mut_slice();
+        hi.fill(0.0);
+        for k in 0..n {
+            let rk = &li[k * n..k * n + k + 1];
+            for (c, &v) in rk.iter().enumerate() {
+                for (x, &y) in hi[c * n..c * n + k + 1].iter_mut().zip(rk) {
+                    *x += v * y;
+                }
+            }
         }
         Ok(())
     }
@@ -249,7 +238,16 @@ impl SdcSystem for FreeFloatingArm {
             self.q[i] = x[i];
             self.qd[i] = x[n + i];
         }
-        reduced_coriolis_recursive(
+        let xnorm2 = x.norm_squared();
+        let use_pinv = matches!(self.factorization,
+            ArmFactorization::PseudoInverse { min_norm } if xnorm2 >= min_norm * min_norm);
+        // eq. 19 needs c*; the Coriolis factorization only H*, J_bm and C*
+        let terms = if use_pinv {
+            reduced_coriolis_recursive
+        } else {
+            reduced_sdc_terms
+        };
+        terms(
             &self.model,
             &mut self.data,
             &self.base_pose,
@@ -263,9 +261,6 @@ impl SdcSystem for FreeFloatingArm {
         for i in 0..n {
             out.a[(i, n + i)] = 1.0;
         }
-        let xnorm2 = x.norm_squared();
-        let use_pinv = matches!(self.factorization,
-            ArmFactorization::PseudoInverse { min_norm } if xnorm2 >= min_norm * min_norm);
         if use_pinv {
             // eq. 19: A = A₀ − [0; H*⁻¹c*] Xᵀ/‖X‖²
             self.w.gemv(1.0, &self.hinv, &self.data.ff.c_star, 0.0);
@@ -297,4 +292,10 @@ impl SdcSystem for FreeFloatingArm {
         c[6 * n..12 * n].copy_from_slice(self.data.ff.j_bm.as_slice());
         Ok(())
     }
+}
+
+/// Inner product of two equal-length slices.
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }

@@ -429,19 +429,16 @@ impl TaylorSdre {
         evaluate_checked(sys, x, &mut self.sdc)?;
         self.weights
             .output_weight_into(&self.sdc.c, &mut self.scratch.s_hat, &mut self.scratch.sc);
-        self.qx.copy_from(self.weights.q());
-        self.qx += &self.scratch.s_hat;
-        self.da.copy_from(&self.sdc.a);
-        self.da -= &self.a0;
-        self.db.copy_from(&self.sdc.b);
-        self.db -= &self.b0;
-        self.ds.copy_from(&self.scratch.s_hat);
-        self.ds -= &self.s0;
-        let rho_a = fro(&self.da) / self.acl_norm;
+        // one pass each over contiguous storage (the norms fused with the differences)
+        combine_into(&mut self.qx, self.weights.q(), &self.scratch.s_hat, 1.0);
+        let da2 = combine_into(&mut self.da, &self.sdc.a, &self.a0, -1.0);
+        let db2 = combine_into(&mut self.db, &self.sdc.b, &self.b0, -1.0);
+        combine_into(&mut self.ds, &self.scratch.s_hat, &self.s0, -1.0);
+        let rho_a = da2.sqrt() / self.acl_norm;
         let rho_b = if self.b0_norm > 0.0 {
-            fro(&self.db) / self.b0_norm
+            db2.sqrt() / self.b0_norm
         } else {
-            fro(&self.db)
+            db2.sqrt()
         };
         self.last_variation = rho_a.max(rho_b);
         if let Some(rp) = self.opts.recenter
@@ -937,6 +934,23 @@ impl TrAddAssign for DMatrix<f64> {
             }
         }
     }
+}
+
+/// `dst = a + σ b` entrywise (equal shapes) over the contiguous storage; returns ‖dst‖²_F.
+fn combine_into(dst: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>, sigma: f64) -> f64 {
+    debug_assert!(dst.shape() == a.shape() && a.shape() == b.shape());
+    let mut ss = 0.0;
+    for ((d, &x), &y) in dst
+        .as_mut_slice()
+        .iter_mut()
+        .zip(a.as_slice())
+        .zip(b.as_slice())
+    {
+        let v = x + sigma * y;
+        *d = v;
+        ss += v * v;
+    }
+    ss
 }
 
 impl SdreGain for TaylorSdre {

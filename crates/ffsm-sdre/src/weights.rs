@@ -196,3 +196,43 @@ pub(crate) fn cross_coupling_into(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Weights;
+    use nalgebra::DMatrix;
+
+    #[test]
+    fn output_weight_equals_the_dense_product_with_zero_columns() {
+        let (n, p) = (9, 4);
+        let s = DMatrix::from_fn(p, p, |i, j| {
+            (if i == j { 3.0 } else { 0.0 }) + 0.2 * ((i + j) as f64).cos()
+        });
+        let w = Weights::new(
+            n,
+            1,
+            p,
+            DMatrix::identity(n, n),
+            DMatrix::identity(1, 1),
+            s.clone(),
+        )
+        .unwrap();
+        let (mut out, mut tmp) = (DMatrix::from_element(n, n, 7.0), DMatrix::zeros(p, n));
+        // zero columns before, inside and after the support, and none at all
+        for zero in [vec![0, 1, 4, 8], vec![3], vec![], (0..n).collect()] {
+            let c = DMatrix::from_fn(p, n, |i, j| {
+                if zero.contains(&j) {
+                    0.0
+                } else {
+                    ((i * n + j) as f64 * 0.7).sin()
+                }
+            });
+            w.output_weight_into(&c, &mut out, &mut tmp);
+            let dense = c.transpose() * &s * &c;
+            assert!(
+                (&out - &dense).amax() <= 1e-14 * dense.amax().max(1.0),
+                "{zero:?}"
+            );
+        }
+    }
+}

@@ -2,7 +2,7 @@
 //! the Taylor gain's error order, separable = general, closed-loop Hurwitz, and the regulator
 //! bringing a perturbed state to rest in the full free-floating simulator.
 
-use ffsm_dynamics::{Data, FloatingState, Model, Payload, Simulator};
+use ffsm_dynamics::{Data, FloatingState, Model, Payload, Simulator, free_floating_terms};
 use ffsm_sdre::{
     ArmFactorization, Expansion, FreeFloatingArm, PointwiseOptions, PointwiseSdre, SdcMatrices,
     SdcSystem, SdreGain, TaylorOptions, TaylorSdre, TorquePenalty, TrackingLaw, Weights,
@@ -60,9 +60,20 @@ fn both_factorizations_reproduce_the_drift() {
     let mut mp = SdcMatrices::for_system(&p);
     c.evaluate(&x, &mut mc).unwrap();
     p.evaluate(&x, &mut mp).unwrap();
-    // f(X) = [q̇; −H*⁻¹c*] from the dynamics: H* (f₂) = −c*.
-    let h = c.data().ff.h_star.clone();
-    let cs = c.data().ff.c_star.clone();
+    // f(X) = [q̇; −H*⁻¹c*] from the dynamics (a workspace of its own): H* (f₂) = −c*.
+    let mut d = Data::new(c.model());
+    free_floating_terms(
+        c.model(),
+        &mut d,
+        &Transform::identity(),
+        q_ini().as_slice(),
+        qd.as_slice(),
+        0,
+    )
+    .unwrap();
+    let (h, cs) = (d.ff.h_star.clone(), d.ff.c_star.clone());
+    assert_eq!(c.data().ff.h_star, h);
+    assert_eq!(c.data().ff.j_bm, d.ff.j_bm);
     for m in [&mc, &mp] {
         let f = &m.a * &x;
         assert!((f.rows(0, 7) - &qd).norm() < 1e-15);
