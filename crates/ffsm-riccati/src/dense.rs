@@ -2,10 +2,6 @@
 //! helpers) that the Schur, Sylvester and Riccati code is built on.
 
 use faer::linalg::matmul::matmul;
-use faer::linalg::triangular_solve::{
-    solve_lower_triangular_in_place, solve_unit_lower_triangular_in_place,
-    solve_unit_upper_triangular_in_place, solve_upper_triangular_in_place,
-};
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 
 /// A dense column-major matrix with leading dimension equal to its row count.
@@ -151,6 +147,41 @@ pub(crate) fn transpose_into(dst: &mut Dm, src: &Dm) {
 pub(crate) fn gemm(dst: &mut Dm, add: bool, a: MatRef<'_, f64>, b: MatRef<'_, f64>, alpha: f64) {
     let acc = if add { Accum::Add } else { Accum::Replace };
     matmul(dst.view_mut(), acc, a, b, alpha, Par::Seq);
+}
+
+/// [`gemm`] into any (strided) destination view.
+pub(crate) fn gemm_view(
+    dst: MatMut<'_, f64>,
+    add: bool,
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    alpha: f64,
+) {
+    let acc = if add { Accum::Add } else { Accum::Replace };
+    matmul(dst, acc, a, b, alpha, Par::Seq);
+}
+
+/// The `nrows × ncols` block starting at row `row0` of the column-major buffer `buf` with
+/// leading dimension `ld`.
+pub(crate) fn block(
+    buf: &[f64],
+    row0: usize,
+    nrows: usize,
+    ncols: usize,
+    ld: usize,
+) -> MatRef<'_, f64> {
+    MatRef::from_column_major_slice_with_stride(&buf[row0..], nrows, ncols, ld)
+}
+
+/// Mutable [`block`].
+pub(crate) fn block_mut(
+    buf: &mut [f64],
+    row0: usize,
+    nrows: usize,
+    ncols: usize,
+    ld: usize,
+) -> MatMut<'_, f64> {
+    MatMut::from_column_major_slice_with_stride_mut(&mut buf[row0..], nrows, ncols, ld)
 }
 
 /// `√(a² + b²)` without the cost of libm's correctly rounded `hypot` when no overflow or harmful
@@ -414,36 +445,89 @@ pub(crate) fn lu_factor(a: &mut Dm, piv: &mut [usize]) -> bool {
     true
 }
 
-/// Solves `A·X = B` in place (`B` becomes `X`, any number of columns) from the [`lu_factor`]
-/// output (LAPACK `dgetrs`, no transpose): row interchanges, then faer's sequential blocked
-/// triangular solves with the unit-lower `L` and the upper `U`.
-pub(crate) fn lu_solve(lu: &Dm, piv: &[usize], b: &mut Dm) {
-    let n = lu.r;
-    debug_assert!(b.r == n);
-    for x in b.d.chunks_exact_mut(n) {
-        for (k, &p) in piv.iter().enumerate().take(n) {
-            if p != k {
-                x.swap(k, p);
-            }
-        }
-    }
-    solve_unit_lower_triangular_in_place(lu.view(), b.view_mut(), Par::Seq);
-    solve_upper_triangular_in_place(lu.view(), b.view_mut(), Par::Seq);
+/// Solves `M·X = B` by Gaussian elimination with partial pivoting on the augmented system stored
+/// by rows (LAPACK `dgesv`: `P·M = L·U`, forward elimination of the right-hand sides with the
+/// factorization, back substitution with `U`). `aug` is column-major `ld × n` with column `i`
+/// holding augmented row `i`, `[M[i, 0..n], B[i, 0..ld−n]]`: every update is then a contiguous
+/// row operation over `n − k − 1 + (ld − n)` entries, which vectorizes for the small orders here
+/// (a column-oriented triangular solve runs over columns of length ≤ n). On return column `i`
+/// holds `X[i, ..]` in entries `n..ld` (entries `0..n` are overwritten by the elimination), so
+/// the `(ld − n) × n` block below row `n` is `Xᵀ` column-major with leading dimension `ld`.
+/// Returns the smallest and largest `|u_kk|`, or `None` on an exactly zero pivot.
+pub(crate) fn solve_rows(aug: &mut [f64], ld: usize, n: usize) -> Option<(f64, f64)> {
+    debug_assert!(aug.len() >= ld * n && ld >= n);
+    pulp::Arch::new().dispatch(SolveRows { aug, ld, n })
 }
 
-/// Solves `Aᵀ·X = B` in place from the [`lu_factor`] output (LAPACK `dgetrs` with `trans = 'T'`):
-/// `Uᵀ·Z = B`, `Lᵀ·W = Z` (faer triangular solves on the transposed views), `X = Pᵀ·W`.
-pub(crate) fn lu_solve_t(lu: &Dm, piv: &[usize], b: &mut Dm) {
-    let n = lu.r;
-    debug_assert!(b.r == n);
-    solve_lower_triangular_in_place(lu.view().transpose(), b.view_mut(), Par::Seq);
-    solve_unit_upper_triangular_in_place(lu.view().transpose(), b.view_mut(), Par::Seq);
-    for x in b.d.chunks_exact_mut(n) {
-        for k in (0..n).rev() {
-            let p = piv[k];
-            if p != k {
-                x.swap(k, p);
+/// [`solve_rows`] as a [`pulp::WithSimd`] operation: the kernel is inlined into pulp's
+/// target-feature entry point, so its row updates compile to AVX2/FMA-width vectors.
+struct SolveRows<'a> {
+    aug: &'a mut [f64],
+    ld: usize,
+    n: usize,
+}
+
+impl pulp::WithSimd for SolveRows<'_> {
+    type Output = Option<(f64, f64)>;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
+        solve_rows_kernel(self.aug, self.ld, self.n)
+    }
+}
+
+#[inline(always)]
+fn solve_rows_kernel(aug: &mut [f64], ld: usize, n: usize) -> Option<(f64, f64)> {
+    let aug = &mut aug[..ld * n];
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for k in 0..n {
+        // pivot: largest |M[i, k]|, i ≥ k (entry k of row i)
+        let (mut p, mut best) = (k, 0.0f64);
+        for i in k..n {
+            let v = aug[k + i * ld].abs();
+            if v > best {
+                best = v;
+                p = i;
+            }
+        }
+        if best == 0.0 {
+            return None;
+        }
+        lo = lo.min(best);
+        hi = hi.max(best);
+        if p != k {
+            let (a, b) = aug.split_at_mut(p * ld);
+            a[k * ld + k..(k + 1) * ld].swap_with_slice(&mut b[k..ld]);
+        }
+        let (head, tail) = aug.split_at_mut((k + 1) * ld);
+        let rk = &head[k * ld + k..];
+        let inv = 1.0 / rk[0];
+        let rk = &rk[1..];
+        for ri in tail[..(n - k - 1) * ld].chunks_exact_mut(ld) {
+            let l = ri[k] * inv;
+            if l != 0.0 {
+                for (x, u) in ri[k + 1..].iter_mut().zip(rk) {
+                    *x -= l * u;
+                }
             }
         }
     }
+    // back substitution, rows from the last: X[i] = (Y[i] − Σ_{j>i} u_ij·X[j]) / u_ii
+    for i in (0..n).rev() {
+        let (head, tail) = aug.split_at_mut((i + 1) * ld);
+        let ri = &mut head[i * ld..];
+        for (j, rj) in tail.chunks_exact(ld).enumerate() {
+            let u = ri[i + 1 + j];
+            if u != 0.0 {
+                for (x, y) in ri[n..].iter_mut().zip(&rj[n..]) {
+                    *x -= u * y;
+                }
+            }
+        }
+        let inv = 1.0 / ri[i];
+        for x in &mut ri[n..] {
+            *x *= inv;
+        }
+    }
+    Some((lo, hi))
 }

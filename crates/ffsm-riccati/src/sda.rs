@@ -4,7 +4,7 @@
 //! Hamiltonian into a symplectic pencil in standard form, whose doubling iteration works on
 //! n×n matrices only and converges quadratically to the stabilizing solution.
 
-use crate::dense::{Dm, gemm, lu_factor, lu_solve, lu_solve_t, transpose_into};
+use crate::dense::{Dm, block, block_mut, gemm, gemm_view, lu_factor, solve_rows, transpose_into};
 
 /// Why the doubling iteration gave up (the caller then falls back to the Schur method).
 #[derive(Clone, Debug, PartialEq)]
@@ -51,32 +51,27 @@ pub(crate) struct SdaOut {
     pub gamma: f64,
 }
 
-/// Reusable n×n buffers of the doubling iteration.
+/// Reusable buffers of the doubling iteration.
 struct Buffers {
     a: Dm,
-    g: Dm,
-    h: Dm,
-    m: Dm,
-    rhs: Dm,
-    w1: Dm,
-    w2: Dm,
-    an: Dm,
-    gn: Dm,
-    hn: Dm,
     /// `A_kᵀ`, explicit, so that every product has a column-major left factor.
     at: Dm,
-    piv: Vec<usize>,
+    g: Dm,
+    h: Dm,
+    an: Dm,
+    atn: Dm,
+    gn: Dm,
+    hn: Dm,
+    y: Dm,
+    v: Dm,
+    /// The augmented rows `[I + G_kH_k | A_k | G_k]` of the step's linear system, column-major
+    /// `3n × n` (column `i` is row `i`), as [`solve_rows`] takes them.
+    aug: Vec<f64>,
 }
 
-/// `false` when the LU factor's pivots span more than `1/(n·eps)` (numerically singular).
-fn pivots_ok(lu: &Dm) -> bool {
-    let n = lu.r;
-    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
-    for k in 0..n {
-        let v = lu[(k, k)].abs();
-        lo = lo.min(v);
-        hi = hi.max(v);
-    }
+/// `false` when the LU pivots `|u_kk|` (smallest `lo`, largest `hi`) span more than `1/(n·eps)`
+/// (numerically singular).
+fn pivots_ok((lo, hi): (f64, f64), n: usize) -> bool {
     lo > hi * n as f64 * f64::EPSILON
 }
 
@@ -210,56 +205,78 @@ pub(crate) fn sda(a: &Dm, g: &Dm, q: &Dm, max_iter: usize) -> Result<SdaOut, Sda
     let gamma = cayley_gamma(a, g, q).ok_or(SdaFailure::SingularHamiltonian)?;
     let mut b = Buffers {
         a: Dm::zeros(n, n),
+        at: Dm::zeros(n, n),
         g: Dm::zeros(n, n),
         h: Dm::zeros(n, n),
-        m: Dm::zeros(n, n),
-        rhs: Dm::zeros(n, 2 * n),
-        w1: Dm::zeros(n, n),
-        w2: Dm::zeros(n, n),
         an: Dm::zeros(n, n),
+        atn: Dm::zeros(n, n),
         gn: Dm::zeros(n, n),
         hn: Dm::zeros(n, n),
-        at: Dm::zeros(n, n),
-        piv: vec![0; n],
+        y: Dm::zeros(n, n),
+        v: Dm::zeros(n, n),
+        aug: vec![0.0; 3 * n * n],
     };
-    // A_γ = A − γI, LU in b.m
-    b.m.d.copy_from_slice(&a.d);
+    let (ld, aug) = (2 * n, &mut b.aug[..2 * n * n]);
+    // P = A_γ⁻¹G, A_γ = A − γI: rows [A_γ[i, ..], G[i, ..]] = [A_γᵀ[.., i]; G[.., i]] (G
+    // symmetric); the solution rows leave Pᵀ in rows n..2n
+    transpose_into(&mut b.at, a);
     for i in 0..n {
-        b.m[(i, i)] -= gamma;
+        let c = &mut aug[i * ld..(i + 1) * ld];
+        c[..n].copy_from_slice(b.at.col(i));
+        c[i] -= gamma;
+        c[n..].copy_from_slice(g.col(i));
     }
-    let mut piv_ag = vec![0; n];
-    if !lu_factor(&mut b.m, &mut piv_ag) || !pivots_ok(&b.m) {
-        return Err(SdaFailure::Singular("A − γI"));
+    match solve_rows(aug, ld, n) {
+        Some(p) if pivots_ok(p, n) => {}
+        _ => return Err(SdaFailure::Singular("A − γI")),
     }
-    // P = A_γ⁻¹G (w1); Y = A_γ⁻ᵀQ (w2)
-    b.w1.d.copy_from_slice(&g.d);
-    lu_solve(&b.m, &piv_ag, &mut b.w1);
-    b.w2.d.copy_from_slice(&q.d);
-    lu_solve_t(&b.m, &piv_ag, &mut b.w2);
-    // W = A_γ + G·A_γ⁻ᵀ·Q = A_γ + G·Y (an), LU in place
-    b.an.d.copy_from_slice(&a.d);
+    let pt = block(aug, n, n, n, ld);
+    for j in 0..n {
+        for (i, v) in b.v.col_mut(j).iter_mut().enumerate() {
+            *v = pt[(j, i)];
+        }
+    }
+    // Y = A_γ⁻ᵀQ: rows of [A_γᵀ | Q] are [A_γ[.., i]; Q[.., i]]; Yᵀ in rows n..2n
     for i in 0..n {
-        b.an[(i, i)] -= gamma;
+        let c = &mut aug[i * ld..(i + 1) * ld];
+        c[..n].copy_from_slice(a.col(i));
+        c[i] -= gamma;
+        c[n..].copy_from_slice(q.col(i));
     }
-    gemm(&mut b.an, true, g.view(), b.w2.view(), 1.0);
-    if !lu_factor(&mut b.an, &mut b.piv) || !pivots_ok(&b.an) {
-        return Err(SdaFailure::Singular("W_γ = A_γ + G·A_γ⁻ᵀ·Q"));
+    match solve_rows(aug, ld, n) {
+        Some(p) if pivots_ok(p, n) => {}
+        _ => return Err(SdaFailure::Singular("A − γI")),
     }
-    // Z = W⁻¹ (gn); A₀ = I + 2γZ
-    b.gn = Dm::eye(n);
-    lu_solve(&b.an, &b.piv, &mut b.gn);
+    b.y.copy_from_faer(block(aug, n, n, n, ld));
+    // W = A_γ + G·Y: its rows are the columns of Wᵀ = A_γᵀ + Yᵀ·G; with [W | I] the solution
+    // rows are Zᵀ, Z = W⁻¹
+    for i in 0..n {
+        let c = &mut aug[i * ld..(i + 1) * ld];
+        c[..n].copy_from_slice(b.at.col(i));
+        c[i] -= gamma;
+        c[n..].fill(0.0);
+        c[n + i] = 1.0;
+    }
+    gemm_view(block_mut(aug, 0, n, n, ld), true, b.y.view(), g.view(), 1.0);
+    match solve_rows(aug, ld, n) {
+        Some(p) if pivots_ok(p, n) => {}
+        _ => return Err(SdaFailure::Singular("W_γ = A_γ + G·A_γ⁻ᵀ·Q")),
+    }
+    let zt = block(aug, n, n, n, ld);
+    // A₀ = I + 2γZ (as A₀ᵀ = I + 2γZᵀ)
     let tg = 2.0 * gamma;
-    for (x, z) in b.a.d.iter_mut().zip(&b.gn.d) {
-        *x = tg * z;
+    for j in 0..n {
+        for i in 0..n {
+            b.at[(i, j)] = tg * zt[(i, j)];
+        }
+        b.at[(j, j)] += 1.0;
     }
-    for i in 0..n {
-        b.a[(i, i)] += 1.0;
-    }
+    transpose_into(&mut b.a, &b.at);
     // G₀ = 2γ·P·Zᵀ
-    gemm(&mut b.g, false, b.w1.view(), b.gn.view().transpose(), tg);
+    gemm(&mut b.g, false, b.v.view(), zt, tg);
     b.g.symmetrize();
-    // H₀ = 2γ·Zᵀ·Q·A_γ⁻¹ = 2γ·Zᵀ·Yᵀ = 2γ·(Y·Z)ᵀ; symmetric, so 2γ·Y·Z after symmetrization
-    gemm(&mut b.h, false, b.w2.view(), b.gn.view(), tg);
+    // H₀ = 2γ·Zᵀ·Q·A_γ⁻¹ = 2γ·Zᵀ·Yᵀ, symmetric
+    gemm(&mut b.h, false, zt, b.y.view(), tg);
     b.h.symmetrize();
     if !(b.a.all_finite() && b.g.all_finite() && b.h.all_finite()) {
         return Err(SdaFailure::NonFinite(0));
@@ -267,38 +284,47 @@ pub(crate) fn sda(a: &Dm, g: &Dm, q: &Dm, max_iter: usize) -> Result<SdaOut, Sda
 
     let mut prev_change = f64::INFINITY;
     for k in 1..=max_iter {
-        // M = I + G_k·H_k, LU in place
-        gemm(&mut b.m, false, b.g.view(), b.h.view(), 1.0);
+        // [T1 T2] = M⁻¹·[A_k G_k], M = I + G_k·H_k, by rows: row i of M is column i of
+        // Mᵀ = I + H_k·G_k, row i of A_k column i of A_kᵀ, row i of G_k its column i
+        let ld = 3 * n;
+        let aug = &mut b.aug[..];
+        gemm_view(
+            block_mut(aug, 0, n, n, ld),
+            false,
+            b.h.view(),
+            b.g.view(),
+            1.0,
+        );
         for i in 0..n {
-            b.m[(i, i)] += 1.0;
+            let c = &mut aug[i * ld..(i + 1) * ld];
+            c[i] += 1.0;
+            c[n..2 * n].copy_from_slice(b.at.col(i));
+            c[2 * n..].copy_from_slice(b.g.col(i));
         }
-        if !lu_factor(&mut b.m, &mut b.piv) {
+        if solve_rows(aug, ld, n).is_none() {
             return Err(SdaFailure::Singular("I + G_k·H_k"));
         }
-        // [T1 T2] = M⁻¹·[A_k G_k]
-        b.rhs.d[..n * n].copy_from_slice(&b.a.d);
-        b.rhs.d[n * n..].copy_from_slice(&b.g.d);
-        lu_solve(&b.m, &b.piv, &mut b.rhs);
-        let t1 = b.rhs.view().subcols(0, n);
-        let t2 = b.rhs.view().subcols(n, n);
-        // H_{k+1} = H_k + A_kᵀ·(H_k·T1)
-        gemm(&mut b.w1, false, b.h.view(), t1, 1.0);
+        let t1t = block(aug, n, n, n, ld);
+        let t2t = block(aug, 2 * n, n, n, ld);
+        // H_{k+1} = H_k + A_kᵀ·H_k·T1 = H_k + (T1ᵀ·H_k)·A_k (symmetric)
+        gemm(&mut b.y, false, t1t, b.h.view(), 1.0);
         b.hn.d.copy_from_slice(&b.h.d);
-        transpose_into(&mut b.at, &b.a);
-        gemm(&mut b.hn, true, b.at.view(), b.w1.view(), 1.0);
+        gemm(&mut b.hn, true, b.y.view(), b.a.view(), 1.0);
         b.hn.symmetrize();
-        // G_{k+1} = G_k + (A_k·T2)·A_kᵀ
-        gemm(&mut b.w2, false, b.a.view(), t2, 1.0);
+        // G_{k+1} = G_k + A_k·T2·A_kᵀ = G_k + A_k·(T2ᵀ·A_kᵀ) (T2 = M⁻¹G_k is symmetric)
+        gemm(&mut b.v, false, t2t, b.at.view(), 1.0);
         b.gn.d.copy_from_slice(&b.g.d);
-        gemm(&mut b.gn, true, b.w2.view(), b.a.view().transpose(), 1.0);
+        gemm(&mut b.gn, true, b.a.view(), b.v.view(), 1.0);
         b.gn.symmetrize();
-        // A_{k+1} = A_k·T1
-        gemm(&mut b.an, false, b.a.view(), t1, 1.0);
+        // A_{k+1} = A_k·T1, as A_{k+1}ᵀ = T1ᵀ·A_kᵀ
+        gemm(&mut b.atn, false, t1t, b.at.view(), 1.0);
+        transpose_into(&mut b.an, &b.atn);
         if !(b.hn.all_finite() && b.gn.all_finite() && b.an.all_finite()) {
             return Err(SdaFailure::NonFinite(k));
         }
         let change = rel_change(&b.hn, &b.h);
         std::mem::swap(&mut b.a, &mut b.an);
+        std::mem::swap(&mut b.at, &mut b.atn);
         std::mem::swap(&mut b.g, &mut b.gn);
         std::mem::swap(&mut b.h, &mut b.hn);
         // quadratic convergence: the error after this step is about C·change² with C measured on

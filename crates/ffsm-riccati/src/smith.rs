@@ -4,7 +4,7 @@
 //! Schur form, only one LU factorization and matrix products, so a Newton–Kleinman step costs a
 //! few n×n GEMMs per doubling.
 
-use crate::dense::{Dm, gemm, lu_factor, lu_solve, transpose_into};
+use crate::dense::{Dm, block, gemm, lu_factor, solve_rows, transpose_into};
 
 /// Reusable buffers of [`smith`].
 pub(crate) struct SmithWork {
@@ -16,6 +16,8 @@ pub(crate) struct SmithWork {
     tmp: Dm,
     /// An explicit transpose, so that every product has a column-major left factor.
     pt: Dm,
+    /// Augmented rows `[A − γI | I]` for [`solve_rows`], column-major `2n × n`.
+    aug: Vec<f64>,
 }
 
 impl SmithWork {
@@ -28,6 +30,7 @@ impl SmithWork {
             w: Dm::zeros(n, n),
             tmp: Dm::zeros(n, n),
             pt: Dm::zeros(n, n),
+            aug: vec![0.0; 2 * n * n],
         }
     }
 }
@@ -64,19 +67,20 @@ pub(crate) fn smith(
             g
         }
     };
-    ws.lu.d.copy_from_slice(&a.d);
+    // W = (A − γI)⁻¹ by rows: row i of [A − γI | I] is [(A − γI)ᵀ[.., i]; e_i], and the
+    // solution rows leave Wᵀ below row n
+    transpose_into(&mut ws.pt, a);
+    let ld = 2 * n;
     for i in 0..n {
-        ws.lu[(i, i)] -= gamma;
+        let c = &mut ws.aug[i * ld..(i + 1) * ld];
+        c[..n].copy_from_slice(ws.pt.col(i));
+        c[i] -= gamma;
+        c[n..].fill(0.0);
+        c[n + i] = 1.0;
     }
-    if !lu_factor(&mut ws.lu, &mut ws.piv) {
-        return None;
-    }
-    // W = (A − γI)⁻¹
-    ws.w.d.fill(0.0);
-    for i in 0..n {
-        ws.w[(i, i)] = 1.0;
-    }
-    lu_solve(&ws.lu, &ws.piv, &mut ws.w);
+    solve_rows(&mut ws.aug, ld, n)?;
+    ws.pt.copy_from_faer(block(&ws.aug, n, n, n, ld));
+    transpose_into(&mut ws.w, &ws.pt);
     let tg = 2.0 * gamma;
     for (p, w) in ws.p.d.iter_mut().zip(&ws.w.d) {
         *p = tg * w;
@@ -86,7 +90,6 @@ pub(crate) fn smith(
     }
     // N₀ = 2γ·Wᵀ·R·W
     gemm(&mut ws.tmp, false, r.view(), ws.w.view(), 1.0);
-    transpose_into(&mut ws.pt, &ws.w);
     gemm(r, false, ws.pt.view(), ws.tmp.view(), tg);
     r.symmetrize();
     for j in 1..=max_iter {
