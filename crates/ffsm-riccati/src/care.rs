@@ -984,8 +984,11 @@ fn solve_schur(p: &Problem, sc: &Scaled, opts: &CareOptions) -> Result<CareSolut
 /// [`CareAlgorithm::Auto`].
 fn solve_sda(p: &Problem, sc: &Scaled, opts: &CareOptions) -> Result<CareSolution, RiccatiError> {
     let pb = &sc.pb;
-    let out = sda(&pb.a, &pb.g, &pb.q, opts.sda_max_iter).map_err(|f| RiccatiError::SdaFailed {
-        reason: f.to_string(),
+    let refined = opts.refine && opts.max_refine_steps > 0;
+    let out = sda(&pb.a, &pb.g, &pb.q, opts.sda_max_iter, refined).map_err(|f| {
+        RiccatiError::SdaFailed {
+            reason: f.to_string(),
+        }
     })?;
     let mut xb = out.x;
     let mut steps = 0;

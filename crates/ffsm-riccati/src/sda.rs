@@ -51,6 +51,10 @@ pub(crate) struct SdaOut {
     pub gamma: f64,
 }
 
+/// Predicted relative error at which [`sda`] stops when a Newton–Kleinman step follows: one
+/// Newton step takes an error `e` to `O(e²)`, far below rounding from here.
+const REFINED_TAIL: f64 = 1e-10;
+
 /// Reusable buffers of the doubling iteration.
 struct Buffers {
     a: Dm,
@@ -199,8 +203,22 @@ fn rel_change(x: &Dm, y: &Dm) -> f64 {
 /// of `H_k` is the error of `H_{k−1}`, and the error left after step k is about `C·c_k²` with
 /// `C ≈ c_k/c_{k−1}²` measured on the last two steps. Stops when `c_k ≤ 1e-6` and
 /// `max(C, 1)·c_k² ≤ eps` (the neglected tail is below rounding), when `c_k ≤ 1e-9`, or when the
-/// change stagnates below `1e-10`.
-pub(crate) fn sda(a: &Dm, g: &Dm, q: &Dm, max_iter: usize) -> Result<SdaOut, SdaFailure> {
+/// change stagnates below `1e-10`. With `refined` (a Newton–Kleinman step follows, which squares
+/// the relative error) the tail test is `c_k ≤ 1e-4` and `max(C, 1)·c_k² ≤ 1e-10`
+/// ([`REFINED_TAIL`]): the doubling step that would take the error from ~1e-10 to rounding is
+/// left to the refinement, which the caller runs anyway.
+pub(crate) fn sda(
+    a: &Dm,
+    g: &Dm,
+    q: &Dm,
+    max_iter: usize,
+    refined: bool,
+) -> Result<SdaOut, SdaFailure> {
+    let (gate, tail_tol) = if refined {
+        (1e-4, REFINED_TAIL)
+    } else {
+        (1e-6, f64::EPSILON)
+    };
     let n = a.r;
     let gamma = cayley_gamma(a, g, q).ok_or(SdaFailure::SingularHamiltonian)?;
     let mut b = Buffers {
@@ -328,15 +346,15 @@ pub(crate) fn sda(a: &Dm, g: &Dm, q: &Dm, max_iter: usize) -> Result<SdaOut, Sda
         std::mem::swap(&mut b.g, &mut b.gn);
         std::mem::swap(&mut b.h, &mut b.hn);
         // quadratic convergence: the error after this step is about C·change² with C measured on
-        // the last two changes (at least 1), so stop once that is below eps, or the change itself
-        // is below 1e-9; the caller checks the residual
+        // the last two changes (at least 1), so stop once that is below eps (or REFINED_TAIL),
+        // or the change itself is below 1e-9; the caller checks the residual
         let stagnated = prev_change < 1e-10 && change >= 0.5 * prev_change;
-        let tail = if change <= 1e-6 && prev_change.is_finite() && prev_change > 0.0 {
+        let tail = if change <= gate && prev_change.is_finite() && prev_change > 0.0 {
             (change / (prev_change * prev_change)).max(1.0) * change * change
         } else {
             f64::INFINITY
         };
-        if change <= 1e-9 || tail <= f64::EPSILON || stagnated {
+        if change <= 1e-9 || tail <= tail_tol || stagnated {
             return Ok(SdaOut {
                 x: b.h,
                 iterations: k,
