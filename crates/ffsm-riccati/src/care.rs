@@ -8,7 +8,7 @@ use faer::{Mat, MatRef};
 
 use crate::RiccatiError;
 use crate::check::{check_finite, check_shape, check_square, check_symmetric};
-use crate::dense::{Dm, gemm, transpose_into};
+use crate::dense::{Dm, gemm, sum_abs, sum_abs_strided, transpose_into};
 use crate::schur::{eigenvalues, hessenberg, hqr, reorder};
 use crate::sda::sda;
 use crate::smith::{SmithWork, smith};
@@ -19,7 +19,9 @@ const SMITH_TOL: f64 = 1e-9;
 /// Doubling budget of the squared Smith iteration (`ρ(A_d)^{2^60}` is zero for any `ρ < 1` not
 /// within roundoff of 1).
 const SMITH_MAX_ITER: usize = 60;
-use crate::sylv::{LyapunovFactor, SchurFactor, lyap_symmetric, sylv_smin};
+use crate::sylv::{
+    LyapunovFactor, SchurFactor, lyap_symmetric, schur_abscissa, schur_form_only, sylv_smin,
+};
 
 /// Options of [`care`] and [`care_warm`].
 #[derive(Clone, Debug, PartialEq)]
@@ -129,8 +131,10 @@ pub struct CareSolution {
     /// method's, the 1-norm one agrees within a factor n). `NaN` for [`care_warm`]'s Newton result.
     pub condition_estimate: f64,
     /// Separation estimate of the closed-loop Lyapunov operator `Ω(Z) = A_cᵀZ + ZA_c`,
-    /// `A_c = A − GX`: `1/‖Z‖₁` with `Ω(Z) = −I`. For stable `A_c`, `−Ω⁻¹` is a positive map, so
-    /// `‖Ω⁻¹‖₂ = ‖Z‖₂ ≤ ‖Z‖₁`: this is a lower bound of `sep = 1/‖Ω⁻¹‖₂` within a factor √n.
+    /// `A_c = A − GX`: `1/‖Z‖_F` with `Ω(Z) = −I`. For stable `A_c`, `−Ω⁻¹` is a positive map, so
+    /// `‖Ω⁻¹‖₂ = ‖Z‖₂ ≤ ‖Z‖_F ≤ √n·‖Z‖₂`: this is a lower bound of `sep = 1/‖Ω⁻¹‖₂` within a
+    /// factor √n. The Frobenius norm is orthogonally invariant, so it comes from the closed
+    /// loop's Schur form `T` without its Schur vectors.
     /// A small value means X is sensitive to perturbations. `NaN` if not requested.
     pub sep_estimate: f64,
     /// Newton–Kleinman steps taken (refinement or warm start).
@@ -447,7 +451,6 @@ fn balance(a: &mut Dm, g: &mut Dm, q: &mut Dm) -> Vec<f64> {
     // the scaling as exponents of two, d[i] = 2^e[i]
     let mut e = vec![0i32; n];
     const MAX_EXP: i32 = 60;
-    let abs_sum = |v: &[f64]| v.iter().map(|x| x.abs()).sum::<f64>();
     let mut history: Vec<Vec<i32>> = Vec::with_capacity(BALANCE_HISTORY);
     for _sweep in 0..30 {
         if history.contains(&e) {
@@ -461,8 +464,8 @@ fn balance(a: &mut Dm, g: &mut Dm, q: &mut Dm) -> Vec<f64> {
         for i in 0..n {
             // G and Q are symmetric: their row i is their column i (contiguous)
             let aii = a[(i, i)].abs();
-            let c = abs_sum(a.col(i)) - aii + abs_sum(q.col(i));
-            let r = (0..n).map(|k| a.d[i + k * n].abs()).sum::<f64>() - aii + abs_sum(g.col(i));
+            let c = sum_abs(a.col(i)) - aii + sum_abs(q.col(i));
+            let r = sum_abs_strided(&a.d, i, n, n) - aii + sum_abs(g.col(i));
             if c == 0.0 || r == 0.0 {
                 continue;
             }
@@ -783,8 +786,9 @@ fn finish(
         });
     }
     let mut sb = Scratch::new(&sc.pb);
-    let fac = SchurFactor::new(sc.pb.closed_loop(xb, &mut sb))?;
-    let (cl, min_abs_real) = fac.abscissa_and_min_abs_real();
+    // eigenvalues and sep are orthogonally invariant: the Schur form without Schur vectors
+    let t = schur_form_only(sc.pb.closed_loop(xb, &mut sb))?;
+    let (cl, min_abs_real) = schur_abscissa(&t);
     if !(cl < 0.0) {
         return Err(RiccatiError::NoStabilizingSolution {
             reason: format!("max Re λ(A − BR⁻¹BᵀX) = {cl:e} is not negative"),
@@ -809,7 +813,7 @@ fn finish(
         }
     }
     let sep = if opts.estimate_sep {
-        sep_estimate(&fac, &mut sb.t2)
+        sep_estimate(&t)
     } else {
         f64::NAN
     };
@@ -824,22 +828,20 @@ fn finish(
     })
 }
 
-/// [`CareSolution::sep_estimate`] `1/‖Z‖₁`, `A_cᵀZ + ZA_c = −I`, from the real Schur form
-/// `A_c = U·T·Uᵀ`: `UᵀIU = I`, so `TᵀY + YT = −I` by the symmetric Bartels–Stewart kernel and
-/// `Z = U·Y·Uᵀ`. `0` when the kernel finds `λ_i + λ_j ≈ 0`. `tmp` is n×n scratch.
-fn sep_estimate(fac: &SchurFactor, tmp: &mut Dm) -> f64 {
-    let n = fac.t.r;
+/// [`CareSolution::sep_estimate`] `1/‖Z‖_F`, `A_cᵀZ + ZA_c = −I`, from the standardized real
+/// Schur form `T = UᵀA_cU` alone: `UᵀIU = I`, so `Y = UᵀZU` solves `TᵀY + YT = −I` (the symmetric
+/// Bartels–Stewart kernel) and `‖Z‖_F = ‖Y‖_F`, without the Schur vectors. `0` when the kernel
+/// finds `λ_i + λ_j ≈ 0`.
+fn sep_estimate(t: &Dm) -> f64 {
+    let n = t.r;
     let mut y = Dm::zeros(n, n);
     for i in 0..n {
         y[(i, i)] = -1.0;
     }
-    if lyap_symmetric(&fac.t, &mut y, sylv_smin(&fac.t, &fac.t)).is_err() {
+    if lyap_symmetric(t, &mut y, sylv_smin(t, t)).is_err() {
         return 0.0;
     }
-    gemm(tmp, false, fac.u.view(), y.view(), 1.0);
-    gemm(&mut y, false, tmp.view(), fac.u.view().transpose(), 1.0);
-    y.symmetrize();
-    1.0 / y.norm1()
+    1.0 / y.d.iter().map(|v| v * v).sum::<f64>().sqrt()
 }
 
 /// Unscales `X̂` and evaluates the relative residual of the original problem from the residual

@@ -104,7 +104,7 @@ impl Dm {
     /// Induced 1-norm (maximum absolute column sum).
     pub fn norm1(&self) -> f64 {
         (0..self.c)
-            .map(|j| self.col(j).iter().map(|x| x.abs()).sum::<f64>())
+            .map(|j| sum_abs(self.col(j)))
             .fold(0.0, f64::max)
     }
 
@@ -112,8 +112,14 @@ impl Dm {
         self.d.iter().fold(0.0, |m, x| m.max(x.abs()))
     }
 
+    /// No NaN or infinite entry (an OR over the exponent fields, branch-free so that it
+    /// vectorizes).
     pub fn all_finite(&self) -> bool {
-        self.d.iter().all(|x| x.is_finite())
+        const EXP: u64 = 0x7ff0_0000_0000_0000;
+        !self
+            .d
+            .iter()
+            .fold(false, |bad, x| bad | (x.to_bits() & EXP == EXP))
     }
 }
 
@@ -130,6 +136,45 @@ impl std::ops::IndexMut<(usize, usize)> for Dm {
     fn index_mut(&mut self, (i, j): (usize, usize)) -> &mut f64 {
         &mut self.d[i + j * self.r]
     }
+}
+
+/// `Σ |v_i|` with four partial sums (independent dependency chains; the order of a plain
+/// sequential sum would make every addition wait for the previous one).
+#[inline]
+pub(crate) fn sum_abs(v: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let chunks = v.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for (a, x) in acc.iter_mut().zip(c) {
+            *a += x.abs();
+        }
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for x in rest {
+        s += x.abs();
+    }
+    s
+}
+
+/// `Σ_k |m[i + k·stride]|` over `count` entries (a row of a column-major matrix), four partial
+/// sums as in [`sum_abs`].
+#[inline]
+pub(crate) fn sum_abs_strided(m: &[f64], i: usize, stride: usize, count: usize) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let mut k = 0;
+    while k + 4 <= count {
+        for (l, a) in acc.iter_mut().enumerate() {
+            *a += m[i + (k + l) * stride].abs();
+        }
+        k += 4;
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    while k < count {
+        s += m[i + k * stride].abs();
+        k += 1;
+    }
+    s
 }
 
 /// `dst = srcᵀ` (`dst` of the transposed shape).
@@ -317,13 +362,24 @@ pub(crate) struct SmallLu {
 
 impl SmallLu {
     /// Factors the leading `k×k` part of `m`; `None` if a pivot is not above `smin`.
-    pub fn factor(mut m: [f64; 16], k: usize, smin: f64) -> Option<Self> {
+    pub fn factor(m: [f64; 16], k: usize, smin: f64) -> Option<Self> {
+        // one fully unrolled kernel per order
+        match k {
+            1 => Self::factor_k::<1>(m, smin),
+            2 => Self::factor_k::<2>(m, smin),
+            3 => Self::factor_k::<3>(m, smin),
+            _ => Self::factor_k::<4>(m, smin),
+        }
+    }
+
+    #[inline(always)]
+    fn factor_k<const K: usize>(mut m: [f64; 16], smin: f64) -> Option<Self> {
         let mut rows = [0u8, 1, 2, 3];
         let mut cols = [0u8, 1, 2, 3];
-        for p in 0..k {
+        for p in 0..K {
             let (mut pi, mut pj, mut best) = (p, p, -1.0);
-            for j in p..k {
-                for i in p..k {
+            for j in p..K {
+                for i in p..K {
                     let v = m[i + 4 * j].abs();
                     if v > best {
                         best = v;
@@ -337,21 +393,21 @@ impl SmallLu {
             }
             rows[p] = pi as u8;
             if pi != p {
-                for j in 0..k {
+                for j in 0..K {
                     m.swap(p + 4 * j, pi + 4 * j);
                 }
             }
             if pj != p {
-                for i in 0..k {
+                for i in 0..K {
                     m.swap(i + 4 * p, i + 4 * pj);
                 }
                 cols.swap(p, pj);
             }
             let piv = m[p + 4 * p];
-            for i in (p + 1)..k {
+            for i in (p + 1)..K {
                 let l = m[i + 4 * p] / piv;
                 m[i + 4 * p] = l;
-                for j in (p + 1)..k {
+                for j in (p + 1)..K {
                     m[i + 4 * j] -= l * m[p + 4 * j];
                 }
             }
@@ -360,7 +416,7 @@ impl SmallLu {
             m,
             rows,
             cols,
-            k: k as u8,
+            k: K as u8,
         })
     }
 
@@ -472,12 +528,28 @@ impl pulp::WithSimd for SolveRows<'_> {
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
-        solve_rows_kernel(self.aug, self.ld, self.n)
+        // fused multiply-adds wherever the instruction set has them (not on the scalar fallback,
+        // where `mul_add` would be a library call)
+        if S::IS_SCALAR {
+            solve_rows_kernel::<false>(self.aug, self.ld, self.n)
+        } else {
+            solve_rows_kernel::<true>(self.aug, self.ld, self.n)
+        }
     }
 }
 
+/// `x − l·u`, fused when `FUSED`.
 #[inline(always)]
-fn solve_rows_kernel(aug: &mut [f64], ld: usize, n: usize) -> Option<(f64, f64)> {
+fn sub_mul<const FUSED: bool>(x: f64, l: f64, u: f64) -> f64 {
+    if FUSED { (-l).mul_add(u, x) } else { x - l * u }
+}
+
+#[inline(always)]
+fn solve_rows_kernel<const FUSED: bool>(
+    aug: &mut [f64],
+    ld: usize,
+    n: usize,
+) -> Option<(f64, f64)> {
     let aug = &mut aug[..ld * n];
     let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
     for k in 0..n {
@@ -507,7 +579,7 @@ fn solve_rows_kernel(aug: &mut [f64], ld: usize, n: usize) -> Option<(f64, f64)>
             let l = ri[k] * inv;
             if l != 0.0 {
                 for (x, u) in ri[k + 1..].iter_mut().zip(rk) {
-                    *x -= l * u;
+                    *x = sub_mul::<FUSED>(*x, l, *u);
                 }
             }
         }
@@ -520,7 +592,7 @@ fn solve_rows_kernel(aug: &mut [f64], ld: usize, n: usize) -> Option<(f64, f64)>
             let u = ri[i + 1 + j];
             if u != 0.0 {
                 for (x, y) in ri[n..].iter_mut().zip(&rj[n..]) {
-                    *x -= u * y;
+                    *x = sub_mul::<FUSED>(*x, u, *y);
                 }
             }
         }

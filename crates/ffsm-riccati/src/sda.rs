@@ -4,7 +4,9 @@
 //! Hamiltonian into a symplectic pencil in standard form, whose doubling iteration works on
 //! n×n matrices only and converges quadratically to the stabilizing solution.
 
-use crate::dense::{Dm, block, block_mut, gemm, gemm_view, lu_factor, solve_rows, transpose_into};
+use crate::dense::{
+    Dm, block, block_mut, gemm, gemm_view, lu_factor, solve_rows, sum_abs, transpose_into,
+};
 
 /// Why the doubling iteration gave up (the caller then falls back to the Schur method).
 #[derive(Clone, Debug, PartialEq)]
@@ -187,8 +189,12 @@ fn rel_change(x: &Dm, y: &Dm) -> f64 {
     let mut den = 0.0f64;
     for j in 0..n {
         let (cx, cy) = (x.col(j), y.col(j));
-        num = num.max(cx.iter().zip(cy).map(|(a, b)| (a - b).abs()).sum());
-        den = den.max(cx.iter().map(|a| a.abs()).sum());
+        let mut acc = [0.0f64; 4];
+        for (k, (a, b)) in cx.iter().zip(cy).enumerate() {
+            acc[k % 4] += (a - b).abs();
+        }
+        num = num.max((acc[0] + acc[1]) + (acc[2] + acc[3]));
+        den = den.max(sum_abs(cx));
     }
     if num == 0.0 { 0.0 } else { num / den }
 }

@@ -29,22 +29,35 @@ impl SchurFactor {
         Ok(Self { t, u })
     }
 
-    /// Largest real part of the eigenvalues and smallest `|Re λ|`.
-    pub fn abscissa_and_min_abs_real(&self) -> (f64, f64) {
-        let (mut re, mut im) = (Vec::new(), Vec::new());
-        eigenvalues(&self.t, &mut re, &mut im);
-        re.iter()
-            .fold((f64::NEG_INFINITY, f64::INFINITY), |(mx, mn), &x| {
-                (mx.max(x), mn.min(x.abs()))
-            })
-    }
-
     /// Largest real part of the eigenvalues.
     pub fn spectral_abscissa(&self) -> f64 {
         let (mut re, mut im) = (Vec::new(), Vec::new());
         eigenvalues(&self.t, &mut re, &mut im);
         re.into_iter().fold(f64::NEG_INFINITY, f64::max)
     }
+}
+
+/// The standardized real Schur form `T` of `a` alone (Hessenberg reduction + Francis double-shift
+/// QR, the full quasi-triangular `T` but no Schur vectors): for what is orthogonally invariant,
+/// the eigenvalues and the Lyapunov kernel's `TᵀY + YT = F` norms ([`schur_abscissa`]).
+pub(crate) fn schur_form_only(a: Dm) -> Result<Dm, RiccatiError> {
+    let n = a.r;
+    let mut t = a;
+    let (mut v, mut w) = (Vec::new(), Vec::new());
+    hessenberg(&mut t, None, &mut v, &mut w);
+    hqr(&mut t, None).map_err(|index| RiccatiError::SchurNoConvergence { size: n, index })?;
+    Ok(t)
+}
+
+/// Largest real part of the eigenvalues of the standardized quasi-triangular `t` and their
+/// smallest `|Re λ|`.
+pub(crate) fn schur_abscissa(t: &Dm) -> (f64, f64) {
+    let (mut re, mut im) = (Vec::new(), Vec::new());
+    eigenvalues(t, &mut re, &mut im);
+    re.iter()
+        .fold((f64::NEG_INFINITY, f64::INFINITY), |(mx, mn), &x| {
+            (mx.max(x), mn.min(x.abs()))
+        })
 }
 
 /// Solves `op(S)·Y + Y·T = F` in place (`F` becomes `Y`) for standardized upper
