@@ -16,6 +16,10 @@ use crate::smith::{SmithWork, smith};
 /// Relative increment at which the squared Smith iteration of a Newton step stops: it converges
 /// quadratically, so the neglected tail is then of order `1e-18` relative.
 const SMITH_TOL: f64 = 1e-9;
+/// [`SMITH_TOL`] for the refinement of a Schur or doubling solution: its Newton correction `N` is
+/// itself of the order of the (tiny) error of `X`, and after an increment of `1e-6` relative the
+/// neglected tail is `~1e-12` of `N`, far below rounding of `X`; one doubling fewer.
+const SMITH_TOL_REFINE: f64 = 1e-6;
 /// Doubling budget of the squared Smith iteration (`ρ(A_d)^{2^60}` is zero for any `ρ < 1` not
 /// within roundoff of 1).
 const SMITH_MAX_ITER: usize = 60;
@@ -380,6 +384,7 @@ fn newton(
     max_steps: usize,
     tol: f64,
     gamma: Option<f64>,
+    smith_tol: f64,
 ) -> Result<NewtonOut, RiccatiError> {
     let n = p.n;
     let mut s = Scratch::new(p);
@@ -394,7 +399,7 @@ fn newton(
     while res.rel > tol && steps < max_steps {
         let ac = p.closed_loop(x, &mut s);
         nk.d.copy_from_slice(&res.r.d);
-        if smith(&ac, &mut nk, &mut sw, SMITH_TOL, SMITH_MAX_ITER, gamma).is_none() {
+        if smith(&ac, &mut nk, &mut sw, smith_tol, SMITH_MAX_ITER, gamma).is_none() {
             // The squared Smith iteration did not converge: the Schur form decides whether the
             // closed loop is stable and, if so, solves the Lyapunov equation by Bartels–Stewart.
             let fac = SchurFactor::new(ac)?;
@@ -962,7 +967,14 @@ fn solve_schur(p: &Problem, sc: &Scaled, opts: &CareOptions) -> Result<CareSolut
     let mut res = None;
     if opts.refine && opts.max_refine_steps > 0 {
         // A refinement failure keeps the Schur solution; `finish` checks it.
-        if let Ok(out) = newton(&sc.pb, &mut xb, opts.max_refine_steps, opts.tol, None) {
+        if let Ok(out) = newton(
+            &sc.pb,
+            &mut xb,
+            opts.max_refine_steps,
+            opts.tol,
+            None,
+            SMITH_TOL_REFINE,
+        ) {
             steps = out.steps;
             res = Some(out.res);
         }
@@ -1003,6 +1015,7 @@ fn solve_sda(p: &Problem, sc: &Scaled, opts: &CareOptions) -> Result<CareSolutio
             opts.max_refine_steps,
             opts.tol,
             Some(out.gamma),
+            SMITH_TOL_REFINE,
         )
     {
         steps = o.steps;
@@ -1068,7 +1081,14 @@ pub fn care_warm(
     x.symmetrize();
     let sc = Scaled::new(&p, opts.balance);
     let mut xb = sc.scale(&x);
-    match newton(&sc.pb, &mut xb, opts.max_warm_steps, opts.tol, None) {
+    match newton(
+        &sc.pb,
+        &mut xb,
+        opts.max_warm_steps,
+        opts.tol,
+        None,
+        SMITH_TOL,
+    ) {
         Ok(out) if out.res.rel <= opts.warm_accept_tol => {
             let steps = out.steps;
             let (x, rel) = unscale_residual(&p, &sc, &xb, Some(out.res));

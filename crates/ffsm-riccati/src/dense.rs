@@ -501,18 +501,30 @@ pub(crate) fn lu_factor(a: &mut Dm, piv: &mut [usize]) -> bool {
     true
 }
 
+/// Layout `(off, ld)` of the augmented rows of an n×n system with `r` right-hand sides for
+/// [`solve_rows`]: the right-hand sides start at `off = n` rounded up to a multiple of 4 and the
+/// rows are `ld = off + r` rounded up to a multiple of 4 long, so that every row update runs over
+/// whole 4-lane chunks.
+pub(crate) fn row_layout(n: usize, r: usize) -> (usize, usize) {
+    let off = n.next_multiple_of(4);
+    (off, off + r.next_multiple_of(4))
+}
+
 /// Solves `M·X = B` by Gaussian elimination with partial pivoting on the augmented system stored
 /// by rows (LAPACK `dgesv`: `P·M = L·U`, forward elimination of the right-hand sides with the
-/// factorization, back substitution with `U`). `aug` is column-major `ld × n` with column `i`
-/// holding augmented row `i`, `[M[i, 0..n], B[i, 0..ld−n]]`: every update is then a contiguous
-/// row operation over `n − k − 1 + (ld − n)` entries, which vectorizes for the small orders here
-/// (a column-oriented triangular solve runs over columns of length ≤ n). On return column `i`
-/// holds `X[i, ..]` in entries `n..ld` (entries `0..n` are overwritten by the elimination), so
-/// the `(ld − n) × n` block below row `n` is `Xᵀ` column-major with leading dimension `ld`.
-/// Returns the smallest and largest `|u_kk|`, or `None` on an exactly zero pivot.
-pub(crate) fn solve_rows(aug: &mut [f64], ld: usize, n: usize) -> Option<(f64, f64)> {
-    debug_assert!(aug.len() >= ld * n && ld >= n);
-    pulp::Arch::new().dispatch(SolveRows { aug, ld, n })
+/// factorization, back substitution with `U`). `aug` is column-major `ld × n` ([`row_layout`])
+/// with column `i` holding augmented row `i`: `M[i, 0..n]`, zeros up to `off`, `B[i, ..]` from
+/// `off`, zeros up to `ld`. Every update is then a contiguous row operation over whole 4-lane
+/// chunks (the elimination at step k starts at column `k + 1` rounded down to a multiple of 4:
+/// the columns `≤ k` it also touches are not read again), which vectorizes for the small orders
+/// here (a column-oriented triangular solve runs over columns of length ≤ n). On return column
+/// `i` holds `X[i, ..]` from entry `off` on, so the block below row `off` is `Xᵀ` column-major
+/// with leading dimension `ld`. Returns the smallest and largest `|u_kk|`, or `None` on an
+/// exactly zero pivot.
+pub(crate) fn solve_rows(aug: &mut [f64], ld: usize, n: usize, off: usize) -> Option<(f64, f64)> {
+    debug_assert!(aug.len() >= ld * n && ld >= off && off >= n);
+    debug_assert!(off.is_multiple_of(4) && ld.is_multiple_of(4));
+    pulp::Arch::new().dispatch(SolveRows { aug, ld, n, off })
 }
 
 /// [`solve_rows`] as a [`pulp::WithSimd`] operation: the kernel is inlined into pulp's
@@ -521,6 +533,7 @@ struct SolveRows<'a> {
     aug: &'a mut [f64],
     ld: usize,
     n: usize,
+    off: usize,
 }
 
 impl pulp::WithSimd for SolveRows<'_> {
@@ -531,9 +544,9 @@ impl pulp::WithSimd for SolveRows<'_> {
         // fused multiply-adds wherever the instruction set has them (not on the scalar fallback,
         // where `mul_add` would be a library call)
         if S::IS_SCALAR {
-            solve_rows_kernel::<false>(self.aug, self.ld, self.n)
+            solve_rows_kernel::<false>(self.aug, self.ld, self.n, self.off)
         } else {
-            solve_rows_kernel::<true>(self.aug, self.ld, self.n)
+            solve_rows_kernel::<true>(self.aug, self.ld, self.n, self.off)
         }
     }
 }
@@ -544,11 +557,20 @@ fn sub_mul<const FUSED: bool>(x: f64, l: f64, u: f64) -> f64 {
     if FUSED { (-l).mul_add(u, x) } else { x - l * u }
 }
 
+/// `x ← x − l·u` over whole 4-lane chunks (equal lengths, multiples of 4).
+#[inline(always)]
+fn axpy_neg4<const FUSED: bool>(x: &mut [f64], l: f64, u: &[f64]) {
+    for (xi, ui) in x.iter_mut().zip(u) {
+        *xi = sub_mul::<FUSED>(*xi, l, *ui);
+    }
+}
+
 #[inline(always)]
 fn solve_rows_kernel<const FUSED: bool>(
     aug: &mut [f64],
     ld: usize,
     n: usize,
+    off: usize,
 ) -> Option<(f64, f64)> {
     let aug = &mut aug[..ld * n];
     let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
@@ -572,15 +594,14 @@ fn solve_rows_kernel<const FUSED: bool>(
             a[k * ld + k..(k + 1) * ld].swap_with_slice(&mut b[k..ld]);
         }
         let (head, tail) = aug.split_at_mut((k + 1) * ld);
-        let rk = &head[k * ld + k..];
-        let inv = 1.0 / rk[0];
-        let rk = &rk[1..];
+        let rk = &head[k * ld..];
+        let inv = 1.0 / rk[k];
+        let c0 = (k + 1) & !3;
+        let rk = &rk[c0..];
         for ri in tail[..(n - k - 1) * ld].chunks_exact_mut(ld) {
             let l = ri[k] * inv;
             if l != 0.0 {
-                for (x, u) in ri[k + 1..].iter_mut().zip(rk) {
-                    *x = sub_mul::<FUSED>(*x, l, *u);
-                }
+                axpy_neg4::<FUSED>(&mut ri[c0..], l, rk);
             }
         }
     }
@@ -591,13 +612,11 @@ fn solve_rows_kernel<const FUSED: bool>(
         for (j, rj) in tail.chunks_exact(ld).enumerate() {
             let u = ri[i + 1 + j];
             if u != 0.0 {
-                for (x, y) in ri[n..].iter_mut().zip(&rj[n..]) {
-                    *x = sub_mul::<FUSED>(*x, u, *y);
-                }
+                axpy_neg4::<FUSED>(&mut ri[off..], u, &rj[off..]);
             }
         }
         let inv = 1.0 / ri[i];
-        for x in &mut ri[n..] {
+        for x in &mut ri[off..] {
             *x *= inv;
         }
     }

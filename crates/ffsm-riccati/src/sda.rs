@@ -5,7 +5,8 @@
 //! n×n matrices only and converges quadratically to the stabilizing solution.
 
 use crate::dense::{
-    Dm, block, block_mut, gemm, gemm_view, lu_factor, solve_rows, sum_abs, transpose_into,
+    Dm, block, block_mut, gemm, gemm_view, lu_factor, row_layout, solve_rows, sum_abs,
+    transpose_into,
 };
 
 /// Why the doubling iteration gave up (the caller then falls back to the Schur method).
@@ -70,9 +71,12 @@ struct Buffers {
     hn: Dm,
     y: Dm,
     v: Dm,
-    /// The augmented rows `[I + G_kH_k | A_k | G_k]` of the step's linear system, column-major
-    /// `3n × n` (column `i` is row `i`), as [`solve_rows`] takes them.
+    /// The augmented rows `[I + G_kH_k | A_k | G_k]` of the step's linear system (column `i` is
+    /// row `i`, [`row_layout`] with 2n right-hand sides), as [`solve_rows`] takes them.
     aug: Vec<f64>,
+    /// The augmented rows of the n×n systems of the initial pencil ([`row_layout`] with n
+    /// right-hand sides).
+    aug_setup: Vec<f64>,
 }
 
 /// `false` when the LU pivots `|u_kk|` (smallest `lo`, largest `hi`) span more than `1/(n·eps)`
@@ -238,9 +242,11 @@ pub(crate) fn sda(
         hn: Dm::zeros(n, n),
         y: Dm::zeros(n, n),
         v: Dm::zeros(n, n),
-        aug: vec![0.0; 3 * n * n],
+        aug: vec![0.0; row_layout(n, 2 * n).1 * n],
+        aug_setup: vec![0.0; row_layout(n, n).1 * n],
     };
-    let (ld, aug) = (2 * n, &mut b.aug[..2 * n * n]);
+    let (off, ld) = row_layout(n, n);
+    let aug = &mut b.aug_setup[..];
     // P = A_γ⁻¹G, A_γ = A − γI: rows [A_γ[i, ..], G[i, ..]] = [A_γᵀ[.., i]; G[.., i]] (G
     // symmetric); the solution rows leave Pᵀ in rows n..2n
     transpose_into(&mut b.at, a);
@@ -248,13 +254,13 @@ pub(crate) fn sda(
         let c = &mut aug[i * ld..(i + 1) * ld];
         c[..n].copy_from_slice(b.at.col(i));
         c[i] -= gamma;
-        c[n..].copy_from_slice(g.col(i));
+        c[off..off + n].copy_from_slice(g.col(i));
     }
-    match solve_rows(aug, ld, n) {
+    match solve_rows(aug, ld, n, off) {
         Some(p) if pivots_ok(p, n) => {}
         _ => return Err(SdaFailure::Singular("A − γI")),
     }
-    let pt = block(aug, n, n, n, ld);
+    let pt = block(aug, off, n, n, ld);
     for j in 0..n {
         for (i, v) in b.v.col_mut(j).iter_mut().enumerate() {
             *v = pt[(j, i)];
@@ -265,28 +271,28 @@ pub(crate) fn sda(
         let c = &mut aug[i * ld..(i + 1) * ld];
         c[..n].copy_from_slice(a.col(i));
         c[i] -= gamma;
-        c[n..].copy_from_slice(q.col(i));
+        c[off..off + n].copy_from_slice(q.col(i));
     }
-    match solve_rows(aug, ld, n) {
+    match solve_rows(aug, ld, n, off) {
         Some(p) if pivots_ok(p, n) => {}
         _ => return Err(SdaFailure::Singular("A − γI")),
     }
-    b.y.copy_from_faer(block(aug, n, n, n, ld));
+    b.y.copy_from_faer(block(aug, off, n, n, ld));
     // W = A_γ + G·Y: its rows are the columns of Wᵀ = A_γᵀ + Yᵀ·G; with [W | I] the solution
     // rows are Zᵀ, Z = W⁻¹
     for i in 0..n {
         let c = &mut aug[i * ld..(i + 1) * ld];
         c[..n].copy_from_slice(b.at.col(i));
         c[i] -= gamma;
-        c[n..].fill(0.0);
-        c[n + i] = 1.0;
+        c[off..].fill(0.0);
+        c[off + i] = 1.0;
     }
     gemm_view(block_mut(aug, 0, n, n, ld), true, b.y.view(), g.view(), 1.0);
-    match solve_rows(aug, ld, n) {
+    match solve_rows(aug, ld, n, off) {
         Some(p) if pivots_ok(p, n) => {}
         _ => return Err(SdaFailure::Singular("W_γ = A_γ + G·A_γ⁻ᵀ·Q")),
     }
-    let zt = block(aug, n, n, n, ld);
+    let zt = block(aug, off, n, n, ld);
     // A₀ = I + 2γZ (as A₀ᵀ = I + 2γZᵀ)
     let tg = 2.0 * gamma;
     for j in 0..n {
@@ -310,7 +316,7 @@ pub(crate) fn sda(
     for k in 1..=max_iter {
         // [T1 T2] = M⁻¹·[A_k G_k], M = I + G_k·H_k, by rows: row i of M is column i of
         // Mᵀ = I + H_k·G_k, row i of A_k column i of A_kᵀ, row i of G_k its column i
-        let ld = 3 * n;
+        let (off, ld) = row_layout(n, 2 * n);
         let aug = &mut b.aug[..];
         gemm_view(
             block_mut(aug, 0, n, n, ld),
@@ -322,14 +328,14 @@ pub(crate) fn sda(
         for i in 0..n {
             let c = &mut aug[i * ld..(i + 1) * ld];
             c[i] += 1.0;
-            c[n..2 * n].copy_from_slice(b.at.col(i));
-            c[2 * n..].copy_from_slice(b.g.col(i));
+            c[off..off + n].copy_from_slice(b.at.col(i));
+            c[off + n..off + 2 * n].copy_from_slice(b.g.col(i));
         }
-        if solve_rows(aug, ld, n).is_none() {
+        if solve_rows(aug, ld, n, off).is_none() {
             return Err(SdaFailure::Singular("I + G_k·H_k"));
         }
-        let t1t = block(aug, n, n, n, ld);
-        let t2t = block(aug, 2 * n, n, n, ld);
+        let t1t = block(aug, off, n, n, ld);
+        let t2t = block(aug, off + n, n, n, ld);
         // H_{k+1} = H_k + A_kᵀ·H_k·T1 = H_k + (T1ᵀ·H_k)·A_k (symmetric)
         gemm(&mut b.y, false, t1t, b.h.view(), 1.0);
         b.hn.d.copy_from_slice(&b.h.d);

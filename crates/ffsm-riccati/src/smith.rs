@@ -4,7 +4,7 @@
 //! Schur form, only one LU factorization and matrix products, so a Newton–Kleinman step costs a
 //! few n×n GEMMs per doubling.
 
-use crate::dense::{Dm, block, gemm, lu_factor, solve_rows, transpose_into};
+use crate::dense::{Dm, block, gemm, lu_factor, row_layout, solve_rows, transpose_into};
 
 /// Reusable buffers of [`smith`].
 pub(crate) struct SmithWork {
@@ -16,7 +16,7 @@ pub(crate) struct SmithWork {
     tmp: Dm,
     /// An explicit transpose, so that every product has a column-major left factor.
     pt: Dm,
-    /// Augmented rows `[A − γI | I]` for [`solve_rows`], column-major `2n × n`.
+    /// Augmented rows `[A − γI | I]` for [`solve_rows`] ([`row_layout`]).
     aug: Vec<f64>,
 }
 
@@ -30,7 +30,7 @@ impl SmithWork {
             w: Dm::zeros(n, n),
             tmp: Dm::zeros(n, n),
             pt: Dm::zeros(n, n),
-            aug: vec![0.0; 2 * n * n],
+            aug: vec![0.0; row_layout(n, n).1 * n],
         }
     }
 }
@@ -70,16 +70,16 @@ pub(crate) fn smith(
     // W = (A − γI)⁻¹ by rows: row i of [A − γI | I] is [(A − γI)ᵀ[.., i]; e_i], and the
     // solution rows leave Wᵀ below row n
     transpose_into(&mut ws.pt, a);
-    let ld = 2 * n;
+    let (off, ld) = row_layout(n, n);
     for i in 0..n {
         let c = &mut ws.aug[i * ld..(i + 1) * ld];
         c[..n].copy_from_slice(ws.pt.col(i));
         c[i] -= gamma;
         c[n..].fill(0.0);
-        c[n + i] = 1.0;
+        c[off + i] = 1.0;
     }
-    solve_rows(&mut ws.aug, ld, n)?;
-    ws.pt.copy_from_faer(block(&ws.aug, n, n, n, ld));
+    solve_rows(&mut ws.aug, ld, n, off)?;
+    ws.pt.copy_from_faer(block(&ws.aug, off, n, n, ld));
     transpose_into(&mut ws.w, &ws.pt);
     let tg = 2.0 * gamma;
     for (p, w) in ws.p.d.iter_mut().zip(&ws.w.d) {
