@@ -2,10 +2,6 @@
 //! helpers) that the Schur, Sylvester and Riccati code is built on.
 
 use faer::linalg::matmul::matmul;
-use faer::linalg::triangular_solve::{
-    solve_lower_triangular_in_place, solve_unit_lower_triangular_in_place,
-    solve_unit_upper_triangular_in_place, solve_upper_triangular_in_place,
-};
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 
 /// A dense column-major matrix with leading dimension equal to its row count.
@@ -108,7 +104,7 @@ impl Dm {
     /// Induced 1-norm (maximum absolute column sum).
     pub fn norm1(&self) -> f64 {
         (0..self.c)
-            .map(|j| self.col(j).iter().map(|x| x.abs()).sum::<f64>())
+            .map(|j| sum_abs(self.col(j)))
             .fold(0.0, f64::max)
     }
 
@@ -116,8 +112,14 @@ impl Dm {
         self.d.iter().fold(0.0, |m, x| m.max(x.abs()))
     }
 
+    /// No NaN or infinite entry (an OR over the exponent fields, branch-free so that it
+    /// vectorizes).
     pub fn all_finite(&self) -> bool {
-        self.d.iter().all(|x| x.is_finite())
+        const EXP: u64 = 0x7ff0_0000_0000_0000;
+        !self
+            .d
+            .iter()
+            .fold(false, |bad, x| bad | (x.to_bits() & EXP == EXP))
     }
 }
 
@@ -136,6 +138,45 @@ impl std::ops::IndexMut<(usize, usize)> for Dm {
     }
 }
 
+/// `Σ |v_i|` with four partial sums (independent dependency chains; the order of a plain
+/// sequential sum would make every addition wait for the previous one).
+#[inline]
+pub(crate) fn sum_abs(v: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let chunks = v.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for (a, x) in acc.iter_mut().zip(c) {
+            *a += x.abs();
+        }
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for x in rest {
+        s += x.abs();
+    }
+    s
+}
+
+/// `Σ_k |m[i + k·stride]|` over `count` entries (a row of a column-major matrix), four partial
+/// sums as in [`sum_abs`].
+#[inline]
+pub(crate) fn sum_abs_strided(m: &[f64], i: usize, stride: usize, count: usize) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let mut k = 0;
+    while k + 4 <= count {
+        for (l, a) in acc.iter_mut().enumerate() {
+            *a += m[i + (k + l) * stride].abs();
+        }
+        k += 4;
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    while k < count {
+        s += m[i + k * stride].abs();
+        k += 1;
+    }
+    s
+}
+
 /// `dst = srcᵀ` (`dst` of the transposed shape).
 pub(crate) fn transpose_into(dst: &mut Dm, src: &Dm) {
     debug_assert!(dst.r == src.c && dst.c == src.r);
@@ -151,6 +192,41 @@ pub(crate) fn transpose_into(dst: &mut Dm, src: &Dm) {
 pub(crate) fn gemm(dst: &mut Dm, add: bool, a: MatRef<'_, f64>, b: MatRef<'_, f64>, alpha: f64) {
     let acc = if add { Accum::Add } else { Accum::Replace };
     matmul(dst.view_mut(), acc, a, b, alpha, Par::Seq);
+}
+
+/// [`gemm`] into any (strided) destination view.
+pub(crate) fn gemm_view(
+    dst: MatMut<'_, f64>,
+    add: bool,
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    alpha: f64,
+) {
+    let acc = if add { Accum::Add } else { Accum::Replace };
+    matmul(dst, acc, a, b, alpha, Par::Seq);
+}
+
+/// The `nrows × ncols` block starting at row `row0` of the column-major buffer `buf` with
+/// leading dimension `ld`.
+pub(crate) fn block(
+    buf: &[f64],
+    row0: usize,
+    nrows: usize,
+    ncols: usize,
+    ld: usize,
+) -> MatRef<'_, f64> {
+    MatRef::from_column_major_slice_with_stride(&buf[row0..], nrows, ncols, ld)
+}
+
+/// Mutable [`block`].
+pub(crate) fn block_mut(
+    buf: &mut [f64],
+    row0: usize,
+    nrows: usize,
+    ncols: usize,
+    ld: usize,
+) -> MatMut<'_, f64> {
+    MatMut::from_column_major_slice_with_stride_mut(&mut buf[row0..], nrows, ncols, ld)
 }
 
 /// `√(a² + b²)` without the cost of libm's correctly rounded `hypot` when no overflow or harmful
@@ -286,13 +362,24 @@ pub(crate) struct SmallLu {
 
 impl SmallLu {
     /// Factors the leading `k×k` part of `m`; `None` if a pivot is not above `smin`.
-    pub fn factor(mut m: [f64; 16], k: usize, smin: f64) -> Option<Self> {
+    pub fn factor(m: [f64; 16], k: usize, smin: f64) -> Option<Self> {
+        // one fully unrolled kernel per order
+        match k {
+            1 => Self::factor_k::<1>(m, smin),
+            2 => Self::factor_k::<2>(m, smin),
+            3 => Self::factor_k::<3>(m, smin),
+            _ => Self::factor_k::<4>(m, smin),
+        }
+    }
+
+    #[inline(always)]
+    fn factor_k<const K: usize>(mut m: [f64; 16], smin: f64) -> Option<Self> {
         let mut rows = [0u8, 1, 2, 3];
         let mut cols = [0u8, 1, 2, 3];
-        for p in 0..k {
+        for p in 0..K {
             let (mut pi, mut pj, mut best) = (p, p, -1.0);
-            for j in p..k {
-                for i in p..k {
+            for j in p..K {
+                for i in p..K {
                     let v = m[i + 4 * j].abs();
                     if v > best {
                         best = v;
@@ -306,21 +393,21 @@ impl SmallLu {
             }
             rows[p] = pi as u8;
             if pi != p {
-                for j in 0..k {
+                for j in 0..K {
                     m.swap(p + 4 * j, pi + 4 * j);
                 }
             }
             if pj != p {
-                for i in 0..k {
+                for i in 0..K {
                     m.swap(i + 4 * p, i + 4 * pj);
                 }
                 cols.swap(p, pj);
             }
             let piv = m[p + 4 * p];
-            for i in (p + 1)..k {
+            for i in (p + 1)..K {
                 let l = m[i + 4 * p] / piv;
                 m[i + 4 * p] = l;
-                for j in (p + 1)..k {
+                for j in (p + 1)..K {
                     m[i + 4 * j] -= l * m[p + 4 * j];
                 }
             }
@@ -329,7 +416,7 @@ impl SmallLu {
             m,
             rows,
             cols,
-            k: k as u8,
+            k: K as u8,
         })
     }
 
@@ -414,36 +501,124 @@ pub(crate) fn lu_factor(a: &mut Dm, piv: &mut [usize]) -> bool {
     true
 }
 
-/// Solves `A·X = B` in place (`B` becomes `X`, any number of columns) from the [`lu_factor`]
-/// output (LAPACK `dgetrs`, no transpose): row interchanges, then faer's sequential blocked
-/// triangular solves with the unit-lower `L` and the upper `U`.
-pub(crate) fn lu_solve(lu: &Dm, piv: &[usize], b: &mut Dm) {
-    let n = lu.r;
-    debug_assert!(b.r == n);
-    for x in b.d.chunks_exact_mut(n) {
-        for (k, &p) in piv.iter().enumerate().take(n) {
-            if p != k {
-                x.swap(k, p);
-            }
-        }
-    }
-    solve_unit_lower_triangular_in_place(lu.view(), b.view_mut(), Par::Seq);
-    solve_upper_triangular_in_place(lu.view(), b.view_mut(), Par::Seq);
+/// Layout `(off, ld)` of the augmented rows of an n×n system with `r` right-hand sides for
+/// [`solve_rows`]: the right-hand sides start at `off = n` rounded up to a multiple of 4 and the
+/// rows are `ld = off + r` rounded up to a multiple of 4 long, so that every row update runs over
+/// whole 4-lane chunks.
+pub(crate) fn row_layout(n: usize, r: usize) -> (usize, usize) {
+    let off = n.next_multiple_of(4);
+    (off, off + r.next_multiple_of(4))
 }
 
-/// Solves `Aᵀ·X = B` in place from the [`lu_factor`] output (LAPACK `dgetrs` with `trans = 'T'`):
-/// `Uᵀ·Z = B`, `Lᵀ·W = Z` (faer triangular solves on the transposed views), `X = Pᵀ·W`.
-pub(crate) fn lu_solve_t(lu: &Dm, piv: &[usize], b: &mut Dm) {
-    let n = lu.r;
-    debug_assert!(b.r == n);
-    solve_lower_triangular_in_place(lu.view().transpose(), b.view_mut(), Par::Seq);
-    solve_unit_upper_triangular_in_place(lu.view().transpose(), b.view_mut(), Par::Seq);
-    for x in b.d.chunks_exact_mut(n) {
-        for k in (0..n).rev() {
-            let p = piv[k];
-            if p != k {
-                x.swap(k, p);
+/// Solves `M·X = B` by Gaussian elimination with partial pivoting on the augmented system stored
+/// by rows (LAPACK `dgesv`: `P·M = L·U`, forward elimination of the right-hand sides with the
+/// factorization, back substitution with `U`). `aug` is column-major `ld × n` ([`row_layout`])
+/// with column `i` holding augmented row `i`: `M[i, 0..n]`, zeros up to `off`, `B[i, ..]` from
+/// `off`, zeros up to `ld`. Every update is then a contiguous row operation over whole 4-lane
+/// chunks (the elimination at step k starts at column `k + 1` rounded down to a multiple of 4:
+/// the columns `≤ k` it also touches are not read again), which vectorizes for the small orders
+/// here (a column-oriented triangular solve runs over columns of length ≤ n). On return column
+/// `i` holds `X[i, ..]` from entry `off` on, so the block below row `off` is `Xᵀ` column-major
+/// with leading dimension `ld`. Returns the smallest and largest `|u_kk|`, or `None` on an
+/// exactly zero pivot.
+pub(crate) fn solve_rows(aug: &mut [f64], ld: usize, n: usize, off: usize) -> Option<(f64, f64)> {
+    debug_assert!(aug.len() >= ld * n && ld >= off && off >= n);
+    debug_assert!(off.is_multiple_of(4) && ld.is_multiple_of(4));
+    pulp::Arch::new().dispatch(SolveRows { aug, ld, n, off })
+}
+
+/// [`solve_rows`] as a [`pulp::WithSimd`] operation: the kernel is inlined into pulp's
+/// target-feature entry point, so its row updates compile to AVX2/FMA-width vectors.
+struct SolveRows<'a> {
+    aug: &'a mut [f64],
+    ld: usize,
+    n: usize,
+    off: usize,
+}
+
+impl pulp::WithSimd for SolveRows<'_> {
+    type Output = Option<(f64, f64)>;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
+        // fused multiply-adds wherever the instruction set has them (not on the scalar fallback,
+        // where `mul_add` would be a library call)
+        if S::IS_SCALAR {
+            solve_rows_kernel::<false>(self.aug, self.ld, self.n, self.off)
+        } else {
+            solve_rows_kernel::<true>(self.aug, self.ld, self.n, self.off)
+        }
+    }
+}
+
+/// `x − l·u`, fused when `FUSED`.
+#[inline(always)]
+fn sub_mul<const FUSED: bool>(x: f64, l: f64, u: f64) -> f64 {
+    if FUSED { (-l).mul_add(u, x) } else { x - l * u }
+}
+
+/// `x ← x − l·u` over whole 4-lane chunks (equal lengths, multiples of 4).
+#[inline(always)]
+fn axpy_neg4<const FUSED: bool>(x: &mut [f64], l: f64, u: &[f64]) {
+    for (xi, ui) in x.iter_mut().zip(u) {
+        *xi = sub_mul::<FUSED>(*xi, l, *ui);
+    }
+}
+
+#[inline(always)]
+fn solve_rows_kernel<const FUSED: bool>(
+    aug: &mut [f64],
+    ld: usize,
+    n: usize,
+    off: usize,
+) -> Option<(f64, f64)> {
+    let aug = &mut aug[..ld * n];
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for k in 0..n {
+        // pivot: largest |M[i, k]|, i ≥ k (entry k of row i)
+        let (mut p, mut best) = (k, 0.0f64);
+        for i in k..n {
+            let v = aug[k + i * ld].abs();
+            if v > best {
+                best = v;
+                p = i;
+            }
+        }
+        if best == 0.0 {
+            return None;
+        }
+        lo = lo.min(best);
+        hi = hi.max(best);
+        if p != k {
+            let (a, b) = aug.split_at_mut(p * ld);
+            a[k * ld + k..(k + 1) * ld].swap_with_slice(&mut b[k..ld]);
+        }
+        let (head, tail) = aug.split_at_mut((k + 1) * ld);
+        let rk = &head[k * ld..];
+        let inv = 1.0 / rk[k];
+        let c0 = (k + 1) & !3;
+        let rk = &rk[c0..];
+        for ri in tail[..(n - k - 1) * ld].chunks_exact_mut(ld) {
+            let l = ri[k] * inv;
+            if l != 0.0 {
+                axpy_neg4::<FUSED>(&mut ri[c0..], l, rk);
             }
         }
     }
+    // back substitution, rows from the last: X[i] = (Y[i] − Σ_{j>i} u_ij·X[j]) / u_ii
+    for i in (0..n).rev() {
+        let (head, tail) = aug.split_at_mut((i + 1) * ld);
+        let ri = &mut head[i * ld..];
+        for (j, rj) in tail.chunks_exact(ld).enumerate() {
+            let u = ri[i + 1 + j];
+            if u != 0.0 {
+                axpy_neg4::<FUSED>(&mut ri[off..], u, &rj[off..]);
+            }
+        }
+        let inv = 1.0 / ri[i];
+        for x in &mut ri[off..] {
+            *x *= inv;
+        }
+    }
+    Some((lo, hi))
 }
