@@ -54,11 +54,25 @@ pub(crate) fn check_len(what: &'static str, v: &DVector<f64>, n: usize) -> Resul
     Ok(())
 }
 
+/// Σ 0·v over `x` in eight independent lanes (a single running sum would be a chain of
+/// dependent additions, one per entry).
+#[inline]
+fn zero_times_sum(x: &[f64]) -> f64 {
+    let (chunks, rest) = x.as_chunks::<8>();
+    let mut acc = [0.0f64; 8];
+    for c in chunks {
+        for k in 0..8 {
+            acc[k] += 0.0 * c[k];
+        }
+    }
+    acc.iter().sum::<f64>() + rest.iter().map(|v| 0.0 * v).sum::<f64>()
+}
+
 /// Checks that every entry is finite.
 pub(crate) fn check_finite(what: &'static str, m: &DMatrix<f64>) -> Result<(), SdreError> {
     // Fast path: 0·v is 0 for every finite v and NaN for ±∞ and NaN, so the sum of the 0·v is
     // 0 exactly when all entries are finite (no overflow possible); the loop vectorizes.
-    if m.as_slice().iter().map(|v| 0.0 * v).sum::<f64>() == 0.0 {
+    if zero_times_sum(m.as_slice()) == 0.0 {
         return Ok(());
     }
     for j in 0..m.ncols() {
