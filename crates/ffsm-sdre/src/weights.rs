@@ -2,7 +2,7 @@
 //! twist in paper eq. 9-11), and the state-dependent state weight Q + Ŝ(x), Ŝ(x) = C(x)ᵀ S C(x).
 
 use crate::SdreError;
-use crate::util::{check_finite, check_shape, check_symmetric, mm};
+use crate::util::{check_finite, check_shape, check_symmetric, fview, fview_mut, mm};
 use nalgebra::DMatrix;
 
 /// Validated weights of the cost ∫ eᵀQe + uᵀRu + yᵀSy dt with y = C(x)x (paper eq. 9-11).
@@ -131,18 +131,44 @@ impl Weights {
 
     /// Ŝ(x) = C(x)ᵀ S C(x) (paper eq. 11; for the arm C = [0, J_bm] gives
     /// blockdiag(0, J_bmᵀ S J_bm)) into `out` (n×n), using `tmp` (p×n) as scratch. No allocation.
+    ///
+    /// The products run over C's columns from its first to its last non-zero one (exactly zero
+    /// columns give zero rows and columns of Ŝ): the arm's C = [0, J_bm] costs a quarter.
     pub fn output_weight_into(
         &self,
         c: &DMatrix<f64>,
         out: &mut DMatrix<f64>,
         tmp: &mut DMatrix<f64>,
     ) {
-        if self.s.nrows() == 0 {
-            out.fill(0.0);
+        out.as_mut_slice().fill(0.0);
+        let p = c.nrows();
+        if self.s.nrows() == 0 || p == 0 {
             return;
         }
-        mm(tmp, 1.0, &self.s, false, c, false, false);
-        mm(out, 1.0, c, true, tmp, false, false);
+        let cs = c.as_slice();
+        let nonzero = |j: &usize| cs[j * p..(j + 1) * p].iter().any(|&v| v != 0.0);
+        let Some(lo) = (0..c.ncols()).find(nonzero) else {
+            return;
+        };
+        let hi = (lo..c.ncols()).rev().find(nonzero).unwrap_or(lo) + 1;
+        let w = hi - lo;
+        let cv = fview(c).subcols(lo, w);
+        faer::linalg::matmul::matmul(
+            fview_mut(tmp).subcols_mut(lo, w),
+            faer::Accum::Replace,
+            fview(&self.s),
+            cv,
+            1.0,
+            faer::Par::Seq,
+        );
+        faer::linalg::matmul::matmul(
+            fview_mut(out).submatrix_mut(lo, lo, w, w),
+            faer::Accum::Replace,
+            cv.transpose(),
+            fview(tmp).subcols(lo, w),
+            1.0,
+            faer::Par::Seq,
+        );
         crate::util::symmetrize(out);
     }
 }
