@@ -18,8 +18,13 @@ use crate::smith::{SmithWork, smith};
 const SMITH_TOL: f64 = 1e-9;
 /// [`SMITH_TOL`] for the refinement of a Schur or doubling solution: its Newton correction `N` is
 /// itself of the order of the (tiny) error of `X`, and after an increment of `1e-6` relative the
-/// neglected tail is `~1e-12` of `N`, far below rounding of `X`; one doubling fewer.
+/// neglected tail is `~1e-12` of `N`, far below rounding of `X`; one doubling fewer. The
+/// refinement also stops the Smith iteration earlier once the predicted tail is below
+/// [`REFINE_TAIL_ULPS`]`·eps·‖X‖₁` (see [`smith`]).
 const SMITH_TOL_REFINE: f64 = 1e-6;
+/// The Smith tail (absolute, 1-norm) accepted in a refinement step, in units of `eps·‖X‖₁`: a
+/// tenth of the rounding of `X` itself.
+const REFINE_TAIL_ULPS: f64 = 0.1;
 /// Doubling budget of the squared Smith iteration (`ρ(A_d)^{2^60}` is zero for any `ρ < 1` not
 /// within roundoff of 1).
 const SMITH_MAX_ITER: usize = 60;
@@ -373,8 +378,9 @@ struct NewtonOut {
 /// Lyapunov equation `A_kᵀN + NA_k = −R(X_k)` is solved by the squared Smith iteration
 /// ([`smith`], with Cayley parameter `gamma` when given); if that does not converge (closed loop
 /// unstable or too close to the axis), by Bartels–Stewart on the real Schur form, which also
-/// decides stability. Stops when
-/// the relative residual is `≤ tol`, after `max_steps`, when it stops decreasing, or after a
+/// decides stability. With `refine` (the refinement of a Schur or doubling solution) the Smith
+/// iteration uses [`SMITH_TOL_REFINE`] and the tail bound [`REFINE_TAIL_ULPS`], else
+/// [`SMITH_TOL`]. Stops when the relative residual is `≤ tol`, after `max_steps`, when it stops decreasing, or after a
 /// step whose computed residual `‖R(X₊)‖_F` exceeds 8× the line-search model's prediction
 /// `√f(t)` (with at least `n·eps·‖R‖_F` of slack): the residual is then rounding-dominated
 /// (the attainable accuracy is reached), and further steps only chase rounding noise.
@@ -384,8 +390,9 @@ fn newton(
     max_steps: usize,
     tol: f64,
     gamma: Option<f64>,
-    smith_tol: f64,
+    refine: bool,
 ) -> Result<NewtonOut, RiccatiError> {
+    let smith_tol = if refine { SMITH_TOL_REFINE } else { SMITH_TOL };
     let n = p.n;
     let mut s = Scratch::new(p);
     let mut sw = SmithWork::new(n);
@@ -399,7 +406,22 @@ fn newton(
     while res.rel > tol && steps < max_steps {
         let ac = p.closed_loop(x, &mut s);
         nk.d.copy_from_slice(&res.r.d);
-        if smith(&ac, &mut nk, &mut sw, smith_tol, SMITH_MAX_ITER, gamma).is_none() {
+        let tail_abs = if refine {
+            REFINE_TAIL_ULPS * f64::EPSILON * x.norm1()
+        } else {
+            0.0
+        };
+        if smith(
+            &ac,
+            &mut nk,
+            &mut sw,
+            smith_tol,
+            tail_abs,
+            SMITH_MAX_ITER,
+            gamma,
+        )
+        .is_none()
+        {
             // The squared Smith iteration did not converge: the Schur form decides whether the
             // closed loop is stable and, if so, solves the Lyapunov equation by Bartels–Stewart.
             let fac = SchurFactor::new(ac)?;
@@ -967,14 +989,7 @@ fn solve_schur(p: &Problem, sc: &Scaled, opts: &CareOptions) -> Result<CareSolut
     let mut res = None;
     if opts.refine && opts.max_refine_steps > 0 {
         // A refinement failure keeps the Schur solution; `finish` checks it.
-        if let Ok(out) = newton(
-            &sc.pb,
-            &mut xb,
-            opts.max_refine_steps,
-            opts.tol,
-            None,
-            SMITH_TOL_REFINE,
-        ) {
+        if let Ok(out) = newton(&sc.pb, &mut xb, opts.max_refine_steps, opts.tol, None, true) {
             steps = out.steps;
             res = Some(out.res);
         }
@@ -1015,7 +1030,7 @@ fn solve_sda(p: &Problem, sc: &Scaled, opts: &CareOptions) -> Result<CareSolutio
             opts.max_refine_steps,
             opts.tol,
             Some(out.gamma),
-            SMITH_TOL_REFINE,
+            true,
         )
     {
         steps = o.steps;
@@ -1081,14 +1096,7 @@ pub fn care_warm(
     x.symmetrize();
     let sc = Scaled::new(&p, opts.balance);
     let mut xb = sc.scale(&x);
-    match newton(
-        &sc.pb,
-        &mut xb,
-        opts.max_warm_steps,
-        opts.tol,
-        None,
-        SMITH_TOL,
-    ) {
+    match newton(&sc.pb, &mut xb, opts.max_warm_steps, opts.tol, None, false) {
         Ok(out) if out.res.rel <= opts.warm_accept_tol => {
             let steps = out.steps;
             let (x, rel) = unscale_residual(&p, &sc, &xb, Some(out.res));

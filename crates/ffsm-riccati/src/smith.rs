@@ -40,14 +40,17 @@ impl SmithWork {
 /// the caller knows it, e.g. from the doubling algorithm on the same closed loop),
 /// `A_d = (A − γI)⁻¹(A + γI) = I + 2γ(A − γI)⁻¹`, `R_d = 2γ(A − γI)⁻ᵀR(A − γI)⁻¹`; then
 /// `N₀ = R_d`, `P₀ = A_d`, `N_{j+1} = N_j + P_jᵀN_jP_j`, `P_{j+1} = P_j²` until the relative
-/// increment is `≤ tol`. The error after `j` steps is `O(ρ(A_d)^{2^{j+1}})`, `ρ(A_d) < 1` iff `A`
-/// is stable. Returns the number of doublings, or `None` if `A` is singular, an iterate is not
+/// increment is `≤ tol`, or (when `tail_abs > 0`) until it is `≤ 1e-3` and the predicted tail,
+/// the next increment `≈ inc²/‖N‖₁` (quadratic convergence), is `≤ tail_abs` in absolute terms
+/// (the caller's rounding level of the iterate that `N` corrects). The error after `j` steps is
+/// `O(ρ(A_d)^{2^{j+1}})`, `ρ(A_d) < 1` iff `A` is stable. Returns the number of doublings, or `None` if `A` is singular, an iterate is not
 /// finite, or no convergence within `max_iter` steps (e.g. `A` not stable).
 pub(crate) fn smith(
     a: &Dm,
     r: &mut Dm,
     ws: &mut SmithWork,
     tol: f64,
+    tail_abs: f64,
     max_iter: usize,
     gamma: Option<f64>,
 ) -> Option<usize> {
@@ -106,7 +109,7 @@ pub(crate) fn smith(
         if !(inc.is_finite() && nn.is_finite()) {
             return None;
         }
-        if inc <= tol * nn {
+        if inc <= tol * nn || (inc <= 1e-3 * nn && inc * inc <= tail_abs * nn) {
             return Some(j);
         }
         // P ← P²
