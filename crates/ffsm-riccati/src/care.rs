@@ -471,8 +471,10 @@ fn newton(
 /// 1-norms of column `i` of `H` (`A[:,i]`, `Q[:,i]`) and row `i` (`A[i,:]`, `G[i,:]`), which by the
 /// Hamiltonian structure also equilibrates row and column `n+i` (cf. `dgebal`; Benner 2000).
 /// The symplectic coupling (`Q` and `G` scale with `f²`, not `f`) can make the single-index
-/// updates cycle (periods two and three are seen on the FFSM problem): the sweeps stop as soon
-/// as the scaling repeats one of the [`BALANCE_HISTORY`] before it, or after 30 sweeps.
+/// updates cycle (periods two and three are seen on the FFSM problem): the sweeps stop after one
+/// in which no `d_i` moved by more than a factor of two (such a sweep only fine-tunes, and it is
+/// where the cycles run), as soon as the scaling repeats one of the [`BALANCE_HISTORY`] before
+/// it, or after 30 sweeps.
 fn balance(a: &mut Dm, g: &mut Dm, q: &mut Dm) -> Vec<f64> {
     let n = a.r;
     // the scaling as exponents of two, d[i] = 2^e[i]
@@ -488,6 +490,7 @@ fn balance(a: &mut Dm, g: &mut Dm, q: &mut Dm) -> Vec<f64> {
         }
         history.push(e.clone());
         let mut changed = false;
+        let mut coarse = false;
         for i in 0..n {
             // G and Q are symmetric: their row i is their column i (contiguous)
             let aii = a[(i, i)].abs();
@@ -507,6 +510,7 @@ fn balance(a: &mut Dm, g: &mut Dm, q: &mut Dm) -> Vec<f64> {
             let (cc, rr) = (c * f, r / f);
             if cc + rr < 0.95 * s0 {
                 changed = true;
+                coarse |= k.abs() > 1;
                 e[i] += k;
                 let fi = pow2(-k); // exact: f is a power of two
                 for kk in 0..n {
@@ -525,7 +529,7 @@ fn balance(a: &mut Dm, g: &mut Dm, q: &mut Dm) -> Vec<f64> {
                 }
             }
         }
-        if !changed {
+        if !changed || !coarse {
             break;
         }
     }
