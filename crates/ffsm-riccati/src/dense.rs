@@ -232,7 +232,7 @@ pub(crate) fn block_mut(
 /// `√(a² + b²)` without the cost of libm's correctly rounded `hypot` when no overflow or harmful
 /// underflow can occur (both moduli in `[2⁻⁴⁹⁰, 2⁴⁹⁰]` or zero), else `f64::hypot` (as LAPACK
 /// `dlapy2` guards the same cases).
-#[inline]
+#[inline(always)]
 pub(crate) fn hypot(a: f64, b: f64) -> f64 {
     const HI: f64 = 1.0e147;
     const LO: f64 = 1.0e-147;
@@ -269,7 +269,7 @@ pub(crate) fn rot(x: &mut [f64], y: &mut [f64], c: f64, s: f64) {
 }
 
 /// Rotation of rows `i < k` of `m` over columns `j0..j1`.
-#[inline]
+#[inline(always)]
 pub(crate) fn rot_rows(m: &mut Dm, i: usize, k: usize, j0: usize, j1: usize, c: f64, s: f64) {
     let r = m.r;
     for j in j0..j1 {
@@ -281,7 +281,7 @@ pub(crate) fn rot_rows(m: &mut Dm, i: usize, k: usize, j0: usize, j1: usize, c: 
 }
 
 /// Rotation of columns `j < k` of `m` over rows `i0..i1`.
-#[inline]
+#[inline(always)]
 pub(crate) fn rot_cols(m: &mut Dm, j: usize, k: usize, i0: usize, i1: usize, c: f64, s: f64) {
     let (x, y) = m.two_cols_mut(j, k);
     rot(&mut x[i0..i1], &mut y[i0..i1], c, s);
@@ -289,7 +289,7 @@ pub(crate) fn rot_cols(m: &mut Dm, j: usize, k: usize, i0: usize, i1: usize, c: 
 
 /// LAPACK `dlarfg`: given `alpha` and `x`, returns `(beta, tau)` and overwrites `x` with `v[1..]`
 /// so that `(I − tau·v·vᵀ)·[alpha; x] = [beta; 0]` with `v = [1; x]`.
-#[inline]
+#[inline(always)]
 pub(crate) fn householder(alpha: f64, x: &mut [f64]) -> (f64, f64) {
     let xnorm = x.iter().map(|v| v * v).sum::<f64>().sqrt();
     if xnorm == 0.0 {
@@ -309,7 +309,7 @@ pub(crate) fn householder(alpha: f64, x: &mut [f64]) -> (f64, f64) {
 
 /// Applies the reflector `I − tau·v·vᵀ` (v of length 3, v\[0\] = 1 implied by caller) from the
 /// left to rows `i..i+3` of `m`, columns `j0..j1`.
-#[inline]
+#[inline(always)]
 pub(crate) fn refl3_left(m: &mut Dm, v: &[f64; 3], tau: f64, i: usize, j0: usize, j1: usize) {
     let r = m.r;
     for j in j0..j1 {
@@ -323,7 +323,7 @@ pub(crate) fn refl3_left(m: &mut Dm, v: &[f64; 3], tau: f64, i: usize, j0: usize
 
 /// Applies the reflector `I − tau·v·vᵀ` (length 3) from the right to columns `j..j+3` of `m`,
 /// rows `i0..i1`.
-#[inline]
+#[inline(always)]
 pub(crate) fn refl3_right(m: &mut Dm, v: &[f64; 3], tau: f64, j: usize, i0: usize, i1: usize) {
     let r = m.r;
     let (a, rest) = m.d[j * r..(j + 3) * r].split_at_mut(r);

@@ -9,7 +9,30 @@ use crate::dense::{
 
 /// Reduces `h` to upper Hessenberg form `Zᵀ·h·Z` by Householder reflectors (LAPACK `dgehd2`);
 /// if `z` is given it is multiplied from the right by the reflectors (start it at `I`).
-pub(crate) fn hessenberg(h: &mut Dm, mut z: Option<&mut Dm>, v: &mut Vec<f64>, w: &mut Vec<f64>) {
+pub(crate) fn hessenberg(h: &mut Dm, z: Option<&mut Dm>, v: &mut Vec<f64>, w: &mut Vec<f64>) {
+    pulp::Arch::new().dispatch(Hessenberg { h, z, v, w })
+}
+
+/// [`hessenberg`] under [`pulp::WithSimd`] (AVX2 column updates when available; same operations
+/// in the same order as the baseline build).
+struct Hessenberg<'a, 'b> {
+    h: &'a mut Dm,
+    z: Option<&'b mut Dm>,
+    v: &'a mut Vec<f64>,
+    w: &'a mut Vec<f64>,
+}
+
+impl pulp::WithSimd for Hessenberg<'_, '_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        hessenberg_kernel(self.h, self.z, self.v, self.w)
+    }
+}
+
+#[inline(always)]
+fn hessenberg_kernel(h: &mut Dm, mut z: Option<&mut Dm>, v: &mut Vec<f64>, w: &mut Vec<f64>) {
     let n = h.r;
     v.clear();
     v.resize(n, 0.0);
@@ -53,6 +76,7 @@ pub(crate) fn hessenberg(h: &mut Dm, mut z: Option<&mut Dm>, v: &mut Vec<f64>, w
 }
 
 /// `m[i0..i1, j0..j0+len(v)] -= tau·(m v)·vᵀ`.
+#[inline(always)]
 fn right_apply(m: &mut Dm, v: &[f64], tau: f64, j0: usize, i0: usize, i1: usize, w: &mut [f64]) {
     let w = &mut w[i0..i1];
     w.fill(0.0);
@@ -188,7 +212,30 @@ pub(crate) fn standardize_block(t: &mut Dm, z: Option<&mut Dm>, j: usize) {
 /// `wantt = true`), producing the real Schur form in standard form; `z` (if given) is updated by
 /// the same orthogonal transformations. On failure returns the index of the unconverged
 /// eigenvalue.
-pub(crate) fn hqr(h: &mut Dm, mut z: Option<&mut Dm>) -> Result<(), usize> {
+pub(crate) fn hqr(h: &mut Dm, z: Option<&mut Dm>) -> Result<(), usize> {
+    pulp::Arch::new().dispatch(Hqr { h, z })
+}
+
+/// [`hqr`] as a [`pulp::WithSimd`] operation: the sweep and its reflector kernels are inlined
+/// into pulp's target-feature entry point, so they compile to AVX2 (VEX-encoded scalar code and
+/// 4-lane column updates) when the CPU has it. The same IEEE operations in the same order: the
+/// result does not depend on the instruction set.
+struct Hqr<'a, 'b> {
+    h: &'a mut Dm,
+    z: Option<&'b mut Dm>,
+}
+
+impl pulp::WithSimd for Hqr<'_, '_> {
+    type Output = Result<(), usize>;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
+        hqr_kernel(self.h, self.z)
+    }
+}
+
+#[inline(always)]
+fn hqr_kernel(h: &mut Dm, mut z: Option<&mut Dm>) -> Result<(), usize> {
     let n = h.r;
     if n == 0 {
         return Ok(());
