@@ -4,6 +4,8 @@
 //! Hamiltonian into a symplectic pencil in standard form, whose doubling iteration works on
 //! n×n matrices only and converges quadratically to the stabilizing solution.
 
+use std::cell::RefCell;
+
 use crate::dense::{
     Dm, block, block_mut, gemm, gemm_view, lu_factor, row_layout, solve_rows, sum_abs,
     transpose_into,
@@ -77,6 +79,64 @@ struct Buffers {
     /// The augmented rows of the n×n systems of the initial pencil ([`row_layout`] with n
     /// right-hand sides).
     aug_setup: Vec<f64>,
+}
+
+impl Buffers {
+    fn new(n: usize) -> Self {
+        Self {
+            a: Dm::zeros(n, n),
+            at: Dm::zeros(n, n),
+            g: Dm::zeros(n, n),
+            h: Dm::zeros(n, n),
+            an: Dm::zeros(n, n),
+            atn: Dm::zeros(n, n),
+            gn: Dm::zeros(n, n),
+            hn: Dm::zeros(n, n),
+            y: Dm::zeros(n, n),
+            v: Dm::zeros(n, n),
+            aug: vec![0.0; row_layout(n, 2 * n).1 * n],
+            aug_setup: vec![0.0; row_layout(n, n).1 * n],
+        }
+    }
+
+    /// The buffers of the previous successful [`sda`] call of order `n` on this thread, or new
+    /// ones. Every matrix and every non-padding entry of the augmented rows is written before it
+    /// is read; the zero padding of the rows ([`row_layout`]) is cleared.
+    fn take(n: usize) -> Self {
+        let cached = SDA_CACHE
+            .try_with(|c| c.borrow_mut().take())
+            .ok()
+            .flatten()
+            .filter(|b| b.a.r == n);
+        match cached {
+            Some(mut b) => {
+                for (buf, r) in [(&mut b.aug, 2 * n), (&mut b.aug_setup, n)] {
+                    let (off, ld) = row_layout(n, r);
+                    for row in buf.chunks_exact_mut(ld) {
+                        row[n..off].fill(0.0);
+                        row[off + r..].fill(0.0);
+                    }
+                }
+                b
+            }
+            None => Self::new(n),
+        }
+    }
+
+    /// Keeps the buffers for the next call on this thread (orders up to [`CACHE_MAX_N`]).
+    fn recycle(self) {
+        if self.a.r <= CACHE_MAX_N {
+            let _ = SDA_CACHE.try_with(|c| *c.borrow_mut() = Some(self));
+        }
+    }
+}
+
+/// Largest order whose [`sda`] buffers (ten n×n matrices and two row buffers, ~30 KB at
+/// n = 14) stay cached per thread between calls, sparing their allocation and zeroing.
+const CACHE_MAX_N: usize = 32;
+
+thread_local! {
+    static SDA_CACHE: RefCell<Option<Buffers>> = const { RefCell::new(None) };
 }
 
 /// `false` when the LU pivots `|u_kk|` (smallest `lo`, largest `hi`) span more than `1/(n·eps)`
@@ -231,20 +291,7 @@ pub(crate) fn sda(
     };
     let n = a.r;
     let gamma = cayley_gamma(a, g, q).ok_or(SdaFailure::SingularHamiltonian)?;
-    let mut b = Buffers {
-        a: Dm::zeros(n, n),
-        at: Dm::zeros(n, n),
-        g: Dm::zeros(n, n),
-        h: Dm::zeros(n, n),
-        an: Dm::zeros(n, n),
-        atn: Dm::zeros(n, n),
-        gn: Dm::zeros(n, n),
-        hn: Dm::zeros(n, n),
-        y: Dm::zeros(n, n),
-        v: Dm::zeros(n, n),
-        aug: vec![0.0; row_layout(n, 2 * n).1 * n],
-        aug_setup: vec![0.0; row_layout(n, n).1 * n],
-    };
+    let mut b = Buffers::take(n);
     let (off, ld) = row_layout(n, n);
     let aug = &mut b.aug_setup[..];
     // P = A_γ⁻¹G, A_γ = A − γI: rows [A_γ[i, ..], G[i, ..]] = [A_γᵀ[.., i]; G[.., i]] (G
@@ -367,8 +414,10 @@ pub(crate) fn sda(
             f64::INFINITY
         };
         if change <= 1e-9 || tail <= tail_tol || stagnated {
+            let x = b.h.clone();
+            b.recycle();
             return Ok(SdaOut {
-                x: b.h,
+                x,
                 iterations: k,
                 gamma,
             });
