@@ -4,6 +4,8 @@
 //! balancing, and Newton–Kleinman iteration (Kleinman 1968) with the exact line search of
 //! Benner & Byers (1998).
 
+use std::cell::RefCell;
+
 use faer::{Mat, MatRef};
 
 use crate::RiccatiError;
@@ -394,13 +396,15 @@ fn newton(
 ) -> Result<NewtonOut, RiccatiError> {
     let smith_tol = if refine { SMITH_TOL_REFINE } else { SMITH_TOL };
     let n = p.n;
-    let mut s = Scratch::new(p);
-    let mut sw = SmithWork::new(n);
     let mut res = Resid::new(n);
-    let mut trial = Resid::new(n);
-    let mut nk = Dm::zeros(n, n);
-    let mut v = Dm::zeros(n, n);
-    let mut xn = Dm::zeros(n, n);
+    let NewtonWork {
+        mut s,
+        mut sw,
+        mut trial,
+        mut nk,
+        mut v,
+        mut xn,
+    } = NewtonWork::take(p);
     p.residual_into(x, &mut s.xw, &mut res);
     let mut steps = 0;
     while res.rel > tol && steps < max_steps {
@@ -463,7 +467,63 @@ fn newton(
             break;
         }
     }
+    NewtonWork {
+        s,
+        sw,
+        trial,
+        nk,
+        v,
+        xn,
+    }
+    .recycle();
     Ok(NewtonOut { steps, res })
+}
+
+/// The buffers of [`newton`] other than the returned residual (each is written before it is
+/// read, so that they can be reused as they are).
+struct NewtonWork {
+    s: Scratch,
+    sw: SmithWork,
+    trial: Resid,
+    nk: Dm,
+    v: Dm,
+    xn: Dm,
+}
+
+/// Largest order whose [`newton`] buffers stay cached per thread between calls (about 20 n×n
+/// matrices, ~30 KB at n = 14), sparing their allocation and zeroing.
+const NEWTON_CACHE_MAX_N: usize = 32;
+
+thread_local! {
+    static NEWTON_CACHE: RefCell<Option<NewtonWork>> = const { RefCell::new(None) };
+}
+
+impl NewtonWork {
+    /// The buffers of the previous [`newton`] run on this thread if they fit `p` (same `n` and
+    /// number of inputs), else new ones.
+    fn take(p: &Problem) -> Self {
+        let n = p.n;
+        NEWTON_CACHE
+            .try_with(|c| c.borrow_mut().take())
+            .ok()
+            .flatten()
+            .filter(|w| w.nk.r == n && w.s.xw.c == p.w.c)
+            .unwrap_or_else(|| Self {
+                s: Scratch::new(p),
+                sw: SmithWork::new(n),
+                trial: Resid::new(n),
+                nk: Dm::zeros(n, n),
+                v: Dm::zeros(n, n),
+                xn: Dm::zeros(n, n),
+            })
+    }
+
+    /// Keeps the buffers for the next run on this thread (orders up to [`NEWTON_CACHE_MAX_N`]).
+    fn recycle(self) {
+        if self.nk.r <= NEWTON_CACHE_MAX_N {
+            let _ = NEWTON_CACHE.try_with(|c| *c.borrow_mut() = Some(self));
+        }
+    }
 }
 
 /// Symplectic balancing of `H = [[A, −G], [−Q, −Aᵀ]]` by `diag(D, D⁻¹)`, `D = diag(d)`, powers
