@@ -253,11 +253,19 @@ fn rel_change(x: &Dm, y: &Dm) -> f64 {
     let mut den = 0.0f64;
     for j in 0..n {
         let (cx, cy) = (x.col(j), y.col(j));
+        // four partial sums over whole 4-chunks (an index modulo 4 does not vectorize)
         let mut acc = [0.0f64; 4];
-        for (k, (a, b)) in cx.iter().zip(cy).enumerate() {
-            acc[k % 4] += (a - b).abs();
+        let (qx, qy) = (cx.chunks_exact(4), cy.chunks_exact(4));
+        let mut tail = 0.0;
+        for (a, b) in qx.remainder().iter().zip(qy.remainder()) {
+            tail += (a - b).abs();
         }
-        num = num.max((acc[0] + acc[1]) + (acc[2] + acc[3]));
+        for (a, b) in qx.zip(qy) {
+            for l in 0..4 {
+                acc[l] += (a[l] - b[l]).abs();
+            }
+        }
+        num = num.max((acc[0] + acc[1]) + (acc[2] + acc[3]) + tail);
         den = den.max(sum_abs(cx));
     }
     if num == 0.0 { 0.0 } else { num / den }
