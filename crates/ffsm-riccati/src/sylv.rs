@@ -202,8 +202,14 @@ pub(crate) fn lyap_symmetric(t: &Dm, f: &mut Dm, smin: f64) -> Result<(), (usize
                 }
                 rhs[0] /= den;
             } else {
-                let mut mm = block_system(t, (k0, nk), t, (l0, nl), true);
-                solve_small(&mut mm, &mut rhs, nk * nl, smin).ok_or((k0, l0))?;
+                match solve_std_blocks(t, (k0, nk), (l0, nl), &mut rhs, smin) {
+                    Some(true) => {}
+                    Some(false) => return Err((k0, l0)),
+                    None => {
+                        let mut mm = block_system(t, (k0, nk), t, (l0, nl), true);
+                        solve_small(&mut mm, &mut rhs, nk * nl, smin).ok_or((k0, l0))?;
+                    }
+                }
             }
             for q in 0..nl {
                 for p in 0..nk {
@@ -217,6 +223,94 @@ pub(crate) fn lyap_symmetric(t: &Dm, f: &mut Dm, smin: f64) -> Result<(), (usize
         l0 += nl;
     }
     Ok(())
+}
+
+/// Closed-form solution of the block system `T_kkᵀY + YT_ll = F` (`F` column-major in `rhs`,
+/// overwritten by `Y`) when the 2×2 blocks among `T_kk`, `T_ll` are standardized complex pairs
+/// `[[a, b], [c, a]]`, `bc < 0` (LAPACK `dlanv2` form) and at least one block is 2×2. With
+/// `T_kkᵀ = a₁I + M`, `T_ll = a₂I + N` (`M² = b₁c₁I = pI`, `N² = b₂c₂I = qI`; `p = 0` / `M = 0`
+/// for a 1×1 block) the operators `𝒜Y = MY` and `ℬY = YN` commute, so with `s = a₁ + a₂`,
+/// `(s + 𝒜 + ℬ)(s − 𝒜 − ℬ)(σ + 2𝒜ℬ) = σ² − 4pq`, `σ = s² − p − q`:
+/// `Y = (s − 𝒜 − ℬ)(σF + 2MFN) / (σ² − 4pq)` (a 1×2 or 2×1 system reduces to
+/// `Y = (s − 𝒜 − ℬ)F/(s² − p − q)`). The denominator is formed as the product of the squared
+/// moduli of the eigenvalue sums, `(s² + (√P − √Q)²)(s² + (√P + √Q)²)`, `P = −p`, `Q = −q`,
+/// without cancellation. `Some(false)` when the smallest `|λ_k + λ_l|` is not above `smin`;
+/// `None` when the blocks are not of that form (the caller then uses the generic kernel).
+fn solve_std_blocks(
+    t: &Dm,
+    (k, nk): (usize, usize),
+    (l, nl): (usize, usize),
+    rhs: &mut [f64; 4],
+    smin: f64,
+) -> Option<bool> {
+    // (a, off-diagonal of Tᵀ below / above, −product) of each block; M = [[0, c], [b, 0]] for
+    // T_kkᵀ, N = [[0, b], [c, 0]] for T_ll
+    let blk = |j: usize, nb: usize| -> Option<(f64, f64, f64, f64)> {
+        if nb == 1 {
+            return Some((t[(j, j)], 0.0, 0.0, 0.0));
+        }
+        let (a, d, b, c) = (t[(j, j)], t[(j + 1, j + 1)], t[(j, j + 1)], t[(j + 1, j)]);
+        let pp = -(b * c);
+        (a == d && pp > 0.0).then_some((a, b, c, pp))
+    };
+    let (a1, b1, c1, pp) = blk(k, nk)?;
+    let (a2, b2, c2, qq) = blk(l, nl)?;
+    let s = a1 + a2;
+    let (rp, rq) = (pp.sqrt(), qq.sqrt());
+    let dmin = s * s + (rp - rq) * (rp - rq);
+    if !(dmin.sqrt() > smin) {
+        return Some(false);
+    }
+    // Y ↦ MY, Y ↦ YN on nk×nl column-major 2×2 storage (index p + nk·q)
+    let m_left = |y: &[f64; 4]| -> [f64; 4] {
+        if nk == 1 {
+            [0.0; 4]
+        } else {
+            // rows: (MY)[0, j] = c₁·Y[1, j], (MY)[1, j] = b₁·Y[0, j]
+            let mut o = [0.0; 4];
+            for q in 0..nl {
+                o[2 * q] = c1 * y[2 * q + 1];
+                o[2 * q + 1] = b1 * y[2 * q];
+            }
+            o
+        }
+    };
+    let n_right = |y: &[f64; 4]| -> [f64; 4] {
+        if nl == 1 {
+            [0.0; 4]
+        } else {
+            // columns: (YN)[i, 0] = Y[i, 1]·c₂, (YN)[i, 1] = Y[i, 0]·b₂
+            let mut o = [0.0; 4];
+            for p in 0..nk {
+                o[p] = y[p + nk] * c2;
+                o[p + nk] = y[p] * b2;
+            }
+            o
+        }
+    };
+    let m = nk * nl;
+    let g = if nk == 2 && nl == 2 {
+        let sigma = s * s + pp + qq;
+        let den = dmin * (s * s + (rp + rq) * (rp + rq));
+        let mfn = m_left(&n_right(rhs));
+        let mut g = [0.0; 4];
+        for i in 0..m {
+            g[i] = (sigma * rhs[i] + 2.0 * mfn[i]) / den;
+        }
+        g
+    } else {
+        let den = dmin;
+        let mut g = [0.0; 4];
+        for i in 0..m {
+            g[i] = rhs[i] / den;
+        }
+        g
+    };
+    let (mg, gn) = (m_left(&g), n_right(&g));
+    for i in 0..m {
+        rhs[i] = s * g[i] - mg[i] - gn[i];
+    }
+    Some(true)
 }
 
 /// Complete-pivoting LU factors of the diagonal-block systems `T_kkᵀY + YT_ll = F` of the
@@ -487,6 +581,52 @@ pub fn sylvester(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn closed_form_block_solve_matches_the_kronecker_system() {
+        // T = diag(real −0.7, pair [[−1.3, 2.5], [−0.4, −1.3]], pair [[−0.2, 0.9], [−3.1, −0.2]])
+        let n = 5;
+        let mut t = Dm::zeros(n, n);
+        t[(0, 0)] = -0.7;
+        for (j, (a, b, c)) in [(1, (-1.3, 2.5, -0.4)), (3, (-0.2, 0.9, -3.1))] {
+            t[(j, j)] = a;
+            t[(j + 1, j + 1)] = a;
+            t[(j, j + 1)] = b;
+            t[(j + 1, j)] = c;
+        }
+        for j in 0..n {
+            for i in 0..j {
+                if t[(i, j)] == 0.0 && !(i + 1 == j && (i == 1 || i == 3)) {
+                    t[(i, j)] = 0.3 * (i as f64 - 0.5 * j as f64);
+                }
+            }
+        }
+        let smin = sylv_smin(&t, &t);
+        for (k, nk) in [(0, 1), (1, 2), (3, 2)] {
+            for (l, nl) in [(0, 1), (1, 2), (3, 2)] {
+                if nk * nl == 1 {
+                    continue;
+                }
+                let f = [0.8, -1.1, 0.35, 2.0];
+                let mut closed = f;
+                assert_eq!(
+                    solve_std_blocks(&t, (k, nk), (l, nl), &mut closed, smin),
+                    Some(true)
+                );
+                let mut lu = f;
+                let mut mm = block_system(&t, (k, nk), &t, (l, nl), true);
+                solve_small(&mut mm, &mut lu, nk * nl, smin).unwrap();
+                for i in 0..nk * nl {
+                    assert!(
+                        (closed[i] - lu[i]).abs() <= 1e-14 * (1.0 + lu[i].abs()),
+                        "({k},{l}) {i}: {} vs {}",
+                        closed[i],
+                        lu[i]
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn symmetric_kernel_matches_the_general_one_with_complex_pairs() {
