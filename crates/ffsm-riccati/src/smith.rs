@@ -100,12 +100,30 @@ pub(crate) fn smith(
         gemm(&mut ws.tmp, false, r.view(), ws.p.view(), 1.0);
         transpose_into(&mut ws.pt, &ws.p);
         gemm(&mut ws.w, false, ws.pt.view(), ws.tmp.view(), 1.0);
-        let inc = ws.w.norm1();
-        for (x, v) in r.d.iter_mut().zip(&ws.w.d) {
-            *x += v;
+        // N += increment, with ‖increment‖₁ and ‖N‖₁ in the same pass (column sums with four
+        // partial sums each); the symmetrization after it moves N by rounding only
+        let (mut inc, mut nn) = (0.0f64, 0.0f64);
+        for (rc, wc) in r.d.chunks_exact_mut(n).zip(ws.w.d.chunks_exact(n)) {
+            let (mut si, mut sn) = ([0.0f64; 4], [0.0f64; 4]);
+            let (mut ti, mut tn) = (0.0f64, 0.0f64);
+            let mut rq = rc.chunks_exact_mut(4);
+            let mut wq = wc.chunks_exact(4);
+            for (x, v) in (&mut rq).zip(&mut wq) {
+                for l in 0..4 {
+                    x[l] += v[l];
+                    si[l] += v[l].abs();
+                    sn[l] += x[l].abs();
+                }
+            }
+            for (x, v) in rq.into_remainder().iter_mut().zip(wq.remainder()) {
+                *x += v;
+                ti += v.abs();
+                tn += x.abs();
+            }
+            inc = inc.max((si[0] + si[1]) + (si[2] + si[3]) + ti);
+            nn = nn.max((sn[0] + sn[1]) + (sn[2] + sn[3]) + tn);
         }
         r.symmetrize();
-        let nn = r.norm1();
         if !(inc.is_finite() && nn.is_finite()) {
             return None;
         }
