@@ -266,17 +266,32 @@ impl Problem {
         gemm(xw, false, x.view(), self.w.view(), 1.0);
         gemm(&mut out.xgx, false, xw.view(), xw.view().transpose(), 1.0);
         out.xgx.symmetrize();
-        for ((ri, (li, xi)), qi) in out
+        // R and the four 1-norms in one pass over the columns
+        let n = self.n;
+        let (mut nr, mut nl, mut nx, mut nq) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        for (((rc, lc), xc), qc) in out
             .r
             .d
-            .iter_mut()
-            .zip(out.lin.d.iter().zip(&out.xgx.d))
-            .zip(&self.q.d)
+            .chunks_exact_mut(n)
+            .zip(out.lin.d.chunks_exact(n))
+            .zip(out.xgx.d.chunks_exact(n))
+            .zip(self.q.d.chunks_exact(n))
         {
-            *ri = li - xi + qi;
+            let (mut sr, mut sl, mut sx, mut sq) = (0.0, 0.0, 0.0, 0.0);
+            for (((ri, li), xi), qi) in rc.iter_mut().zip(lc).zip(xc).zip(qc) {
+                *ri = li - xi + qi;
+                sr += ri.abs();
+                sl += li.abs();
+                sx += xi.abs();
+                sq += qi.abs();
+            }
+            nr = nr.max(sr);
+            nl = nl.max(sl);
+            nx = nx.max(sx);
+            nq = nq.max(sq);
         }
-        let den = self.q.norm1() + out.lin.norm1() + out.xgx.norm1();
-        let num = out.r.norm1();
+        let den = nq + nl + nx;
+        let num = nr;
         out.rel = if num == 0.0 { 0.0 } else { num / den };
     }
 
