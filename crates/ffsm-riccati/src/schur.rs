@@ -393,7 +393,7 @@ fn hqr_kernel(h: &mut Dm, mut z: Option<&mut Dm>) -> Result<(), usize> {
                 }
                 if nr == 3 {
                     let u = [1.0, v[1], v[2]];
-                    refl3_left(h, &u, t1, k, k, n);
+                    refl3_left_unit(h, v[1], v[2], t1, k, k, n);
                     let i1 = (k + 3).min(i) + 1;
                     refl3_right(h, &u, t1, k, 0, i1);
                     if let Some(z) = z.as_deref_mut() {
@@ -442,6 +442,23 @@ fn hqr_kernel(h: &mut Dm, mut z: Option<&mut Dm>) -> Result<(), usize> {
         }
     }
     Ok(())
+}
+
+/// The reflector `I − τ·u·uᵀ`, `u = [1, v2, v3]`, from the left on rows `i..i+3`, columns
+/// `j0..j1` of `m`, in the form of LAPACK `dlahqr` (`sum = m₀ + v2·m₁ + v3·m₂`, then
+/// `m₀ −= sum·τ`, `m₁ −= sum·τv2`, `m₂ −= sum·τv3`): the unit first entry saves two
+/// multiplications per column.
+#[inline(always)]
+fn refl3_left_unit(m: &mut Dm, v2: f64, v3: f64, tau: f64, i: usize, j0: usize, j1: usize) {
+    let r = m.r;
+    let (t2, t3) = (tau * v2, tau * v3);
+    for col in m.d[j0 * r..j1 * r].chunks_exact_mut(r) {
+        let c = &mut col[i..i + 3];
+        let sum = c[0] + v2 * c[1] + v3 * c[2];
+        c[0] -= sum * tau;
+        c[1] -= sum * t2;
+        c[2] -= sum * t3;
+    }
 }
 
 /// Eigenvalues `(re, im)` of a standardized quasi-triangular matrix, in diagonal order.
