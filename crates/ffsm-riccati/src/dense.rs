@@ -43,14 +43,24 @@ impl Dm {
         debug_assert!(a.nrows() == self.r && a.ncols() == self.c);
         for j in 0..self.c {
             let col = &mut self.d[j * self.r..(j + 1) * self.r];
-            for (i, x) in col.iter_mut().enumerate() {
-                *x = a[(i, j)];
+            // contiguous columns (the common case) as slices, else entry by entry
+            match a.col(j).try_as_col_major() {
+                Some(src) => col.copy_from_slice(src.as_slice()),
+                None => {
+                    for (i, x) in col.iter_mut().enumerate() {
+                        *x = a[(i, j)];
+                    }
+                }
             }
         }
     }
 
     pub fn to_faer(&self) -> Mat<f64> {
-        Mat::from_fn(self.r, self.c, |i, j| self.d[i + j * self.r])
+        let mut m = Mat::zeros(self.r, self.c);
+        for j in 0..self.c {
+            m.col_as_slice_mut(j).copy_from_slice(self.col(j));
+        }
+        m
     }
 
     /// Writes `self` into `out` (same shape).
