@@ -671,14 +671,17 @@ impl Scaled {
         for v in &mut g.d {
             *v *= s;
         }
+        // powers of two: multiplying by the reciprocals is exact, as the divisions would be
+        let inv_s = 1.0 / s;
         for v in &mut q.d {
-            *v /= s;
+            *v *= inv_s;
         }
         let d = balance(&mut a, &mut g, &mut q);
         let mut w = p.w.clone();
+        let f: Vec<f64> = d.iter().map(|di| rs / di).collect();
         for j in 0..w.c {
-            for (i, v) in w.col_mut(j).iter_mut().enumerate() {
-                *v *= rs / d[i];
+            for (v, fi) in w.col_mut(j).iter_mut().zip(&f) {
+                *v *= fi;
             }
         }
         let mut at = Dm::zeros(n, n);
@@ -692,10 +695,13 @@ impl Scaled {
 
     /// `X = s·D⁻¹X̂D⁻¹` (exact: powers of two).
     fn unscale(&self, xb: &Dm) -> Dm {
+        // s/(d_i·d_j) = (s/d_j)·(1/d_i), exactly (powers of two)
         let mut x = xb.clone();
-        for j in 0..x.c {
-            for i in 0..x.r {
-                x[(i, j)] *= self.s / (self.d[i] * self.d[j]);
+        let inv_d: Vec<f64> = self.d.iter().map(|di| 1.0 / di).collect();
+        for (j, col) in x.d.chunks_exact_mut(xb.r.max(1)).enumerate() {
+            let fj = self.s * inv_d[j];
+            for (v, idi) in col.iter_mut().zip(&inv_d) {
+                *v *= fj * idi;
             }
         }
         x
