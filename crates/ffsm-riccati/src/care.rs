@@ -4,6 +4,8 @@
 //! balancing, and Newton–Kleinman iteration (Kleinman 1968) with the exact line search of
 //! Benner & Byers (1998).
 
+use std::cell::RefCell;
+
 use faer::{Mat, MatRef};
 
 use crate::RiccatiError;
@@ -18,8 +20,13 @@ use crate::smith::{SmithWork, smith};
 const SMITH_TOL: f64 = 1e-9;
 /// [`SMITH_TOL`] for the refinement of a Schur or doubling solution: its Newton correction `N` is
 /// itself of the order of the (tiny) error of `X`, and after an increment of `1e-6` relative the
-/// neglected tail is `~1e-12` of `N`, far below rounding of `X`; one doubling fewer.
+/// neglected tail is `~1e-12` of `N`, far below rounding of `X`; one doubling fewer. The
+/// refinement also stops the Smith iteration earlier once the predicted tail is below
+/// [`REFINE_TAIL_ULPS`]`·eps·‖X‖₁` (see [`smith`]).
 const SMITH_TOL_REFINE: f64 = 1e-6;
+/// The Smith tail (absolute, 1-norm) accepted in a refinement step, in units of `eps·‖X‖₁`: a
+/// tenth of the rounding of `X` itself.
+const REFINE_TAIL_ULPS: f64 = 0.1;
 /// Doubling budget of the squared Smith iteration (`ρ(A_d)^{2^60}` is zero for any `ρ < 1` not
 /// within roundoff of 1).
 const SMITH_MAX_ITER: usize = 60;
@@ -259,17 +266,32 @@ impl Problem {
         gemm(xw, false, x.view(), self.w.view(), 1.0);
         gemm(&mut out.xgx, false, xw.view(), xw.view().transpose(), 1.0);
         out.xgx.symmetrize();
-        for ((ri, (li, xi)), qi) in out
+        // R and the four 1-norms in one pass over the columns
+        let n = self.n;
+        let (mut nr, mut nl, mut nx, mut nq) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        for (((rc, lc), xc), qc) in out
             .r
             .d
-            .iter_mut()
-            .zip(out.lin.d.iter().zip(&out.xgx.d))
-            .zip(&self.q.d)
+            .chunks_exact_mut(n)
+            .zip(out.lin.d.chunks_exact(n))
+            .zip(out.xgx.d.chunks_exact(n))
+            .zip(self.q.d.chunks_exact(n))
         {
-            *ri = li - xi + qi;
+            let (mut sr, mut sl, mut sx, mut sq) = (0.0, 0.0, 0.0, 0.0);
+            for (((ri, li), xi), qi) in rc.iter_mut().zip(lc).zip(xc).zip(qc) {
+                *ri = li - xi + qi;
+                sr += ri.abs();
+                sl += li.abs();
+                sx += xi.abs();
+                sq += qi.abs();
+            }
+            nr = nr.max(sr);
+            nl = nl.max(sl);
+            nx = nx.max(sx);
+            nq = nq.max(sq);
         }
-        let den = self.q.norm1() + out.lin.norm1() + out.xgx.norm1();
-        let num = out.r.norm1();
+        let den = nq + nl + nx;
+        let num = nr;
         out.rel = if num == 0.0 { 0.0 } else { num / den };
     }
 
@@ -373,8 +395,9 @@ struct NewtonOut {
 /// Lyapunov equation `A_kᵀN + NA_k = −R(X_k)` is solved by the squared Smith iteration
 /// ([`smith`], with Cayley parameter `gamma` when given); if that does not converge (closed loop
 /// unstable or too close to the axis), by Bartels–Stewart on the real Schur form, which also
-/// decides stability. Stops when
-/// the relative residual is `≤ tol`, after `max_steps`, when it stops decreasing, or after a
+/// decides stability. With `refine` (the refinement of a Schur or doubling solution) the Smith
+/// iteration uses [`SMITH_TOL_REFINE`] and the tail bound [`REFINE_TAIL_ULPS`], else
+/// [`SMITH_TOL`]. Stops when the relative residual is `≤ tol`, after `max_steps`, when it stops decreasing, or after a
 /// step whose computed residual `‖R(X₊)‖_F` exceeds 8× the line-search model's prediction
 /// `√f(t)` (with at least `n·eps·‖R‖_F` of slack): the residual is then rounding-dominated
 /// (the attainable accuracy is reached), and further steps only chase rounding noise.
@@ -384,22 +407,40 @@ fn newton(
     max_steps: usize,
     tol: f64,
     gamma: Option<f64>,
-    smith_tol: f64,
+    refine: bool,
 ) -> Result<NewtonOut, RiccatiError> {
+    let smith_tol = if refine { SMITH_TOL_REFINE } else { SMITH_TOL };
     let n = p.n;
-    let mut s = Scratch::new(p);
-    let mut sw = SmithWork::new(n);
     let mut res = Resid::new(n);
-    let mut trial = Resid::new(n);
-    let mut nk = Dm::zeros(n, n);
-    let mut v = Dm::zeros(n, n);
-    let mut xn = Dm::zeros(n, n);
+    let NewtonWork {
+        mut s,
+        mut sw,
+        mut trial,
+        mut nk,
+        mut v,
+        mut xn,
+    } = NewtonWork::take(p);
     p.residual_into(x, &mut s.xw, &mut res);
     let mut steps = 0;
     while res.rel > tol && steps < max_steps {
         let ac = p.closed_loop(x, &mut s);
         nk.d.copy_from_slice(&res.r.d);
-        if smith(&ac, &mut nk, &mut sw, smith_tol, SMITH_MAX_ITER, gamma).is_none() {
+        let tail_abs = if refine {
+            REFINE_TAIL_ULPS * f64::EPSILON * x.norm1()
+        } else {
+            0.0
+        };
+        if smith(
+            &ac,
+            &mut nk,
+            &mut sw,
+            smith_tol,
+            tail_abs,
+            SMITH_MAX_ITER,
+            gamma,
+        )
+        .is_none()
+        {
             // The squared Smith iteration did not converge: the Schur form decides whether the
             // closed loop is stable and, if so, solves the Lyapunov equation by Bartels–Stewart.
             let fac = SchurFactor::new(ac)?;
@@ -441,7 +482,63 @@ fn newton(
             break;
         }
     }
+    NewtonWork {
+        s,
+        sw,
+        trial,
+        nk,
+        v,
+        xn,
+    }
+    .recycle();
     Ok(NewtonOut { steps, res })
+}
+
+/// The buffers of [`newton`] other than the returned residual (each is written before it is
+/// read, so that they can be reused as they are).
+struct NewtonWork {
+    s: Scratch,
+    sw: SmithWork,
+    trial: Resid,
+    nk: Dm,
+    v: Dm,
+    xn: Dm,
+}
+
+/// Largest order whose [`newton`] buffers stay cached per thread between calls (about 20 n×n
+/// matrices, ~30 KB at n = 14), sparing their allocation and zeroing.
+const NEWTON_CACHE_MAX_N: usize = 32;
+
+thread_local! {
+    static NEWTON_CACHE: RefCell<Option<NewtonWork>> = const { RefCell::new(None) };
+}
+
+impl NewtonWork {
+    /// The buffers of the previous [`newton`] run on this thread if they fit `p` (same `n` and
+    /// number of inputs), else new ones.
+    fn take(p: &Problem) -> Self {
+        let n = p.n;
+        NEWTON_CACHE
+            .try_with(|c| c.borrow_mut().take())
+            .ok()
+            .flatten()
+            .filter(|w| w.nk.r == n && w.s.xw.c == p.w.c)
+            .unwrap_or_else(|| Self {
+                s: Scratch::new(p),
+                sw: SmithWork::new(n),
+                trial: Resid::new(n),
+                nk: Dm::zeros(n, n),
+                v: Dm::zeros(n, n),
+                xn: Dm::zeros(n, n),
+            })
+    }
+
+    /// Keeps the buffers for the next run on this thread (orders up to [`NEWTON_CACHE_MAX_N`]).
+    fn recycle(self) {
+        if self.nk.r <= NEWTON_CACHE_MAX_N {
+            let _ = NEWTON_CACHE.try_with(|c| *c.borrow_mut() = Some(self));
+        }
+    }
 }
 
 /// Symplectic balancing of `H = [[A, −G], [−Q, −Aᵀ]]` by `diag(D, D⁻¹)`, `D = diag(d)`, powers
@@ -449,8 +546,10 @@ fn newton(
 /// 1-norms of column `i` of `H` (`A[:,i]`, `Q[:,i]`) and row `i` (`A[i,:]`, `G[i,:]`), which by the
 /// Hamiltonian structure also equilibrates row and column `n+i` (cf. `dgebal`; Benner 2000).
 /// The symplectic coupling (`Q` and `G` scale with `f²`, not `f`) can make the single-index
-/// updates cycle (periods two and three are seen on the FFSM problem): the sweeps stop as soon
-/// as the scaling repeats one of the [`BALANCE_HISTORY`] before it, or after 30 sweeps.
+/// updates cycle (periods two and three are seen on the FFSM problem): the sweeps stop after one
+/// in which no `d_i` moved by more than a factor of two (such a sweep only fine-tunes, and it is
+/// where the cycles run), as soon as the scaling repeats one of the [`BALANCE_HISTORY`] before
+/// it, or after 30 sweeps.
 fn balance(a: &mut Dm, g: &mut Dm, q: &mut Dm) -> Vec<f64> {
     let n = a.r;
     // the scaling as exponents of two, d[i] = 2^e[i]
@@ -466,6 +565,7 @@ fn balance(a: &mut Dm, g: &mut Dm, q: &mut Dm) -> Vec<f64> {
         }
         history.push(e.clone());
         let mut changed = false;
+        let mut coarse = false;
         for i in 0..n {
             // G and Q are symmetric: their row i is their column i (contiguous)
             let aii = a[(i, i)].abs();
@@ -485,6 +585,7 @@ fn balance(a: &mut Dm, g: &mut Dm, q: &mut Dm) -> Vec<f64> {
             let (cc, rr) = (c * f, r / f);
             if cc + rr < 0.95 * s0 {
                 changed = true;
+                coarse |= k.abs() > 1;
                 e[i] += k;
                 let fi = pow2(-k); // exact: f is a power of two
                 for kk in 0..n {
@@ -503,7 +604,7 @@ fn balance(a: &mut Dm, g: &mut Dm, q: &mut Dm) -> Vec<f64> {
                 }
             }
         }
-        if !changed {
+        if !changed || !coarse {
             break;
         }
     }
@@ -570,14 +671,17 @@ impl Scaled {
         for v in &mut g.d {
             *v *= s;
         }
+        // powers of two: multiplying by the reciprocals is exact, as the divisions would be
+        let inv_s = 1.0 / s;
         for v in &mut q.d {
-            *v /= s;
+            *v *= inv_s;
         }
         let d = balance(&mut a, &mut g, &mut q);
         let mut w = p.w.clone();
+        let f: Vec<f64> = d.iter().map(|di| rs / di).collect();
         for j in 0..w.c {
-            for (i, v) in w.col_mut(j).iter_mut().enumerate() {
-                *v *= rs / d[i];
+            for (v, fi) in w.col_mut(j).iter_mut().zip(&f) {
+                *v *= fi;
             }
         }
         let mut at = Dm::zeros(n, n);
@@ -591,10 +695,13 @@ impl Scaled {
 
     /// `X = s·D⁻¹X̂D⁻¹` (exact: powers of two).
     fn unscale(&self, xb: &Dm) -> Dm {
+        // s/(d_i·d_j) = (s/d_j)·(1/d_i), exactly (powers of two)
         let mut x = xb.clone();
-        for j in 0..x.c {
-            for i in 0..x.r {
-                x[(i, j)] *= self.s / (self.d[i] * self.d[j]);
+        let inv_d: Vec<f64> = self.d.iter().map(|di| 1.0 / di).collect();
+        for (j, col) in x.d.chunks_exact_mut(xb.r.max(1)).enumerate() {
+            let fj = self.s * inv_d[j];
+            for (v, idi) in col.iter_mut().zip(&inv_d) {
+                *v *= fj * idi;
             }
         }
         x
@@ -967,14 +1074,7 @@ fn solve_schur(p: &Problem, sc: &Scaled, opts: &CareOptions) -> Result<CareSolut
     let mut res = None;
     if opts.refine && opts.max_refine_steps > 0 {
         // A refinement failure keeps the Schur solution; `finish` checks it.
-        if let Ok(out) = newton(
-            &sc.pb,
-            &mut xb,
-            opts.max_refine_steps,
-            opts.tol,
-            None,
-            SMITH_TOL_REFINE,
-        ) {
+        if let Ok(out) = newton(&sc.pb, &mut xb, opts.max_refine_steps, opts.tol, None, true) {
             steps = out.steps;
             res = Some(out.res);
         }
@@ -1015,7 +1115,7 @@ fn solve_sda(p: &Problem, sc: &Scaled, opts: &CareOptions) -> Result<CareSolutio
             opts.max_refine_steps,
             opts.tol,
             Some(out.gamma),
-            SMITH_TOL_REFINE,
+            true,
         )
     {
         steps = o.steps;
@@ -1081,14 +1181,7 @@ pub fn care_warm(
     x.symmetrize();
     let sc = Scaled::new(&p, opts.balance);
     let mut xb = sc.scale(&x);
-    match newton(
-        &sc.pb,
-        &mut xb,
-        opts.max_warm_steps,
-        opts.tol,
-        None,
-        SMITH_TOL,
-    ) {
+    match newton(&sc.pb, &mut xb, opts.max_warm_steps, opts.tol, None, false) {
         Ok(out) if out.res.rel <= opts.warm_accept_tol => {
             let steps = out.steps;
             let (x, rel) = unscale_residual(&p, &sc, &xb, Some(out.res));

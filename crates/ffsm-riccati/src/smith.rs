@@ -40,14 +40,17 @@ impl SmithWork {
 /// the caller knows it, e.g. from the doubling algorithm on the same closed loop),
 /// `A_d = (A − γI)⁻¹(A + γI) = I + 2γ(A − γI)⁻¹`, `R_d = 2γ(A − γI)⁻ᵀR(A − γI)⁻¹`; then
 /// `N₀ = R_d`, `P₀ = A_d`, `N_{j+1} = N_j + P_jᵀN_jP_j`, `P_{j+1} = P_j²` until the relative
-/// increment is `≤ tol`. The error after `j` steps is `O(ρ(A_d)^{2^{j+1}})`, `ρ(A_d) < 1` iff `A`
-/// is stable. Returns the number of doublings, or `None` if `A` is singular, an iterate is not
+/// increment is `≤ tol`, or (when `tail_abs > 0`) until it is `≤ 1e-3` and the predicted tail,
+/// the next increment `≈ inc²/‖N‖₁` (quadratic convergence), is `≤ tail_abs` in absolute terms
+/// (the caller's rounding level of the iterate that `N` corrects). The error after `j` steps is
+/// `O(ρ(A_d)^{2^{j+1}})`, `ρ(A_d) < 1` iff `A` is stable. Returns the number of doublings, or `None` if `A` is singular, an iterate is not
 /// finite, or no convergence within `max_iter` steps (e.g. `A` not stable).
 pub(crate) fn smith(
     a: &Dm,
     r: &mut Dm,
     ws: &mut SmithWork,
     tol: f64,
+    tail_abs: f64,
     max_iter: usize,
     gamma: Option<f64>,
 ) -> Option<usize> {
@@ -97,16 +100,34 @@ pub(crate) fn smith(
         gemm(&mut ws.tmp, false, r.view(), ws.p.view(), 1.0);
         transpose_into(&mut ws.pt, &ws.p);
         gemm(&mut ws.w, false, ws.pt.view(), ws.tmp.view(), 1.0);
-        let inc = ws.w.norm1();
-        for (x, v) in r.d.iter_mut().zip(&ws.w.d) {
-            *x += v;
+        // N += increment, with ‖increment‖₁ and ‖N‖₁ in the same pass (column sums with four
+        // partial sums each); the symmetrization after it moves N by rounding only
+        let (mut inc, mut nn) = (0.0f64, 0.0f64);
+        for (rc, wc) in r.d.chunks_exact_mut(n).zip(ws.w.d.chunks_exact(n)) {
+            let (mut si, mut sn) = ([0.0f64; 4], [0.0f64; 4]);
+            let (mut ti, mut tn) = (0.0f64, 0.0f64);
+            let mut rq = rc.chunks_exact_mut(4);
+            let mut wq = wc.chunks_exact(4);
+            for (x, v) in (&mut rq).zip(&mut wq) {
+                for l in 0..4 {
+                    x[l] += v[l];
+                    si[l] += v[l].abs();
+                    sn[l] += x[l].abs();
+                }
+            }
+            for (x, v) in rq.into_remainder().iter_mut().zip(wq.remainder()) {
+                *x += v;
+                ti += v.abs();
+                tn += x.abs();
+            }
+            inc = inc.max((si[0] + si[1]) + (si[2] + si[3]) + ti);
+            nn = nn.max((sn[0] + sn[1]) + (sn[2] + sn[3]) + tn);
         }
         r.symmetrize();
-        let nn = r.norm1();
         if !(inc.is_finite() && nn.is_finite()) {
             return None;
         }
-        if inc <= tol * nn {
+        if inc <= tol * nn || (inc <= 1e-3 * nn && inc * inc <= tail_abs * nn) {
             return Some(j);
         }
         // P ← P²
