@@ -1,8 +1,7 @@
 //! The articulated-body algorithm with a floating base (Featherstone 2008, §7.3, Table 7.1, and the floating-base ABA of §9.3): forward dynamics of the free-floating system.
 
 use crate::kinematics::{
-    base_pass, check_data, check_finite6, check_pose, check_vec, inertia_pass, to_base,
-    velocity_pass,
+    base_pass, check_finite6, check_state, check_vec, inertia_pass, to_base, velocity_pass,
 };
 use crate::{Data, DynamicsError, Model};
 use ffsm_spatial::{Force, Mat6, Motion, Transform, Vec6};
@@ -109,11 +108,7 @@ pub fn aba(
     tau: &[f64],
     base_wrench: &Force,
 ) -> Result<(), DynamicsError> {
-    check_data(model, data)?;
-    check_pose(base_pose)?;
-    let n = data.nb - 1;
-    check_vec("q", q, n)?;
-    check_vec("qd", qd, n)?;
+    let n = check_state(model, data, base_pose, q, qd)?;
     check_vec("tau", tau, n)?;
     check_finite6("base_twist", &base_twist.lin, &base_twist.ang)?;
     check_finite6("base_wrench", &base_wrench.lin, &base_wrench.ang)?;

@@ -40,8 +40,7 @@
 
 use crate::free_floating::{ff_core, ff_reduced};
 use crate::kinematics::{
-    base_pass, check_data, check_finite6, check_pose, check_vec, inertia_pass, to_base,
-    velocity_pass,
+    base_pass, check_finite6, check_state, inertia_pass, to_base, velocity_pass,
 };
 use crate::{Data, DynamicsError, Model};
 use ffsm_spatial::{Motion, Transform, skew};
@@ -121,11 +120,7 @@ pub fn coriolis_matrix(
     base_twist: &Motion,
     qd: &[f64],
 ) -> Result<(), DynamicsError> {
-    check_data(model, data)?;
-    check_pose(base_pose)?;
-    let n = data.nb - 1;
-    check_vec("q", q, n)?;
-    check_vec("qd", qd, n)?;
+    check_state(model, data, base_pose, q, qd)?;
     check_finite6("base_twist", &base_twist.lin, &base_twist.ang)?;
     data.base_pose = *base_pose;
     base_pass(data, q);
@@ -147,11 +142,7 @@ pub fn reduced_coriolis_matrix(
     q: &[f64],
     qd: &[f64],
 ) -> Result<(), DynamicsError> {
-    check_data(model, data)?;
-    check_pose(base_pose)?;
-    let n = data.nb - 1;
-    check_vec("q", q, n)?;
-    check_vec("qd", qd, n)?;
+    let n = check_state(model, data, base_pose, q, qd)?;
     // ff_core leaves b_v at the zero-momentum twist.
     ff_core(data, base_pose, q, qd)?;
     coriolis_base(data);
@@ -376,11 +367,7 @@ pub fn reduced_coriolis_recursive(
     q: &[f64],
     qd: &[f64],
 ) -> Result<(), DynamicsError> {
-    check_data(model, data)?;
-    check_pose(base_pose)?;
-    let n = data.nb - 1;
-    check_vec("q", q, n)?;
-    check_vec("qd", qd, n)?;
+    check_state(model, data, base_pose, q, qd)?;
     // ff_core leaves b_v at the zero-momentum twist and b_ic at the composite inertias.
     ff_core(data, base_pose, q, qd)?;
     c_star_recursive(data);
@@ -399,11 +386,7 @@ pub fn reduced_sdc_terms(
     q: &[f64],
     qd: &[f64],
 ) -> Result<(), DynamicsError> {
-    check_data(model, data)?;
-    check_pose(base_pose)?;
-    let n = data.nb - 1;
-    check_vec("q", q, n)?;
-    check_vec("qd", qd, n)?;
+    check_state(model, data, base_pose, q, qd)?;
     ff_reduced(data, base_pose, q, qd)?;
     c_star_recursive(data);
     Ok(())

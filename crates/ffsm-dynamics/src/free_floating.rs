@@ -2,8 +2,8 @@
 
 use crate::crba::{crba_base, crba_outputs, rotate_columns};
 use crate::kinematics::{
-    base_pass, check_data, check_finite6, check_pose, check_vec, inertia_pass, point_jacobian,
-    to_base, velocity_pass,
+    base_pass, check_data, check_finite6, check_pose, check_state, check_vec, inertia_pass,
+    point_jacobian, to_base, velocity_pass,
 };
 use crate::linalg::{cholesky_into, cholesky_solve};
 use crate::rnea::{base_spatial_acc, rnea_base, wrench_to_world};
@@ -180,11 +180,7 @@ pub fn free_floating_terms(
     qd: &[f64],
     ee_frame: usize,
 ) -> Result<(), DynamicsError> {
-    check_data(model, data)?;
-    check_pose(base_pose)?;
-    let n = data.nb - 1;
-    check_vec("q", q, n)?;
-    check_vec("qd", qd, n)?;
+    let n = check_state(model, data, base_pose, q, qd)?;
     let frame = model
         .frames
         .get(ee_frame)
@@ -244,11 +240,7 @@ pub fn base_twist_for_momentum(
     qd: &[f64],
     momentum: &Force,
 ) -> Result<Motion, DynamicsError> {
-    check_data(model, data)?;
-    check_pose(base_pose)?;
-    let n = data.nb - 1;
-    check_vec("q", q, n)?;
-    check_vec("qd", qd, n)?;
+    check_state(model, data, base_pose, q, qd)?;
     check_finite6("momentum", &momentum.lin, &momentum.ang)?;
     data.base_pose = *base_pose;
     base_pass(data, q);
@@ -296,11 +288,7 @@ pub fn reduced_forward_dynamics(
     qd: &[f64],
     tau: &[f64],
 ) -> Result<(), DynamicsError> {
-    check_data(model, data)?;
-    check_pose(base_pose)?;
-    let n = data.nb - 1;
-    check_vec("q", q, n)?;
-    check_vec("qd", qd, n)?;
+    let n = check_state(model, data, base_pose, q, qd)?;
     check_vec("tau", tau, n)?;
     reduced_unchecked(data, base_pose, q, qd, tau)
 }
@@ -363,11 +351,7 @@ fn body_sums(
     base_twist: &Motion,
     qd: &[f64],
 ) -> Result<(Force, f64), DynamicsError> {
-    check_data(model, data)?;
-    check_pose(base_pose)?;
-    let n = data.nb - 1;
-    check_vec("q", q, n)?;
-    check_vec("qd", qd, n)?;
+    check_state(model, data, base_pose, q, qd)?;
     check_finite6("base_twist", &base_twist.lin, &base_twist.ang)?;
     data.base_pose = *base_pose;
     base_pass(data, q);

@@ -53,6 +53,23 @@ pub(crate) fn check_finite6(
     Ok(())
 }
 
+/// The checks every algorithm taking a state makes: `data` sized for `model`, a finite proper
+/// base pose, `q` and `qd` of length n. Returns n.
+pub(crate) fn check_state(
+    model: &Model,
+    data: &Data,
+    base_pose: &Transform,
+    q: &[f64],
+    qd: &[f64],
+) -> Result<usize, DynamicsError> {
+    check_data(model, data)?;
+    check_pose(base_pose)?;
+    let n = data.nb - 1;
+    check_vec("q", q, n)?;
+    check_vec("qd", qd, n)?;
+    Ok(n)
+}
+
 pub(crate) fn check_pose(pose: &Transform) -> Result<(), DynamicsError> {
     if let Some(index) = pose
         .rot

@@ -1,8 +1,7 @@
 //! The recursive Newton–Euler algorithm with a floating base (Featherstone 2008, §5.3, Table 5.1; floating base §9.3): inverse dynamics and the bias terms `c_b`, `c_m` of paper eq. 1.
 
 use crate::kinematics::{
-    base_pass, check_data, check_finite6, check_pose, check_vec, inertia_pass, to_base,
-    velocity_pass,
+    base_pass, check_finite6, check_state, check_vec, inertia_pass, to_base, velocity_pass,
 };
 use crate::{Data, DynamicsError, Model};
 use ffsm_spatial::{Force, Motion, Transform};
@@ -85,11 +84,7 @@ pub fn rnea(
     base_acc: &Motion,
     qdd: &[f64],
 ) -> Result<(), DynamicsError> {
-    check_data(model, data)?;
-    check_pose(base_pose)?;
-    let n = data.nb - 1;
-    check_vec("q", q, n)?;
-    check_vec("qd", qd, n)?;
+    let n = check_state(model, data, base_pose, q, qd)?;
     check_vec("qdd", qdd, n)?;
     check_finite6("base_twist", &base_twist.lin, &base_twist.ang)?;
     check_finite6("base_acc", &base_acc.lin, &base_acc.ang)?;
@@ -117,11 +112,7 @@ pub fn nonlinear_effects(
     base_twist: &Motion,
     qd: &[f64],
 ) -> Result<(), DynamicsError> {
-    check_data(model, data)?;
-    check_pose(base_pose)?;
-    let n = data.nb - 1;
-    check_vec("q", q, n)?;
-    check_vec("qd", qd, n)?;
+    check_state(model, data, base_pose, q, qd)?;
     check_finite6("base_twist", &base_twist.lin, &base_twist.ang)?;
     data.base_pose = *base_pose;
     base_pass(data, q);
