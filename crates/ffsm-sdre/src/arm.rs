@@ -163,7 +163,7 @@ impl FreeFloatingArm {
         Ok(())
     }
 
-    /// H*⁻¹ = L⁻ᵀL⁻¹ by Cholesky H* = LLᵀ into `self.hinv` (no allocation, n divisions).
+    /// H*⁻¹ = L⁻ᵀL⁻¹ by Cholesky H* = LLᵀ into `self.hinv` (no allocation, 2n divisions).
     fn invert_h(&mut self) -> Result<(), SdreError> {
         let n = self.n;
         let h = self.data.ff.h_star.as_slice();
