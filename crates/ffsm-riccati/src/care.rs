@@ -10,7 +10,7 @@ use faer::{Mat, MatRef};
 
 use crate::RiccatiError;
 use crate::check::{check_finite, check_shape, check_square, check_symmetric};
-use crate::dense::{Dm, gemm, sum_abs, sum_abs_strided, transpose_into};
+use crate::dense::{Dm, gemm, transpose_into};
 use crate::schur::{eigenvalues, hessenberg, hqr, reorder};
 use crate::sda::sda;
 use crate::smith::{SmithWork, smith};
@@ -295,11 +295,11 @@ impl Problem {
         out.rel = if num == 0.0 { 0.0 } else { num / den };
     }
 
-    /// `A − G·X = A − W·(XW)ᵀ`.
-    fn closed_loop(&self, x: &Dm, s: &mut Scratch) -> Dm {
-        gemm(&mut s.xw, false, x.view(), self.w.view(), 1.0);
+    /// `A − G·X = A − W·(XW)ᵀ` (`xw` is n×m scratch).
+    fn closed_loop(&self, x: &Dm, xw: &mut Dm) -> Dm {
+        gemm(xw, false, x.view(), self.w.view(), 1.0);
         let mut ac = self.a.clone();
-        gemm(&mut ac, true, self.w.view(), s.xw.view().transpose(), -1.0);
+        gemm(&mut ac, true, self.w.view(), xw.view().transpose(), -1.0);
         ac
     }
 }
@@ -342,21 +342,40 @@ impl Scratch {
 /// Benner–Byers exact line search: minimizes `f(t) = ‖(1−t)R − t²V‖_F²` over `t ∈ [0, 2]`;
 /// returns `t` and `f(t)`, the predicted squared residual of the step in exact arithmetic.
 fn line_search(r: &Dm, v: &Dm) -> (f64, f64) {
-    let alpha: f64 = r.d.iter().map(|x| x * x).sum();
-    let beta: f64 = r.d.iter().zip(&v.d).map(|(a, b)| a * b).sum();
-    let delta: f64 = v.d.iter().map(|x| x * x).sum();
+    // ‖R‖², ⟨R, V⟩, ‖V‖² in one pass with four partial sums each (independent dependency
+    // chains)
+    let (mut sa, mut sb, mut sd) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
+    let (rc, vc) = (r.d.chunks_exact(4), v.d.chunks_exact(4));
+    let (mut ta, mut tb, mut td) = (0.0, 0.0, 0.0);
+    for (x, y) in rc.remainder().iter().zip(vc.remainder()) {
+        ta += x * x;
+        tb += x * y;
+        td += y * y;
+    }
+    for (x, y) in rc.zip(vc) {
+        for l in 0..4 {
+            sa[l] += x[l] * x[l];
+            sb[l] += x[l] * y[l];
+            sd[l] += y[l] * y[l];
+        }
+    }
+    let sum4 = |s: [f64; 4], t: f64| (s[0] + s[1]) + (s[2] + s[3]) + t;
+    let (alpha, beta, delta) = (sum4(sa, ta), sum4(sb, tb), sum4(sd, td));
     let f =
         |t: f64| alpha * (1.0 - t) * (1.0 - t) - 2.0 * beta * (1.0 - t) * t * t + delta * t.powi(4);
     let df = |t: f64| {
         4.0 * delta * t.powi(3) + 6.0 * beta * t * t + (2.0 * alpha - 4.0 * beta) * t - 2.0 * alpha
     };
+    let ddf = |t: f64| 12.0 * delta * t * t + 12.0 * beta * t + 2.0 * alpha - 4.0 * beta;
     let mut best_t = 1.0;
     let mut best = f(1.0);
     if f(2.0) < best {
         best = f(2.0);
         best_t = 2.0;
     }
-    // critical points: sign changes of f' on a grid, refined by bisection
+    // critical points: sign changes of f' on a grid, each refined by Newton's method on f'
+    // safeguarded by bisection of the bracket (the bracket halves whenever a Newton step would
+    // leave it), to the resolution of t
     const GRID: usize = 32;
     let mut t0 = 0.0;
     let mut d0 = df(t0);
@@ -365,15 +384,27 @@ fn line_search(r: &Dm, v: &Dm) -> (f64, f64) {
         let d1 = df(t1);
         if d0 <= 0.0 && d1 >= 0.0 {
             let (mut lo, mut hi) = (t0, t1);
+            let mut t = 0.5 * (lo + hi);
             for _ in 0..60 {
-                let mid = 0.5 * (lo + hi);
-                if df(mid) <= 0.0 {
-                    lo = mid;
+                let dt = df(t);
+                if dt <= 0.0 {
+                    lo = t;
                 } else {
-                    hi = mid;
+                    hi = t;
                 }
+                let step = dt / ddf(t);
+                let tn = t - step;
+                let tn = if tn > lo && tn < hi {
+                    tn
+                } else {
+                    0.5 * (lo + hi)
+                };
+                if (tn - t).abs() <= 4.0 * f64::EPSILON * t.abs() || hi - lo <= f64::EPSILON {
+                    t = tn;
+                    break;
+                }
+                t = tn;
             }
-            let t = 0.5 * (lo + hi);
             if f(t) < best {
                 best = f(t);
                 best_t = t;
@@ -423,7 +454,7 @@ fn newton(
     p.residual_into(x, &mut s.xw, &mut res);
     let mut steps = 0;
     while res.rel > tol && steps < max_steps {
-        let ac = p.closed_loop(x, &mut s);
+        let ac = p.closed_loop(x, &mut s.xw);
         nk.d.copy_from_slice(&res.r.d);
         let tail_abs = if refine {
             REFINE_TAIL_ULPS * f64::EPSILON * x.norm1()
@@ -549,28 +580,66 @@ impl NewtonWork {
 /// updates cycle (periods two and three are seen on the FFSM problem): the sweeps stop after one
 /// in which no `d_i` moved by more than a factor of two (such a sweep only fine-tunes, and it is
 /// where the cycles run), as soon as the scaling repeats one of the [`BALANCE_HISTORY`] before
-/// it, or after 30 sweeps.
+/// it, or after 30 sweeps. The sweeps work on the magnitudes of the unscaled entries with the
+/// current scaling applied in the norms (`‖Â[:,i]‖ = d_i·Σ_k |a_ki|/d_k`, and so on), so that a
+/// step costs four inner products and `A`, `G`, `Q` are scaled once at the end (the scalings
+/// are powers of two: the result is the same as scaling after every step).
 fn balance(a: &mut Dm, g: &mut Dm, q: &mut Dm) -> Vec<f64> {
     let n = a.r;
-    // the scaling as exponents of two, d[i] = 2^e[i]
+    if n == 0 {
+        return Vec::new();
+    }
+    let nn = n * n;
+    // one buffer for |A| by columns and by rows (as the columns of |Aᵀ|), both without the
+    // diagonal, |G| and |Q| (symmetric, so that their columns are their rows)
+    let mut mags = vec![0.0f64; 4 * nn];
+    let (ac, rest) = mags.split_at_mut(nn);
+    let (ar, rest) = rest.split_at_mut(nn);
+    let (ga, qa) = rest.split_at_mut(nn);
+    for (j, ((col, gc), qc)) in
+        a.d.chunks_exact(n)
+            .zip(g.d.chunks_exact(n))
+            .zip(q.d.chunks_exact(n))
+            .enumerate()
+    {
+        for (i, &x) in col.iter().enumerate() {
+            let m = if i == j { 0.0 } else { x.abs() };
+            ac[i + j * n] = m;
+            ar[j + i * n] = m;
+        }
+        for (o, x) in ga[j * n..(j + 1) * n].iter_mut().zip(gc) {
+            *o = x.abs();
+        }
+        for (o, x) in qa[j * n..(j + 1) * n].iter_mut().zip(qc) {
+            *o = x.abs();
+        }
+    }
+    // the scaling as exponents of two, d[i] = 2^e[i], and its reciprocal u
     let mut e = vec![0i32; n];
+    let mut d = vec![1.0f64; n];
+    let mut u = vec![1.0f64; n];
     const MAX_EXP: i32 = 60;
-    let mut history: Vec<Vec<i32>> = Vec::with_capacity(BALANCE_HISTORY);
-    for _sweep in 0..30 {
-        if history.contains(&e) {
+    // the exponents before each of the last BALANCE_HISTORY sweeps (a ring)
+    let mut history = vec![0i32; BALANCE_HISTORY * n];
+    let mut stored = 0usize;
+    for sweep in 0..30 {
+        if history
+            .chunks_exact(n)
+            .take(stored)
+            .any(|h| h == e.as_slice())
+        {
             break;
         }
-        if history.len() == BALANCE_HISTORY {
-            history.remove(0);
-        }
-        history.push(e.clone());
+        let slot = sweep % BALANCE_HISTORY;
+        history[slot * n..(slot + 1) * n].copy_from_slice(&e);
+        stored = (stored + 1).min(BALANCE_HISTORY);
         let mut changed = false;
         let mut coarse = false;
         for i in 0..n {
-            // G and Q are symmetric: their row i is their column i (contiguous)
-            let aii = a[(i, i)].abs();
-            let c = sum_abs(a.col(i)) - aii + sum_abs(q.col(i));
-            let r = sum_abs_strided(&a.d, i, n, n) - aii + sum_abs(g.col(i));
+            // off-diagonal 1-norms of column i (Â, Q̂) and row i (Â, Ĝ) of the scaled Hamiltonian
+            let cols = i * n..(i + 1) * n;
+            let c = d[i] * (dot4(&ac[cols.clone()], &u) + dot4(&qa[cols.clone()], &d));
+            let r = u[i] * (dot4(&ar[cols.clone()], &d) + dot4(&ga[cols], &u));
             if c == 0.0 || r == 0.0 {
                 continue;
             }
@@ -587,28 +656,47 @@ fn balance(a: &mut Dm, g: &mut Dm, q: &mut Dm) -> Vec<f64> {
                 changed = true;
                 coarse |= k.abs() > 1;
                 e[i] += k;
-                let fi = pow2(-k); // exact: f is a power of two
-                for kk in 0..n {
-                    a.d[i + kk * n] *= fi;
-                    g.d[i + kk * n] *= fi;
-                    q.d[i + kk * n] *= f;
-                }
-                for v in a.col_mut(i) {
-                    *v *= f;
-                }
-                for v in g.col_mut(i) {
-                    *v *= fi;
-                }
-                for v in q.col_mut(i) {
-                    *v *= f;
-                }
+                d[i] = pow2(e[i]);
+                u[i] = pow2(-e[i]);
             }
         }
         if !changed || !coarse {
             break;
         }
     }
-    e.into_iter().map(pow2).collect()
+    // Â = D⁻¹AD, Ĝ = D⁻¹GD⁻¹, Q̂ = DQD (exact: powers of two)
+    for j in 0..n {
+        let (dj, uj) = (d[j], u[j]);
+        for (((x, y), z), (di, ui)) in a
+            .col_mut(j)
+            .iter_mut()
+            .zip(g.col_mut(j).iter_mut())
+            .zip(q.col_mut(j).iter_mut())
+            .zip(d.iter().zip(&u))
+        {
+            *x *= ui * dj;
+            *y *= ui * uj;
+            *z *= di * dj;
+        }
+    }
+    d
+}
+
+/// `Σ x_i·y_i` with four partial sums (four independent dependency chains).
+#[inline]
+fn dot4(x: &[f64], y: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let (xc, yc) = (x.chunks_exact(4), y.chunks_exact(4));
+    let mut tail = 0.0;
+    for (a, b) in xc.remainder().iter().zip(yc.remainder()) {
+        tail += a * b;
+    }
+    for (a, b) in xc.zip(yc) {
+        for l in 0..4 {
+            acc[l] += a[l] * b[l];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// Number of earlier sweeps whose scaling [`balance`] compares against (cycle detection).
@@ -897,9 +985,9 @@ fn finish(
             reason: "the computed X is not finite".into(),
         });
     }
-    let mut sb = Scratch::new(&sc.pb);
+    let mut xw = Dm::zeros(sc.pb.n, sc.pb.w.c);
     // eigenvalues and sep are orthogonally invariant: the Schur form without Schur vectors
-    let t = schur_form_only(sc.pb.closed_loop(xb, &mut sb))?;
+    let t = schur_form_only(sc.pb.closed_loop(xb, &mut xw))?;
     let (cl, min_abs_real) = schur_abscissa(&t);
     if !(cl < 0.0) {
         return Err(RiccatiError::NoStabilizingSolution {
@@ -1010,20 +1098,22 @@ fn graph_basis_rcond(xb: &Dm) -> f64 {
         }
         let ljj = d.sqrt();
         l[(j, j)] = ljj;
+        let inv = 1.0 / ljj;
         for i in (j + 1)..n {
             let mut v = m[(i, j)];
             for k in 0..j {
                 v -= l[(i, k)] * l[(j, k)];
             }
-            l[(i, j)] = v / ljj;
+            l[(i, j)] = v * inv;
         }
     }
-    // L⁻¹ by forward substitution, column by column
+    // L⁻¹ by forward substitution, column by column (multiplying by the reciprocal pivots)
+    let inv_diag: Vec<f64> = (0..n).map(|k| 1.0 / l[(k, k)]).collect();
     let mut li = Dm::eye(n);
     for c in 0..n {
         let x = li.col_mut(c);
         for k in c..n {
-            x[k] /= l[(k, k)];
+            x[k] *= inv_diag[k];
             let xk = x[k];
             for (xi, lik) in x[k + 1..].iter_mut().zip(&l.col(k)[k + 1..]) {
                 *xi -= xk * lik;

@@ -111,6 +111,23 @@ impl Dm {
         }
     }
 
+    /// [`Dm::symmetrize`], returning [`Dm::all_finite`] of the result from the same pass (a
+    /// non-finite entry makes its symmetrized pair non-finite).
+    pub fn symmetrize_finite(&mut self) -> bool {
+        let n = self.r;
+        let mut bad = false;
+        for j in 0..n {
+            bad |= !is_finite_bits(self.d[j + j * n]);
+            for i in (j + 1)..n {
+                let v = 0.5 * (self.d[i + j * n] + self.d[j + i * n]);
+                self.d[i + j * n] = v;
+                self.d[j + i * n] = v;
+                bad |= !is_finite_bits(v);
+            }
+        }
+        !bad
+    }
+
     /// Induced 1-norm (maximum absolute column sum).
     pub fn norm1(&self) -> f64 {
         (0..self.c)
@@ -122,14 +139,23 @@ impl Dm {
         self.d.iter().fold(0.0, |m, x| m.max(x.abs()))
     }
 
-    /// No NaN or infinite entry (an OR over the exponent fields, branch-free so that it
-    /// vectorizes).
+    /// No NaN or infinite entry: `x − x` is `0` for a finite `x` and NaN otherwise, so the sum
+    /// of those differences (four partial sums, which vectorize) is `0` exactly when every entry
+    /// is finite (it cannot overflow).
+    #[allow(clippy::eq_op)] // `x − x` is the test itself
     pub fn all_finite(&self) -> bool {
-        const EXP: u64 = 0x7ff0_0000_0000_0000;
-        !self
-            .d
-            .iter()
-            .fold(false, |bad, x| bad | (x.to_bits() & EXP == EXP))
+        let mut acc = [0.0f64; 4];
+        let chunks = self.d.chunks_exact(4);
+        let mut tail = 0.0;
+        for x in chunks.remainder() {
+            tail += x - x;
+        }
+        for c in chunks {
+            for l in 0..4 {
+                acc[l] += c[l] - c[l];
+            }
+        }
+        (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail == 0.0
     }
 }
 
@@ -167,26 +193,6 @@ pub(crate) fn sum_abs(v: &[f64]) -> f64 {
     s
 }
 
-/// `Σ_k |m[i + k·stride]|` over `count` entries (a row of a column-major matrix), four partial
-/// sums as in [`sum_abs`].
-#[inline]
-pub(crate) fn sum_abs_strided(m: &[f64], i: usize, stride: usize, count: usize) -> f64 {
-    let mut acc = [0.0f64; 4];
-    let mut k = 0;
-    while k + 4 <= count {
-        for (l, a) in acc.iter_mut().enumerate() {
-            *a += m[i + (k + l) * stride].abs();
-        }
-        k += 4;
-    }
-    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-    while k < count {
-        s += m[i + k * stride].abs();
-        k += 1;
-    }
-    s
-}
-
 /// `dst = srcᵀ` (`dst` of the transposed shape).
 pub(crate) fn transpose_into(dst: &mut Dm, src: &Dm) {
     debug_assert!(dst.r == src.c && dst.c == src.r);
@@ -196,6 +202,29 @@ pub(crate) fn transpose_into(dst: &mut Dm, src: &Dm) {
             dst.d[j + i * dst.r] = v;
         }
     }
+}
+
+/// [`transpose_into`], returning whether every entry is finite (as [`Dm::all_finite`], from the
+/// same pass).
+pub(crate) fn transpose_into_finite(dst: &mut Dm, src: &Dm) -> bool {
+    debug_assert!(dst.r == src.c && dst.c == src.r);
+    let r = src.r;
+    let mut bad = false;
+    for (j, col) in src.d.chunks_exact(r).enumerate() {
+        for (i, &v) in col.iter().enumerate() {
+            dst.d[j + i * dst.r] = v;
+            bad |= !is_finite_bits(v);
+        }
+    }
+    !bad
+}
+
+/// `x` is finite: its exponent field is not all ones (integer operations only, so that a running
+/// OR of the test carries no floating-point latency).
+#[inline(always)]
+fn is_finite_bits(x: f64) -> bool {
+    const EXP: u64 = 0x7ff0_0000_0000_0000;
+    x.to_bits() & EXP != EXP
 }
 
 /// `dst = alpha·op(a)·op(b) (+ dst if add)`, sequential faer product.
@@ -527,7 +556,11 @@ pub(crate) fn row_layout(n: usize, r: usize) -> (usize, usize) {
 /// `off`, zeros up to `ld`. Every update is then a contiguous row operation over whole 4-lane
 /// chunks (the elimination at step k starts at column `k + 1` rounded down to a multiple of 4:
 /// the columns `≤ k` it also touches are not read again), which vectorizes for the small orders
-/// here (a column-oriented triangular solve runs over columns of length ≤ n). On return column
+/// here (a column-oriented triangular solve runs over columns of length ≤ n). The pivot steps
+/// go in pairs: the second pivot is chosen from column `k + 1` as the first step leaves it
+/// (computed entry by entry, as that step would), and the rows below both pivots get the two
+/// updates in one pass — the same operations in the same order as one step at a time, so the
+/// result is identical, with half the passes over the rows. On return column
 /// `i` holds `X[i, ..]` from entry `off` on, so the block below row `off` is `Xᵀ` column-major
 /// with leading dimension `ld`. Returns the smallest and largest `|u_kk|`, or `None` on an
 /// exactly zero pivot.
@@ -575,6 +608,15 @@ fn axpy_neg4<const FUSED: bool>(x: &mut [f64], l: f64, u: &[f64]) {
     }
 }
 
+/// `x ← (x − l0·u0) − l1·u1`: two row updates of the elimination in one pass over `x`, with the
+/// rounding of two separate passes.
+#[inline(always)]
+fn axpy2_neg<const FUSED: bool>(x: &mut [f64], l0: f64, u0: &[f64], l1: f64, u1: &[f64]) {
+    for ((xi, a), b) in x.iter_mut().zip(u0).zip(u1) {
+        *xi = sub_mul::<FUSED>(sub_mul::<FUSED>(*xi, l0, *a), l1, *b);
+    }
+}
+
 #[inline(always)]
 fn solve_rows_kernel<const FUSED: bool>(
     aug: &mut [f64],
@@ -584,16 +626,20 @@ fn solve_rows_kernel<const FUSED: bool>(
 ) -> Option<(f64, f64)> {
     let aug = &mut aug[..ld * n];
     let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
-    for k in 0..n {
-        // pivot: largest |M[i, k]|, i ≥ k (entry k of row i)
+    let pivot = |aug: &[f64], k: usize, col: usize| -> (usize, f64) {
         let (mut p, mut best) = (k, 0.0f64);
         for i in k..n {
-            let v = aug[k + i * ld].abs();
+            let v = aug[col + i * ld].abs();
             if v > best {
                 best = v;
                 p = i;
             }
         }
+        (p, best)
+    };
+    let mut k = 0;
+    while k < n {
+        let (p, best) = pivot(aug, k, k);
         if best == 0.0 {
             return None;
         }
@@ -603,17 +649,67 @@ fn solve_rows_kernel<const FUSED: bool>(
             let (a, b) = aug.split_at_mut(p * ld);
             a[k * ld + k..(k + 1) * ld].swap_with_slice(&mut b[k..ld]);
         }
-        let (head, tail) = aug.split_at_mut((k + 1) * ld);
-        let rk = &head[k * ld..];
-        let inv = 1.0 / rk[k];
-        let c0 = (k + 1) & !3;
-        let rk = &rk[c0..];
-        for ri in tail[..(n - k - 1) * ld].chunks_exact_mut(ld) {
-            let l = ri[k] * inv;
-            if l != 0.0 {
-                axpy_neg4::<FUSED>(&mut ri[c0..], l, rk);
+        if k + 1 == n {
+            break;
+        }
+        let inv0 = 1.0 / aug[k * ld + k];
+        let ukk1 = aug[k * ld + k + 1];
+        // column k + 1 after the elimination with pivot k: the second pivot
+        let (mut p2, mut best2) = (k + 1, 0.0f64);
+        for i in (k + 1)..n {
+            let l = aug[k + i * ld] * inv0;
+            let w = if l != 0.0 {
+                sub_mul::<FUSED>(aug[k + 1 + i * ld], l, ukk1)
+            } else {
+                aug[k + 1 + i * ld]
+            };
+            if w.abs() > best2 {
+                best2 = w.abs();
+                p2 = i;
             }
         }
+        if p2 != k + 1 {
+            let (a, b) = aug.split_at_mut(p2 * ld);
+            a[(k + 1) * ld + k..(k + 2) * ld].swap_with_slice(&mut b[k..ld]);
+        }
+        // row k + 1 with pivot k
+        let c0 = (k + 1) & !3;
+        {
+            let (head, tail) = aug.split_at_mut((k + 1) * ld);
+            let rk = &head[k * ld..];
+            let r1 = &mut tail[..ld];
+            let l = r1[k] * inv0;
+            if l != 0.0 {
+                axpy_neg4::<FUSED>(&mut r1[c0..], l, &rk[c0..]);
+            }
+        }
+        if best2 == 0.0 {
+            return None;
+        }
+        lo = lo.min(best2);
+        hi = hi.max(best2);
+        let (head, tail) = aug.split_at_mut((k + 2) * ld);
+        let (rk, r1) = head[k * ld..].split_at(ld);
+        let inv1 = 1.0 / r1[k + 1];
+        let c1 = (k + 2) & !3;
+        let (u0, u1) = (&rk[c1..], &r1[c1..]);
+        for ri in tail[..(n - k - 2) * ld].chunks_exact_mut(ld) {
+            let l0 = ri[k] * inv0;
+            let w = if l0 != 0.0 {
+                sub_mul::<FUSED>(ri[k + 1], l0, rk[k + 1])
+            } else {
+                ri[k + 1]
+            };
+            let l1 = w * inv1;
+            if l0 != 0.0 && l1 != 0.0 {
+                axpy2_neg::<FUSED>(&mut ri[c1..], l0, u0, l1, u1);
+            } else if l0 != 0.0 {
+                axpy_neg4::<FUSED>(&mut ri[c1..], l0, u0);
+            } else if l1 != 0.0 {
+                axpy_neg4::<FUSED>(&mut ri[c1..], l1, u1);
+            }
+        }
+        k += 2;
     }
     // back substitution, rows from the last: X[i] = (Y[i] − Σ_{j>i} u_ij·X[j]) / u_ii
     for i in (0..n).rev() {
@@ -631,4 +727,94 @@ fn solve_rows_kernel<const FUSED: bool>(
         }
     }
     Some((lo, hi))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A reproducible pseudo-random entry in [−1, 1).
+    fn rnd(s: &mut u64) -> f64 {
+        *s ^= *s << 13;
+        *s ^= *s >> 7;
+        *s ^= *s << 17;
+        (*s % 20_000) as f64 / 10_000.0 - 1.0
+    }
+
+    /// `solve_rows` (two pivot steps per pass) against the system it solves: the residual of
+    /// `M·X = B` relative to `‖M‖·‖X‖`, for odd and even orders, right-hand-side counts that
+    /// are and are not multiples of 4, and matrices whose leading entries are zero (so that
+    /// every step pivots) or tiny.
+    #[test]
+    fn solve_rows_solves_with_partial_pivoting() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        for n in 1..=19 {
+            for r in [1, 3, 4, 7, 28] {
+                for variant in 0..3 {
+                    if variant == 1 && n == 1 {
+                        continue; // [0] is singular
+                    }
+                    let mut m = Dm::zeros(n, n);
+                    for v in m.d.iter_mut() {
+                        *v = rnd(&mut seed);
+                    }
+                    if variant == 1 {
+                        // zero diagonal: the first pivot of every pair must come from below
+                        for i in 0..n {
+                            m[(i, i)] = 0.0;
+                        }
+                    } else if variant == 2 {
+                        for i in 0..n {
+                            m[(i, i)] *= 1e-12;
+                        }
+                    }
+                    let mut b = Dm::zeros(n, r);
+                    for v in b.d.iter_mut() {
+                        *v = rnd(&mut seed);
+                    }
+                    let (off, ld) = row_layout(n, r);
+                    let mut aug = vec![0.0; ld * n];
+                    for i in 0..n {
+                        for j in 0..n {
+                            aug[j + i * ld] = m[(i, j)];
+                        }
+                        for j in 0..r {
+                            aug[off + j + i * ld] = b[(i, j)];
+                        }
+                    }
+                    if solve_rows(&mut aug, ld, n, off).is_none() {
+                        // only an exactly singular M may refuse; these are not
+                        panic!("n = {n}, r = {r}, variant {variant}: refused");
+                    }
+                    let x = |i: usize, j: usize| aug[off + j + i * ld];
+                    let (mut res, mut xn) = (0.0f64, 0.0f64);
+                    for j in 0..r {
+                        for i in 0..n {
+                            let mx: f64 = (0..n).map(|k| m[(i, k)] * x(k, j)).sum();
+                            res = res.max((mx - b[(i, j)]).abs());
+                            xn = xn.max(x(i, j).abs());
+                        }
+                    }
+                    let mn = m.max_abs() * n as f64;
+                    assert!(
+                        res <= 1e3 * n as f64 * f64::EPSILON * (mn * xn + b.max_abs()),
+                        "n = {n}, r = {r}, variant {variant}: residual {res:e}"
+                    );
+                }
+            }
+        }
+        // an exactly zero column refuses, at the first and at the second step of a pair
+        for zero_col in [0, 1] {
+            let n = 4;
+            let (off, ld) = row_layout(n, 1);
+            let mut aug = vec![0.0; ld * n];
+            for i in 0..n {
+                for j in 0..n {
+                    aug[j + i * ld] = if j == zero_col { 0.0 } else { rnd(&mut seed) };
+                }
+                aug[off + i * ld] = 1.0;
+            }
+            assert!(solve_rows(&mut aug, ld, n, off).is_none());
+        }
+    }
 }

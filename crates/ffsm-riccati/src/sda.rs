@@ -8,7 +8,7 @@ use std::cell::RefCell;
 
 use crate::dense::{
     Dm, block, block_mut, gemm, gemm_view, lu_factor, row_layout, solve_rows, sum_abs,
-    transpose_into,
+    transpose_into, transpose_into_finite,
 };
 
 /// Why the doubling iteration gave up (the caller then falls back to the Schur method).
@@ -220,7 +220,9 @@ fn logdet_hamiltonian_q_definite(a: &Dm, g: &Dm, q: &Dm) -> Option<f64> {
     let n = a.r;
     let mut l = q.clone();
     let ld_q = cholesky_logdet(&mut l)?;
-    // Y = L⁻¹·Aᵀ by forward substitution, column j of Aᵀ being row j of A
+    // Y = L⁻¹·Aᵀ by forward substitution, column j of Aᵀ being row j of A (multiplying by the
+    // reciprocal pivots)
+    let inv_diag: Vec<f64> = (0..n).map(|k| 1.0 / l[(k, k)]).collect();
     let mut y = Dm::zeros(n, n);
     for j in 0..n {
         let yj = y.col_mut(j);
@@ -229,7 +231,7 @@ fn logdet_hamiltonian_q_definite(a: &Dm, g: &Dm, q: &Dm) -> Option<f64> {
         }
         for k in 0..n {
             let lk = l.col(k);
-            let v = yj[k] / lk[k];
+            let v = yj[k] * inv_diag[k];
             yj[k] = v;
             for (x, lik) in yj[k + 1..].iter_mut().zip(&lk[k + 1..]) {
                 *x -= v * lik;
@@ -395,16 +397,16 @@ pub(crate) fn sda(
         gemm(&mut b.y, false, t1t, b.h.view(), 1.0);
         b.hn.d.copy_from_slice(&b.h.d);
         gemm(&mut b.hn, true, b.y.view(), b.a.view(), 1.0);
-        b.hn.symmetrize();
+        let hn_finite = b.hn.symmetrize_finite();
         // G_{k+1} = G_k + A_k·T2·A_kᵀ = G_k + A_k·(T2ᵀ·A_kᵀ) (T2 = M⁻¹G_k is symmetric)
         gemm(&mut b.v, false, t2t, b.at.view(), 1.0);
         b.gn.d.copy_from_slice(&b.g.d);
         gemm(&mut b.gn, true, b.a.view(), b.v.view(), 1.0);
-        b.gn.symmetrize();
+        let gn_finite = b.gn.symmetrize_finite();
         // A_{k+1} = A_k·T1, as A_{k+1}ᵀ = T1ᵀ·A_kᵀ
         gemm(&mut b.atn, false, t1t, b.at.view(), 1.0);
-        transpose_into(&mut b.an, &b.atn);
-        if !(b.hn.all_finite() && b.gn.all_finite() && b.an.all_finite()) {
+        let an_finite = transpose_into_finite(&mut b.an, &b.atn);
+        if !(hn_finite && gn_finite && an_finite) {
             return Err(SdaFailure::NonFinite(k));
         }
         let change = rel_change(&b.hn, &b.h);

@@ -52,12 +52,22 @@ pub(crate) fn schur_form_only(a: Dm) -> Result<Dm, RiccatiError> {
 /// Largest real part of the eigenvalues of the standardized quasi-triangular `t` and their
 /// smallest `|Re λ|`.
 pub(crate) fn schur_abscissa(t: &Dm) -> (f64, f64) {
-    let (mut re, mut im) = (Vec::new(), Vec::new());
-    eigenvalues(t, &mut re, &mut im);
-    re.iter()
-        .fold((f64::NEG_INFINITY, f64::INFINITY), |(mx, mn), &x| {
-            (mx.max(x), mn.min(x.abs()))
-        })
+    // the real parts as `eigenvalues` computes them (`(t_kk + t_k+1,k+1)/2` for a 2×2 block),
+    // without collecting them
+    let n = t.r;
+    let (mut mx, mut mn) = (f64::NEG_INFINITY, f64::INFINITY);
+    let mut k = 0;
+    while k < n {
+        let (re, width) = if k + 1 < n && t[(k + 1, k)] != 0.0 {
+            (0.5 * (t[(k, k)] + t[(k + 1, k + 1)]), 2)
+        } else {
+            (t[(k, k)], 1)
+        };
+        mx = mx.max(re);
+        mn = mn.min(re.abs());
+        k += width;
+    }
+    (mx, mn)
 }
 
 /// Solves `op(S)·Y + Y·T = F` in place (`F` becomes `Y`) for standardized upper
