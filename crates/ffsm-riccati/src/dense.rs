@@ -330,18 +330,66 @@ pub(crate) fn rot_cols(m: &mut Dm, j: usize, k: usize, i0: usize, i1: usize, c: 
 /// so that `(I − tau·v·vᵀ)·[alpha; x] = [beta; 0]` with `v = [1; x]`.
 #[inline(always)]
 pub(crate) fn householder(alpha: f64, x: &mut [f64]) -> (f64, f64) {
-    let xnorm = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+    // ‖[alpha; x]‖ with one square root when no overflow or harmful underflow can occur (the
+    // ranges of `hypot`), else from the scaled norm of x (`dnrm2`) and `hypot`
+    const HI: f64 = 1.0e147;
+    const LO: f64 = 1.0e-147;
+    let ss = x.iter().map(|v| v * v).sum::<f64>();
+    let aa = alpha.abs();
+    if ss > LO * LO && ss < HI * HI && aa < HI && (aa > LO || aa == 0.0) {
+        let mut beta = (alpha * alpha + ss).sqrt();
+        if alpha >= 0.0 {
+            beta = -beta;
+        }
+        let tau = (beta - alpha) / beta;
+        let scal = 1.0 / (alpha - beta);
+        for v in x.iter_mut() {
+            *v *= scal;
+        }
+        return (beta, tau);
+    }
+    householder_scaled(alpha, x)
+}
+
+/// [`householder`] outside the range of its one-square-root norm, as LAPACK `dlarfg`: the norm
+/// of x by scaling with its largest entry, and, when `|beta|` is below the safe minimum,
+/// `alpha` and `x` scaled up by powers of `1/safmin` until it is not (so that `1/(alpha − beta)`
+/// does not overflow), `beta` scaled back at the end.
+#[cold]
+fn householder_scaled(mut alpha: f64, x: &mut [f64]) -> (f64, f64) {
+    let scaled_norm = |x: &[f64]| {
+        let m = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if m == 0.0 || !m.is_finite() {
+            return m;
+        }
+        m * x.iter().map(|v| (v / m) * (v / m)).sum::<f64>().sqrt()
+    };
+    let mut xnorm = scaled_norm(x);
     if xnorm == 0.0 {
         return (alpha, 0.0);
     }
-    let mut beta = hypot(alpha, xnorm);
-    if alpha >= 0.0 {
-        beta = -beta;
+    let safmin = f64::MIN_POSITIVE / f64::EPSILON;
+    let mut beta = -hypot(alpha, xnorm).copysign(alpha);
+    let mut knt = 0;
+    while beta.abs() < safmin && knt < 20 {
+        knt += 1;
+        for v in x.iter_mut() {
+            *v /= safmin;
+        }
+        beta /= safmin;
+        alpha /= safmin;
+    }
+    if knt > 0 {
+        xnorm = scaled_norm(x);
+        beta = -hypot(alpha, xnorm).copysign(alpha);
     }
     let tau = (beta - alpha) / beta;
     let scal = 1.0 / (alpha - beta);
     for v in x.iter_mut() {
         *v *= scal;
+    }
+    for _ in 0..knt {
+        beta *= safmin;
     }
     (beta, tau)
 }
@@ -815,6 +863,48 @@ mod tests {
                 aug[off + i * ld] = 1.0;
             }
             assert!(solve_rows(&mut aug, ld, n, off).is_none());
+        }
+    }
+
+    /// `householder` maps `[alpha; x]` to `[beta; 0]` with `|beta| = ‖[alpha; x]‖`, in the
+    /// one-square-root range and at scales where it must go through the scaled path (squares
+    /// that overflow or underflow, subnormal entries).
+    #[test]
+    fn householder_reflects_onto_the_first_axis_at_every_scale() {
+        for scale in [1.0, 1e-160, 1e-200, 1e160, 1e200, 1e-310] {
+            for (alpha, x0) in [
+                (3.0, vec![4.0, 12.0]),
+                (-3.0, vec![4.0]),
+                (0.0, vec![1.0, -2.0, 2.0]),
+                (1e-3, vec![1.0, 1e-3]),
+            ] {
+                let alpha = alpha * scale;
+                let x0: Vec<f64> = x0.iter().map(|v| v * scale).collect();
+                let mut x = x0.clone();
+                let (beta, tau) = householder(alpha, &mut x);
+                let norm = x0
+                    .iter()
+                    .chain(std::iter::once(&alpha))
+                    .map(|v| (v / scale).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+                    * scale;
+                // subnormal inputs and results carry fewer digits
+                let tol = if scale < 1e-300 { 1e-11 } else { 1e-14 };
+                assert!(
+                    ((beta.abs() - norm) / norm).abs() < tol,
+                    "scale {scale:e}: |beta| {beta:e} vs {norm:e}"
+                );
+                // H·[alpha; x0] with v = [1; x], evaluated on the inputs divided by the scale
+                let (a1, n1) = (alpha / scale, norm / scale);
+                let x1: Vec<f64> = x0.iter().map(|v| v / scale).collect();
+                let vx = a1 + x1.iter().zip(&x).map(|(a, b)| a * b).sum::<f64>();
+                let first = a1 - tau * vx;
+                assert!(((first - beta / scale) / n1).abs() < tol, "scale {scale:e}");
+                for (a, v) in x1.iter().zip(&x) {
+                    assert!(((a - tau * vx * v) / n1).abs() < tol, "scale {scale:e}");
+                }
+            }
         }
     }
 }
