@@ -608,7 +608,10 @@ pub(crate) fn row_layout(n: usize, r: usize) -> (usize, usize) {
 /// go in pairs: the second pivot is chosen from column `k + 1` as the first step leaves it
 /// (computed entry by entry, as that step would), and the rows below both pivots get the two
 /// updates in one pass — the same operations in the same order as one step at a time, so the
-/// result is identical, with half the passes over the rows. On return column
+/// result is identical, with half the passes over the rows. The back substitution keeps up to
+/// four vectors of a right-hand-side row in registers over the whole sum `Σ_{j>i} u_ij·X[j]`
+/// (in the order of a row-by-row update, again the same result) instead of updating the row in
+/// memory once per `j`. On return column
 /// `i` holds `X[i, ..]` from entry `off` on, so the block below row `off` is `Xᵀ` column-major
 /// with leading dimension `ld`. Returns the smallest and largest `|u_kk|`, or `None` on an
 /// exactly zero pivot.
@@ -635,9 +638,9 @@ impl pulp::WithSimd for SolveRows<'_> {
         // fused multiply-adds wherever the instruction set has them (not on the scalar fallback,
         // where `mul_add` would be a library call)
         if S::IS_SCALAR {
-            solve_rows_kernel::<false>(self.aug, self.ld, self.n, self.off)
+            solve_rows_kernel::<S, false>(_simd, self.aug, self.ld, self.n, self.off)
         } else {
-            solve_rows_kernel::<true>(self.aug, self.ld, self.n, self.off)
+            solve_rows_kernel::<S, true>(_simd, self.aug, self.ld, self.n, self.off)
         }
     }
 }
@@ -665,8 +668,41 @@ fn axpy2_neg<const FUSED: bool>(x: &mut [f64], l0: f64, u0: &[f64], l1: f64, u1:
     }
 }
 
+/// `W` vectors of a right-hand-side row: `y ← (y − Σ_j u_j·x_j)·inv` over the rows `x_j` below
+/// (vectors `g..g + W` of their right-hand sides), in registers.
 #[inline(always)]
-fn solve_rows_kernel<const FUSED: bool>(
+#[allow(clippy::too_many_arguments)]
+fn back_group<S: pulp::Simd, const FUSED: bool, const W: usize>(
+    simd: S,
+    y: &mut [S::f64s],
+    u: &[f64],
+    below: &[f64],
+    ld: usize,
+    off: usize,
+    g: usize,
+    inv: S::f64s,
+) {
+    let mut acc: [S::f64s; W] = std::array::from_fn(|l| y[l]);
+    for (rj, &uj) in below.chunks_exact(ld).zip(u) {
+        let (xj, _) = S::as_simd_f64s(&rj[off..]);
+        let xj = &xj[g..g + W];
+        let nu = simd.splat_f64s(-uj);
+        for (a, &x) in acc.iter_mut().zip(xj) {
+            *a = if FUSED {
+                simd.mul_add_f64s(nu, x, *a)
+            } else {
+                simd.add_f64s(*a, simd.mul_f64s(nu, x))
+            };
+        }
+    }
+    for (o, a) in y.iter_mut().zip(acc) {
+        *o = simd.mul_f64s(a, inv);
+    }
+}
+
+#[inline(always)]
+fn solve_rows_kernel<S: pulp::Simd, const FUSED: bool>(
+    simd: S,
     aug: &mut [f64],
     ld: usize,
     n: usize,
@@ -759,19 +795,63 @@ fn solve_rows_kernel<const FUSED: bool>(
         }
         k += 2;
     }
-    // back substitution, rows from the last: X[i] = (Y[i] − Σ_{j>i} u_ij·X[j]) / u_ii
+    // back substitution, rows from the last: X[i] = (Y[i] − Σ_{j>i} u_ij·X[j]) / u_ii, the
+    // right-hand side of row i in groups of up to four vectors held in registers over the sum
     for i in (0..n).rev() {
         let (head, tail) = aug.split_at_mut((i + 1) * ld);
-        let ri = &mut head[i * ld..];
-        for (j, rj) in tail.chunks_exact(ld).enumerate() {
-            let u = ri[i + 1 + j];
-            if u != 0.0 {
-                axpy_neg4::<FUSED>(&mut ri[off..], u, &rj[off..]);
+        let (ui, yi) = head[i * ld..(i + 1) * ld].split_at_mut(off);
+        let ui = &ui[..n];
+        let inv = simd.splat_f64s(1.0 / ui[i]);
+        let below = &tail[..(n - i - 1) * ld];
+        let (yv, ytail) = S::as_mut_simd_f64s(yi);
+        debug_assert!(ytail.is_empty());
+        let nv = yv.len();
+        let mut g = 0;
+        while g < nv {
+            let w = (nv - g).min(4);
+            match w {
+                4 => back_group::<S, FUSED, 4>(
+                    simd,
+                    &mut yv[g..g + 4],
+                    &ui[i + 1..],
+                    below,
+                    ld,
+                    off,
+                    g,
+                    inv,
+                ),
+                3 => back_group::<S, FUSED, 3>(
+                    simd,
+                    &mut yv[g..g + 3],
+                    &ui[i + 1..],
+                    below,
+                    ld,
+                    off,
+                    g,
+                    inv,
+                ),
+                2 => back_group::<S, FUSED, 2>(
+                    simd,
+                    &mut yv[g..g + 2],
+                    &ui[i + 1..],
+                    below,
+                    ld,
+                    off,
+                    g,
+                    inv,
+                ),
+                _ => back_group::<S, FUSED, 1>(
+                    simd,
+                    &mut yv[g..g + 1],
+                    &ui[i + 1..],
+                    below,
+                    ld,
+                    off,
+                    g,
+                    inv,
+                ),
             }
-        }
-        let inv = 1.0 / ri[i];
-        for x in &mut ri[off..] {
-            *x *= inv;
+            g += w;
         }
     }
     Some((lo, hi))
@@ -821,33 +901,49 @@ mod tests {
                         *v = rnd(&mut seed);
                     }
                     let (off, ld) = row_layout(n, r);
-                    let mut aug = vec![0.0; ld * n];
+                    let mut aug0 = vec![0.0; ld * n];
                     for i in 0..n {
                         for j in 0..n {
-                            aug[j + i * ld] = m[(i, j)];
+                            aug0[j + i * ld] = m[(i, j)];
                         }
                         for j in 0..r {
-                            aug[off + j + i * ld] = b[(i, j)];
+                            aug0[off + j + i * ld] = b[(i, j)];
                         }
                     }
-                    if solve_rows(&mut aug, ld, n, off).is_none() {
-                        // only an exactly singular M may refuse; these are not
-                        panic!("n = {n}, r = {r}, variant {variant}: refused");
-                    }
-                    let x = |i: usize, j: usize| aug[off + j + i * ld];
-                    let (mut res, mut xn) = (0.0f64, 0.0f64);
-                    for j in 0..r {
-                        for i in 0..n {
-                            let mx: f64 = (0..n).map(|k| m[(i, k)] * x(k, j)).sum();
-                            res = res.max((mx - b[(i, j)]).abs());
-                            xn = xn.max(x(i, j).abs());
+                    // the dispatched kernel and the scalar fallback (no fused multiply-adds)
+                    for scalar in [false, true] {
+                        let mut aug = aug0.clone();
+                        let solved = if scalar {
+                            use pulp::WithSimd;
+                            SolveRows {
+                                aug: &mut aug,
+                                ld,
+                                n,
+                                off,
+                            }
+                            .with_simd(pulp::Scalar::new())
+                        } else {
+                            solve_rows(&mut aug, ld, n, off)
+                        };
+                        if solved.is_none() {
+                            // only an exactly singular M may refuse; these are not
+                            panic!("n = {n}, r = {r}, variant {variant}: refused");
                         }
+                        let x = |i: usize, j: usize| aug[off + j + i * ld];
+                        let (mut res, mut xn) = (0.0f64, 0.0f64);
+                        for j in 0..r {
+                            for i in 0..n {
+                                let mx: f64 = (0..n).map(|k| m[(i, k)] * x(k, j)).sum();
+                                res = res.max((mx - b[(i, j)]).abs());
+                                xn = xn.max(x(i, j).abs());
+                            }
+                        }
+                        let mn = m.max_abs() * n as f64;
+                        assert!(
+                            res <= 1e3 * n as f64 * f64::EPSILON * (mn * xn + b.max_abs()),
+                            "n = {n}, r = {r}, variant {variant}, scalar {scalar}: residual {res:e}"
+                        );
                     }
-                    let mn = m.max_abs() * n as f64;
-                    assert!(
-                        res <= 1e3 * n as f64 * f64::EPSILON * (mn * xn + b.max_abs()),
-                        "n = {n}, r = {r}, variant {variant}: residual {res:e}"
-                    );
                 }
             }
         }
