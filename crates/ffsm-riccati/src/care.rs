@@ -9,7 +9,7 @@ use std::cell::RefCell;
 use faer::{Mat, MatRef};
 
 use crate::RiccatiError;
-use crate::check::{check_finite, check_shape, check_square, check_symmetric};
+use crate::check::{check_finite, check_finite_dm, check_shape, check_square, check_symmetric_dm};
 use crate::dense::{Dm, gemm, transpose_into};
 use crate::schur::{eigenvalues, hessenberg, hqr, reorder};
 use crate::sda::sda;
@@ -193,12 +193,17 @@ impl Problem {
         }
         check_shape("Q", q, n, n)?;
         check_shape("R", r, m, m)?;
-        check_finite("A", a)?;
-        check_finite("B", b)?;
-        check_finite("Q", q)?;
-        check_finite("R", r)?;
-        check_symmetric("Q", q)?;
-        check_symmetric("R", r)?;
+        // contiguous copies first: the checks and everything after run on slices
+        let a = Dm::from_faer(a);
+        let mut w = Dm::from_faer(b);
+        let mut qd = Dm::from_faer(q);
+        let r = Dm::from_faer(r);
+        check_finite_dm("A", &a)?;
+        check_finite_dm("B", &w)?;
+        check_finite_dm("Q", &qd)?;
+        check_finite_dm("R", &r)?;
+        check_symmetric_dm("Q", &qd)?;
+        check_symmetric_dm("R", &r)?;
         // Cholesky R = L·Lᵀ (lower L, column-major)
         let mut l = Dm::zeros(m, m);
         let maxdiag = (0..m).map(|i| r[(i, i)].abs()).fold(0.0, f64::max);
@@ -222,7 +227,6 @@ impl Problem {
             }
         }
         // W = B·L⁻ᵀ: column j of W from W·Lᵀ = B
-        let mut w = Dm::from_faer(b);
         for j in 0..m {
             for k in 0..j {
                 let f = l[(j, k)];
@@ -241,9 +245,7 @@ impl Problem {
         let mut g = Dm::zeros(n, n);
         gemm(&mut g, false, w.view(), w.view().transpose(), 1.0);
         g.symmetrize();
-        let mut qd = Dm::from_faer(q);
         qd.symmetrize();
-        let a = Dm::from_faer(a);
         let mut at = Dm::zeros(n, n);
         transpose_into(&mut at, &a);
         Ok(Self {

@@ -2,6 +2,8 @@
 
 use faer::MatRef;
 
+use crate::dense::Dm;
+
 use crate::RiccatiError;
 
 /// `a` must be square and non-empty.
@@ -54,19 +56,24 @@ pub(crate) fn check_finite(what: &'static str, a: MatRef<'_, f64>) -> Result<(),
     Ok(())
 }
 
-/// `a` (square, finite) must be symmetric to `100·eps·max|a|` entrywise.
-pub(crate) fn check_symmetric(what: &'static str, a: MatRef<'_, f64>) -> Result<(), RiccatiError> {
-    let n = a.nrows();
-    let mut mx = 0.0f64;
-    for j in 0..n {
-        for i in 0..n {
-            mx = mx.max(a[(i, j)].abs());
-        }
+/// [`check_finite`] on a copy already in a [`Dm`]: the vectorized [`Dm::all_finite`] first,
+/// the position of the first non-finite entry (column by column) only on failure.
+pub(crate) fn check_finite_dm(what: &'static str, a: &Dm) -> Result<(), RiccatiError> {
+    if a.all_finite() {
+        return Ok(());
     }
+    check_finite(what, a.view())
+}
+
+/// `a` (square, finite, copied into a [`Dm`]) must be symmetric to `100·eps·max|a|` entrywise;
+/// the error names the first offending pair, column by column.
+pub(crate) fn check_symmetric_dm(what: &'static str, a: &Dm) -> Result<(), RiccatiError> {
+    let n = a.r;
+    let mx = a.max_abs();
     let tol = 100.0 * f64::EPSILON * mx;
     for j in 0..n {
         for i in (j + 1)..n {
-            let d = (a[(i, j)] - a[(j, i)]).abs();
+            let d = (a.d[i + j * n] - a.d[j + i * n]).abs();
             if d > tol {
                 return Err(RiccatiError::NotSymmetric {
                     what,
