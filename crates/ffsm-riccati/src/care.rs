@@ -10,7 +10,7 @@ use faer::{Mat, MatRef};
 
 use crate::RiccatiError;
 use crate::check::{check_finite, check_finite_dm, check_shape, check_square, check_symmetric_dm};
-use crate::dense::{Dm, gemm, transpose_into};
+use crate::dense::{Dm, gemm};
 use crate::schur::{eigenvalues, hessenberg, hqr, reorder};
 use crate::sda::sda;
 use crate::smith::{SmithWork, smith};
@@ -162,8 +162,6 @@ pub struct CareSolution {
 pub(crate) struct Problem {
     n: usize,
     a: Dm,
-    /// `Aᵀ`, explicit, so that `AᵀX` is a product with a column-major left factor.
-    at: Dm,
     q: Dm,
     w: Dm,
     g: Dm,
@@ -246,30 +244,28 @@ impl Problem {
         gemm(&mut g, false, w.view(), w.view().transpose(), 1.0);
         g.symmetrize();
         qd.symmetrize();
-        let mut at = Dm::zeros(n, n);
-        transpose_into(&mut at, &a);
-        Ok(Self {
-            n,
-            a,
-            at,
-            q: qd,
-            w,
-            g,
-        })
+        Ok(Self { n, a, q: qd, w, g })
     }
 
     /// Residual `R(X) = AᵀX + XA − XGX + Q` with its parts and the relative residual of
     /// [`CareSolution::relative_residual`] into `out` (`xw` is n×m scratch).
     fn residual_into(&self, x: &Dm, xw: &mut Dm, out: &mut Resid) {
-        // lin = AᵀX + XA
-        gemm(&mut out.lin, false, self.at.view(), x.view(), 1.0);
-        gemm(&mut out.lin, true, x.view(), self.a.view(), 1.0);
+        // lin = AᵀX + XA = XA + (XA)ᵀ (X symmetric): one product, into R's buffer, then the
+        // exactly symmetric sum
+        let n = self.n;
+        gemm(&mut out.r, false, x.view(), self.a.view(), 1.0);
+        for j in 0..n {
+            for i in j..n {
+                let v = out.r.d[i + j * n] + out.r.d[j + i * n];
+                out.lin.d[i + j * n] = v;
+                out.lin.d[j + i * n] = v;
+            }
+        }
         // XGX = (XW)(XW)ᵀ
         gemm(xw, false, x.view(), self.w.view(), 1.0);
         gemm(&mut out.xgx, false, xw.view(), xw.view().transpose(), 1.0);
         out.xgx.symmetrize();
         // R and the four 1-norms in one pass over the columns
-        let n = self.n;
         let (mut nr, mut nl, mut nx, mut nq) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
         for (((rc, lc), xc), qc) in out
             .r
@@ -774,10 +770,8 @@ impl Scaled {
                 *v *= fi;
             }
         }
-        let mut at = Dm::zeros(n, n);
-        transpose_into(&mut at, &a);
         Self {
-            pb: Problem { n, a, at, q, w, g },
+            pb: Problem { n, a, q, w, g },
             s,
             d,
         }
