@@ -731,21 +731,29 @@ struct Scaled {
     pb: Problem,
     s: f64,
     d: Vec<f64>,
+    /// `‖Q‖₁` of the original problem (for its relative residual).
+    q_norm1: f64,
 }
 
 impl Scaled {
-    fn new(p: &Problem, balance_on: bool) -> Self {
+    fn new(p: Problem, balance_on: bool) -> Self {
         let n = p.n;
+        let q_norm1 = p.q.norm1();
         if !balance_on {
             return Self {
-                pb: p.clone(),
+                pb: p,
                 s: 1.0,
                 d: vec![1.0; n],
+                q_norm1,
             };
         }
-        let mut a = p.a.clone();
-        let mut g = p.g.clone();
-        let mut q = p.q.clone();
+        let Problem {
+            n: _,
+            mut a,
+            mut g,
+            mut q,
+            mut w,
+        } = p;
         // s = 4^k so that √s = 2^k is exact
         let (nq, ng) = (q.norm1(), g.norm1());
         let mut k = 0i32;
@@ -763,7 +771,6 @@ impl Scaled {
             *v *= inv_s;
         }
         let d = balance(&mut a, &mut g, &mut q);
-        let mut w = p.w.clone();
         let f: Vec<f64> = d.iter().map(|di| rs / di).collect();
         for j in 0..w.c {
             for (v, fi) in w.col_mut(j).iter_mut().zip(&f) {
@@ -774,6 +781,7 @@ impl Scaled {
             pb: Problem { n, a, q, w, g },
             s,
             d,
+            q_norm1,
         }
     }
 
@@ -965,7 +973,6 @@ fn hamiltonian_norm1(p: &Problem) -> f64 {
 /// `|Re λ| ≥ separation` (else [`RiccatiError::SdaFailed`]).
 #[allow(clippy::too_many_arguments)]
 fn finish(
-    p: &Problem,
     sc: &Scaled,
     xb: &Dm,
     x: Dm,
@@ -995,8 +1002,8 @@ fn finish(
             return Err(RiccatiError::ImaginaryAxisEigenvalues {
                 min_abs_real,
                 threshold,
-                stable: p.n,
-                n: p.n,
+                stable: sc.pb.n,
+                n: sc.pb.n,
             });
         }
         if !(min_abs_real >= separation) {
@@ -1046,7 +1053,8 @@ fn sep_estimate(t: &Dm) -> f64 {
 /// `X̂ĜX̂` is the original problem's one times `d_i·d_j/s`, exactly (rounding commutes with
 /// power-of-two scaling, barring underflow): the 1-norms of the original parts follow entrywise,
 /// as [`care_relative_residual`] on `X` would evaluate them.
-fn unscale_residual(p: &Problem, sc: &Scaled, xb: &Dm, res: Option<Resid>) -> (Dm, f64) {
+fn unscale_residual(sc: &Scaled, xb: &Dm, res: Option<Resid>) -> (Dm, f64) {
+    let p = &sc.pb;
     let x = sc.unscale(xb);
     let res = res.unwrap_or_else(|| {
         let mut res = Resid::new(p.n);
@@ -1068,7 +1076,7 @@ fn unscale_residual(p: &Problem, sc: &Scaled, xb: &Dm, res: Option<Resid>) -> (D
             .fold(0.0, f64::max)
     };
     let num = norm1(&res.r);
-    let den = p.q.norm1() + norm1(&res.lin) + norm1(&res.xgx);
+    let den = sc.q_norm1 + norm1(&res.lin) + norm1(&res.xgx);
     (x, if num == 0.0 { 0.0 } else { num / den })
 }
 
@@ -1142,19 +1150,19 @@ pub fn care(
     opts: &CareOptions,
 ) -> Result<CareSolution, RiccatiError> {
     let p = Problem::new(a, b, q, r)?;
-    let sc = Scaled::new(&p, opts.balance);
+    let sc = Scaled::new(p, opts.balance);
     match opts.algorithm {
-        CareAlgorithm::Schur => solve_schur(&p, &sc, opts),
-        CareAlgorithm::Sda => solve_sda(&p, &sc, opts),
-        CareAlgorithm::Auto => match solve_sda(&p, &sc, opts) {
+        CareAlgorithm::Schur => solve_schur(&sc, opts),
+        CareAlgorithm::Sda => solve_sda(&sc, opts),
+        CareAlgorithm::Auto => match solve_sda(&sc, opts) {
             Ok(s) => Ok(s),
             Err(e @ RiccatiError::IllConditionedU11 { .. }) => Err(e),
-            Err(_) => solve_schur(&p, &sc, opts),
+            Err(_) => solve_schur(&sc, opts),
         },
     }
 }
 
-fn solve_schur(p: &Problem, sc: &Scaled, opts: &CareOptions) -> Result<CareSolution, RiccatiError> {
+fn solve_schur(sc: &Scaled, opts: &CareOptions) -> Result<CareSolution, RiccatiError> {
     let (mut xb, rcond) = schur_method(&sc.pb, opts)?;
     let mut steps = 0;
     let mut res = None;
@@ -1165,24 +1173,13 @@ fn solve_schur(p: &Problem, sc: &Scaled, opts: &CareOptions) -> Result<CareSolut
             res = Some(out.res);
         }
     }
-    let (x, rel) = unscale_residual(p, sc, &xb, res);
-    finish(
-        p,
-        sc,
-        &xb,
-        x,
-        rel,
-        rcond,
-        steps,
-        CareMethod::Schur,
-        opts,
-        None,
-    )
+    let (x, rel) = unscale_residual(sc, &xb, res);
+    finish(sc, &xb, x, rel, rcond, steps, CareMethod::Schur, opts, None)
 }
 
 /// SDA on the scaled problem, optional Newton refinement, then the acceptance checks of
 /// [`CareAlgorithm::Auto`].
-fn solve_sda(p: &Problem, sc: &Scaled, opts: &CareOptions) -> Result<CareSolution, RiccatiError> {
+fn solve_sda(sc: &Scaled, opts: &CareOptions) -> Result<CareSolution, RiccatiError> {
     let pb = &sc.pb;
     let refined = opts.refine && opts.max_refine_steps > 0;
     let out = sda(&pb.a, &pb.g, &pb.q, opts.sda_max_iter, refined).map_err(|f| {
@@ -1207,7 +1204,7 @@ fn solve_sda(p: &Problem, sc: &Scaled, opts: &CareOptions) -> Result<CareSolutio
         steps = o.steps;
         res = Some(o.res);
     }
-    let (x, rel) = unscale_residual(p, sc, &xb, res);
+    let (x, rel) = unscale_residual(sc, &xb, res);
     if !(rel <= opts.sda_accept_tol) {
         return Err(RiccatiError::SdaFailed {
             reason: format!(
@@ -1218,7 +1215,7 @@ fn solve_sda(p: &Problem, sc: &Scaled, opts: &CareOptions) -> Result<CareSolutio
         });
     }
     let rcond = graph_basis_rcond(&xb);
-    if !(rcond > p.n as f64 * f64::EPSILON) {
+    if !(rcond > pb.n as f64 * f64::EPSILON) {
         return Err(RiccatiError::SdaFailed {
             reason: format!("U11 of the stable subspace basis is numerically singular ({rcond:e})"),
         });
@@ -1231,7 +1228,6 @@ fn solve_sda(p: &Problem, sc: &Scaled, opts: &CareOptions) -> Result<CareSolutio
     }
     let hn = hamiltonian_norm1(pb);
     finish(
-        p,
         sc,
         &xb,
         x,
@@ -1265,14 +1261,13 @@ pub fn care_warm(
     check_finite("X0", x0)?;
     let mut x = Dm::from_faer(x0);
     x.symmetrize();
-    let sc = Scaled::new(&p, opts.balance);
+    let sc = Scaled::new(p, opts.balance);
     let mut xb = sc.scale(&x);
     match newton(&sc.pb, &mut xb, opts.max_warm_steps, opts.tol, None, false) {
         Ok(out) if out.res.rel <= opts.warm_accept_tol => {
             let steps = out.steps;
-            let (x, rel) = unscale_residual(&p, &sc, &xb, Some(out.res));
+            let (x, rel) = unscale_residual(&sc, &xb, Some(out.res));
             finish(
-                &p,
                 &sc,
                 &xb,
                 x,
@@ -1286,7 +1281,7 @@ pub fn care_warm(
         }
         Ok(out) => {
             if opts.warm_fallback {
-                solve_schur(&p, &sc, opts)
+                solve_schur(&sc, opts)
             } else {
                 Err(RiccatiError::NewtonNoConvergence {
                     steps: out.steps,
@@ -1296,7 +1291,7 @@ pub fn care_warm(
         }
         Err(e) => {
             if opts.warm_fallback {
-                solve_schur(&p, &sc, opts)
+                solve_schur(&sc, opts)
             } else {
                 Err(e)
             }
