@@ -1084,52 +1084,65 @@ fn unscale_residual(sc: &Scaled, xb: &Dm, res: Option<Resid>) -> (Dm, f64) {
 /// `L·Lᵀ = I + X̂²` (Cholesky): `U11 = L⁻ᵀ`, so `‖U11‖₁ = ‖L⁻¹‖_∞`, `‖U11⁻¹‖₁ = ‖L‖_∞`.
 fn graph_basis_rcond(xb: &Dm) -> f64 {
     let n = xb.r;
-    let mut m = Dm::zeros(n, n);
-    gemm(&mut m, false, xb.view(), xb.view(), 1.0);
-    m.symmetrize();
-    for i in 0..n {
-        m[(i, i)] += 1.0;
-    }
-    // Cholesky (lower), I + X̂² ⪰ I so every pivot is ≥ 1 in exact arithmetic
+    // I + X̂², then its Cholesky factor L in place of the lower triangle, column by column
+    // (column j less Σ_{k<j} l_jk·(column k), scaled by 1/l_jj; the strict upper triangle is
+    // left as the product wrote it, unused); I + X̂² ⪰ I, so every pivot is ≥ 1 in exact
+    // arithmetic
     let mut l = Dm::zeros(n, n);
+    gemm(&mut l, false, xb.view(), xb.view(), 1.0);
+    for i in 0..n {
+        l[(i, i)] += 1.0;
+    }
+    let mut work = vec![0.0f64; 3 * n];
+    let (inv_diag, rest) = work.split_at_mut(n);
+    let (rl, x) = rest.split_at_mut(n);
     for j in 0..n {
-        let mut d = m[(j, j)];
-        for k in 0..j {
-            d -= l[(j, k)] * l[(j, k)];
+        let (done, rest) = l.d.split_at_mut(j * n);
+        let cj = &mut rest[..n];
+        for ck in done.chunks_exact(n) {
+            let f = ck[j];
+            for (x, v) in cj[j..].iter_mut().zip(&ck[j..]) {
+                *x -= f * v;
+            }
         }
+        let d = cj[j];
         if !(d > 0.0) {
             return 0.0;
         }
         let ljj = d.sqrt();
-        l[(j, j)] = ljj;
         let inv = 1.0 / ljj;
-        for i in (j + 1)..n {
-            let mut v = m[(i, j)];
-            for k in 0..j {
-                v -= l[(i, k)] * l[(j, k)];
-            }
-            l[(i, j)] = v * inv;
+        for x in &mut cj[j + 1..] {
+            *x *= inv;
+        }
+        cj[j] = ljj;
+        inv_diag[j] = inv;
+    }
+    // ‖L‖_∞: the row sums of the lower triangle, accumulated column by column
+    for (j, col) in l.d.chunks_exact(n).enumerate() {
+        for (r, v) in rl[j..].iter_mut().zip(&col[j..]) {
+            *r += v.abs();
         }
     }
-    // L⁻¹ by forward substitution, column by column (multiplying by the reciprocal pivots)
-    let inv_diag: Vec<f64> = (0..n).map(|k| 1.0 / l[(k, k)]).collect();
-    let mut li = Dm::eye(n);
+    let norm_l = rl.iter().fold(0.0f64, |m, v| m.max(*v));
+    // ‖L⁻¹‖_∞, the columns of L⁻¹ by forward substitution, their entries summed by rows
+    rl.fill(0.0);
     for c in 0..n {
-        let x = li.col_mut(c);
+        x[c..].fill(0.0);
+        x[c] = 1.0;
         for k in c..n {
+            let lk = l.col(k);
             x[k] *= inv_diag[k];
             let xk = x[k];
-            for (xi, lik) in x[k + 1..].iter_mut().zip(&l.col(k)[k + 1..]) {
+            for (xi, lik) in x[k + 1..].iter_mut().zip(&lk[k + 1..]) {
                 *xi -= xk * lik;
             }
         }
+        for (r, v) in rl[c..].iter_mut().zip(&x[c..]) {
+            *r += v.abs();
+        }
     }
-    let inf_norm = |t: &Dm| {
-        (0..n)
-            .map(|i| (0..n).map(|j| t[(i, j)].abs()).sum::<f64>())
-            .fold(0.0, f64::max)
-    };
-    1.0 / (inf_norm(&l) * inf_norm(&li))
+    let norm_li = rl.iter().fold(0.0f64, |m, v| m.max(*v));
+    1.0 / (norm_l * norm_li)
 }
 
 /// Stabilizing solution of the CARE `AᵀX + XA − XBR⁻¹BᵀX + Q = 0` (A n×n, B n×m, Q n×n
