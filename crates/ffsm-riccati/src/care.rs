@@ -31,7 +31,8 @@ const REFINE_TAIL_ULPS: f64 = 0.1;
 /// within roundoff of 1).
 const SMITH_MAX_ITER: usize = 60;
 use crate::sylv::{
-    LyapunovFactor, SchurFactor, lyap_symmetric, schur_abscissa, schur_form_only, sylv_smin,
+    LyapunovFactor, SchurFactor, eigenvalue_blocks, lyap_symmetric, schur_abscissa,
+    schur_form_only, sylv_smin,
 };
 
 /// Options of [`care`] and [`care_warm`].
@@ -989,8 +990,14 @@ fn finish(
         });
     }
     let mut xw = Dm::zeros(sc.pb.n, sc.pb.w.c);
-    // eigenvalues and sep are orthogonally invariant: the Schur form without Schur vectors
-    let t = schur_form_only(sc.pb.closed_loop(xb, &mut xw))?;
+    // eigenvalues and sep are orthogonally invariant: the Schur form without Schur vectors,
+    // and without the Schur form when only the eigenvalues are needed
+    let ac = sc.pb.closed_loop(xb, &mut xw);
+    let t = if opts.estimate_sep {
+        schur_form_only(ac)?
+    } else {
+        eigenvalue_blocks(ac)?
+    };
     let (cl, min_abs_real) = schur_abscissa(&t);
     if !(cl < 0.0) {
         return Err(RiccatiError::NoStabilizingSolution {

@@ -192,12 +192,21 @@ pub(crate) fn std2(mut a: f64, mut b: f64, mut c: f64, mut d: f64) -> Std2 {
 /// Standardizes the 2×2 diagonal block at `(j, j)` of the quasi-triangular `t` and applies the
 /// rotation to the rest of `t` and to `z`.
 pub(crate) fn standardize_block(t: &mut Dm, z: Option<&mut Dm>, j: usize) {
+    standardize_block_in(t, z, j, true);
+}
+
+/// [`standardize_block`]; with `wantt = false` the rotation is applied to the block only (the
+/// rest of `t` is not kept, as in `dlahqr` computing eigenvalues only).
+fn standardize_block_in(t: &mut Dm, z: Option<&mut Dm>, j: usize, wantt: bool) {
     let n = t.r;
     let s = std2(t[(j, j)], t[(j, j + 1)], t[(j + 1, j)], t[(j + 1, j + 1)]);
     t[(j, j)] = s.a;
     t[(j, j + 1)] = s.b;
     t[(j + 1, j)] = s.c;
     t[(j + 1, j + 1)] = s.d;
+    if !wantt {
+        return;
+    }
     if j + 2 < n {
         rot_rows(t, j, j + 1, j + 2, n, s.cs, s.sn);
     }
@@ -213,7 +222,19 @@ pub(crate) fn standardize_block(t: &mut Dm, z: Option<&mut Dm>, j: usize) {
 /// the same orthogonal transformations. On failure returns the index of the unconverged
 /// eigenvalue.
 pub(crate) fn hqr(h: &mut Dm, z: Option<&mut Dm>) -> Result<(), usize> {
-    pulp::Arch::new().dispatch(Hqr { h, z })
+    pulp::Arch::new().dispatch(Hqr { h, z, wantt: true })
+}
+
+/// The eigenvalues of the upper Hessenberg `h` only (`dlahqr` with `wantt = false`): every
+/// transformation is applied to the active diagonal block alone, so that on return the
+/// diagonal 1×1 and standardized 2×2 blocks of `h` carry the eigenvalues (with zero
+/// subdiagonal entries between the blocks) but the rest of `h` is not its Schur form.
+pub(crate) fn hqr_eigenvalues(h: &mut Dm) -> Result<(), usize> {
+    pulp::Arch::new().dispatch(Hqr {
+        h,
+        z: None,
+        wantt: false,
+    })
 }
 
 /// [`hqr`] as a [`pulp::WithSimd`] operation: the sweep and its reflector kernels are inlined
@@ -223,6 +244,7 @@ pub(crate) fn hqr(h: &mut Dm, z: Option<&mut Dm>) -> Result<(), usize> {
 struct Hqr<'a, 'b> {
     h: &'a mut Dm,
     z: Option<&'b mut Dm>,
+    wantt: bool,
 }
 
 impl pulp::WithSimd for Hqr<'_, '_> {
@@ -230,12 +252,13 @@ impl pulp::WithSimd for Hqr<'_, '_> {
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
-        hqr_kernel(self.h, self.z)
+        hqr_kernel(self.h, self.z, self.wantt)
     }
 }
 
 #[inline(always)]
-fn hqr_kernel(h: &mut Dm, mut z: Option<&mut Dm>) -> Result<(), usize> {
+fn hqr_kernel(h: &mut Dm, mut z: Option<&mut Dm>, wantt: bool) -> Result<(), usize> {
+    debug_assert!(wantt || z.is_none());
     let n = h.r;
     if n == 0 {
         return Ok(());
@@ -391,11 +414,13 @@ fn hqr_kernel(h: &mut Dm, mut z: Option<&mut Dm>) -> Result<(), usize> {
                 } else if m > l {
                     h[(k, k - 1)] *= 1.0 - t1;
                 }
+                // the columns right of and the rows above the active block only with wantt
+                let (col_end, row_start) = if wantt { (n, 0) } else { (i + 1, l) };
                 if nr == 3 {
                     let u = [1.0, v[1], v[2]];
-                    refl3_left_unit(h, v[1], v[2], t1, k, k, n);
+                    refl3_left_unit(h, v[1], v[2], t1, k, k, col_end);
                     let i1 = (k + 3).min(i) + 1;
-                    refl3_right(h, &u, t1, k, 0, i1);
+                    refl3_right(h, &u, t1, k, row_start, i1);
                     if let Some(z) = z.as_deref_mut() {
                         let nz = z.r;
                         refl3_right(z, &u, t1, k, 0, nz);
@@ -403,14 +428,14 @@ fn hqr_kernel(h: &mut Dm, mut z: Option<&mut Dm>) -> Result<(), usize> {
                 } else {
                     let v2 = v[1];
                     let t2 = t1 * v2;
-                    for j in k..n {
+                    for j in k..col_end {
                         let sum = h[(k, j)] + v2 * h[(k + 1, j)];
                         h[(k, j)] -= sum * t1;
                         h[(k + 1, j)] -= sum * t2;
                     }
                     {
                         let (x, y) = h.two_cols_mut(k, k + 1);
-                        for (a, b) in x[..=i].iter_mut().zip(y[..=i].iter_mut()) {
+                        for (a, b) in x[row_start..=i].iter_mut().zip(y[row_start..=i].iter_mut()) {
                             let sum = *a + v2 * *b;
                             *a -= sum * t1;
                             *b -= sum * t2;
@@ -431,7 +456,7 @@ fn hqr_kernel(h: &mut Dm, mut z: Option<&mut Dm>) -> Result<(), usize> {
             return Err(i);
         }
         if l + 1 == i {
-            standardize_block(h, z.as_deref_mut(), i - 1);
+            standardize_block_in(h, z.as_deref_mut(), i - 1, wantt);
         }
         if l == 0 {
             break;

@@ -7,7 +7,7 @@ use faer::{Mat, MatMut, MatRef};
 use crate::RiccatiError;
 use crate::check::{check_finite, check_square};
 use crate::dense::{Dm, SmallLu, gemm, solve_small};
-use crate::schur::{block_size, eigenvalues, hessenberg, hqr};
+use crate::schur::{block_size, eigenvalues, hessenberg, hqr, hqr_eigenvalues};
 
 /// Real Schur factorization `A = U·T·Uᵀ` (standardized quasi-triangular `T`).
 #[derive(Clone, Debug)]
@@ -46,6 +46,19 @@ pub(crate) fn schur_form_only(a: Dm) -> Result<Dm, RiccatiError> {
     let (mut v, mut w) = (Vec::new(), Vec::new());
     hessenberg(&mut t, None, &mut v, &mut w);
     hqr(&mut t, None).map_err(|index| RiccatiError::SchurNoConvergence { size: n, index })?;
+    Ok(t)
+}
+
+/// The eigenvalues of `a` only, as the diagonal 1×1 and standardized 2×2 blocks of the returned
+/// matrix (Hessenberg reduction, then the QR iteration restricted to the active block,
+/// [`hqr_eigenvalues`]): what [`schur_abscissa`] reads, at a fraction of [`schur_form_only`]'s
+/// cost, but not a Schur form.
+pub(crate) fn eigenvalue_blocks(a: Dm) -> Result<Dm, RiccatiError> {
+    let n = a.r;
+    let mut t = a;
+    let (mut v, mut w) = (Vec::new(), Vec::new());
+    hessenberg(&mut t, None, &mut v, &mut w);
+    hqr_eigenvalues(&mut t).map_err(|index| RiccatiError::SchurNoConvergence { size: n, index })?;
     Ok(t)
 }
 
@@ -591,6 +604,59 @@ pub fn sylvester(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The eigenvalue-only QR iteration finds the eigenvalues of the full Schur form: for
+    /// random matrices of orders 1..24 (real and complex eigenvalues, the latter from
+    /// skew-symmetric parts), the sorted real parts and imaginary moduli agree to rounding, and
+    /// so do the abscissa and the smallest |Re λ| that the CARE diagnostics read.
+    #[test]
+    fn eigenvalue_blocks_match_the_schur_form() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed % 20_000) as f64 / 10_000.0 - 1.0
+        };
+        for n in 1..=24 {
+            for skew in [0.0, 1.0, 4.0] {
+                let mut a = Dm::zeros(n, n);
+                for j in 0..n {
+                    for i in 0..n {
+                        a[(i, j)] = rnd();
+                    }
+                }
+                for j in 0..n {
+                    for i in 0..j {
+                        let v = skew * rnd();
+                        a[(i, j)] += v;
+                        a[(j, i)] -= v;
+                    }
+                }
+                let full = schur_form_only(a.clone()).unwrap();
+                let blocks = eigenvalue_blocks(a.clone()).unwrap();
+                let spectrum = |t: &Dm| {
+                    let (mut re, mut im) = (Vec::new(), Vec::new());
+                    eigenvalues(t, &mut re, &mut im);
+                    let mut v: Vec<(f64, f64)> =
+                        re.into_iter().zip(im).map(|(r, i)| (r, i.abs())).collect();
+                    v.sort_by(|x, y| x.partial_cmp(y).unwrap());
+                    v
+                };
+                let (ef, eb) = (spectrum(&full), spectrum(&blocks));
+                let scale = a.max_abs() * n as f64;
+                for ((rf, jf), (rb, jb)) in ef.iter().zip(&eb) {
+                    assert!(
+                        (rf - rb).abs() <= 1e-10 * scale && (jf - jb).abs() <= 1e-10 * scale,
+                        "n = {n}, skew {skew}: {rf} {jf} vs {rb} {jb}"
+                    );
+                }
+                let (af, mf) = schur_abscissa(&full);
+                let (ab, mb) = schur_abscissa(&blocks);
+                assert!((af - ab).abs() <= 1e-10 * scale && (mf - mb).abs() <= 1e-10 * scale);
+            }
+        }
+    }
 
     #[test]
     fn closed_form_block_solve_matches_the_kronecker_system() {
