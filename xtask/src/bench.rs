@@ -307,6 +307,11 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
     say("CARE / Lyapunov n = 14");
     let c14 = ours::care14_problem(&model)?;
     let (care14, care14_res) = ours::time_care(plan, &c14)?;
+    let with_sep = ffsm_riccati::CareOptions {
+        estimate_sep: true,
+        ..ffsm_riccati::CareOptions::default()
+    };
+    let (care14_sep, _) = ours::time_care_with(plan, &c14, &with_sep)?;
     let lyap = ours::lyap14(plan, &c14)?;
     say("SDRE steps");
     let sdre = ours::sdre_steps(plan, &model)?;
@@ -421,6 +426,7 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
     figures.extend(dynf.nle.map(|s| ("nonlinear_effects_ns", s)));
     figures.extend([
         ("care14_ns", care14),
+        ("care14_with_sep_ns", care14_sep),
         ("lyap14_prepared_ns", lyap.prepared),
         ("lyap14_full_ns", lyap.full),
         ("sdre_taylor_step_ns", sdre.taylor),
@@ -552,6 +558,10 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
         })
         .collect();
     let others: Vec<(&str, Option<f64>)> = vec![
+        (
+            "care14_with_sep / scipy_care14",
+            ratio(Some(care14_sep), sc_care("care14")),
+        ),
         ("crba / pinocchio_crba", ratio(dynf.crba, pin_stat("crba"))),
         ("rnea / pinocchio_rnea", ratio(dynf.rnea, pin_stat("rnea"))),
         (

@@ -52,14 +52,14 @@ fn main() {
         black_box(care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &opts).unwrap());
     });
     println!("care ffsm n=14 (default options)          {}", fmt(t));
-    let no_sep = CareOptions {
-        estimate_sep: false,
+    let with_sep = CareOptions {
+        estimate_sep: true,
         ..CareOptions::default()
     };
     let t = median(|| {
-        black_box(care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &no_sep).unwrap());
+        black_box(care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &with_sep).unwrap());
     });
-    println!("care ffsm n=14 (estimate_sep = false)     {}", fmt(t));
+    println!("care ffsm n=14 (estimate_sep = true)      {}", fmt(t));
     let no_ref = CareOptions {
         estimate_sep: false,
         refine: false,
@@ -108,12 +108,12 @@ fn main() {
                     q.as_ref(),
                     r.as_ref(),
                     prev.x.as_ref(),
-                    &no_sep,
+                    &opts,
                 )
                 .unwrap(),
             );
         });
-        println!("care_warm ffsm n=14 δ={delta:e} (no sep)    {}", fmt(t));
+        println!("care_warm ffsm n=14 δ={delta:e} (default)   {}", fmt(t));
     }
 
     // Lyapunov with a prepared factorization (closed loop of the FFSM problem)

@@ -60,7 +60,10 @@ pub struct CareOptions {
     /// [`care_warm`] falls back to the Schur method when the guess is not stabilizing or Newton
     /// does not reach `warm_accept_tol`; otherwise it returns the error.
     pub warm_fallback: bool,
-    /// Compute [`CareSolution::sep_estimate`] (one extra Lyapunov solve).
+    /// Compute [`CareSolution::sep_estimate`]. Off by default: it needs the full real Schur form
+    /// of the closed loop (the abscissa alone needs only its eigenvalues) and one Lyapunov solve,
+    /// about 6 % of a 14-state solve (cf. SLICOT `SB02RD`, whose `JOB` asks for the solution
+    /// and the condition estimates separately).
     pub estimate_sep: bool,
     /// Which algorithm [`care`] uses (see [`CareAlgorithm`]; default [`CareAlgorithm::Auto`]).
     pub algorithm: CareAlgorithm,
@@ -107,7 +110,7 @@ impl Default for CareOptions {
             max_warm_steps: 30,
             warm_accept_tol: 1e-10,
             warm_fallback: true,
-            estimate_sep: true,
+            estimate_sep: false,
             algorithm: CareAlgorithm::Auto,
             sda_max_iter: 60,
             sda_accept_tol: 1e-13,
@@ -147,7 +150,8 @@ pub struct CareSolution {
     /// `‖Ω⁻¹‖₂ = ‖Z‖₂ ≤ ‖Z‖_F ≤ √n·‖Z‖₂`: this is a lower bound of `sep = 1/‖Ω⁻¹‖₂` within a
     /// factor √n. The Frobenius norm is orthogonally invariant, so it comes from the closed
     /// loop's Schur form `T` without its Schur vectors.
-    /// A small value means X is sensitive to perturbations. `NaN` if not requested.
+    /// A small value means X is sensitive to perturbations. `NaN` unless requested
+    /// ([`CareOptions::estimate_sep`], off by default).
     pub sep_estimate: f64,
     /// Newton–Kleinman steps taken (refinement or warm start).
     pub refinement_steps: usize,

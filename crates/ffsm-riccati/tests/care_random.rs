@@ -11,6 +11,14 @@ use ffsm_riccati::{CareOptions, care, care_relative_residual, care_warm};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 
+/// The default options with the separation estimate, which the tightness criterion reads.
+fn with_sep() -> CareOptions {
+    CareOptions {
+        estimate_sep: true,
+        ..CareOptions::default()
+    }
+}
+
 fn cases() -> u32 {
     std::env::var("FFSM_PROPTEST_CASES")
         .ok()
@@ -51,14 +59,8 @@ fn random_care_residual_symmetry_stability() {
             // uncontrollable (rcond(U11) at roundoff level), which is a refusal case of its own
             let m = m.max(n / 3).min(n);
             let (a, b, q, r) = problem(n, m, seed);
-            let s = care(
-                a.as_ref(),
-                b.as_ref(),
-                q.as_ref(),
-                r.as_ref(),
-                &CareOptions::default(),
-            )
-            .map_err(|e| TestCaseError::fail(format!("n={n} m={m}: {e}")))?;
+            let s = care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &with_sep())
+                .map_err(|e| TestCaseError::fail(format!("n={n} m={m}: {e}")))?;
             ran.fetch_add(1, Ordering::Relaxed);
             prop_assert!(is_exactly_symmetric(s.x.as_ref()));
             prop_assert!(s.closed_loop_max_real < 0.0);
@@ -153,14 +155,8 @@ fn random_badly_scaled_care() {
             let a2 = Mat::from_fn(n, n, |i, j| a[(i, j)] * t[j] / t[i]);
             let b2 = Mat::from_fn(n, b.ncols(), |i, j| b[(i, j)] / t[i]);
             let q2 = Mat::from_fn(n, n, |i, j| q[(i, j)] * t[i] * t[j]);
-            let s = care(
-                a.as_ref(),
-                b.as_ref(),
-                q.as_ref(),
-                r.as_ref(),
-                &CareOptions::default(),
-            )
-            .map_err(|e| TestCaseError::fail(format!("{e}")))?;
+            let s = care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &with_sep())
+                .map_err(|e| TestCaseError::fail(format!("{e}")))?;
             let s2 = care(
                 a2.as_ref(),
                 b2.as_ref(),

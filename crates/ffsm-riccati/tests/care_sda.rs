@@ -22,6 +22,8 @@ fn cases() -> u32 {
 fn with(alg: CareAlgorithm) -> CareOptions {
     CareOptions {
         algorithm: alg,
+        // the agreement tolerance below depends on it
+        estimate_sep: true,
         ..CareOptions::default()
     }
 }

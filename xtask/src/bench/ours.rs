@@ -265,22 +265,24 @@ pub fn random_care(n: usize, seed: u64) -> CareProblem {
 
 /// Times `care` (default options) on `p`; returns the statistics and the relative residual.
 pub fn time_care(plan: Plan, p: &CareProblem) -> Result<(Stats, f64), BenchError> {
-    let opts = CareOptions::default();
-    let s = care(
-        p.a.as_ref(),
-        p.b.as_ref(),
-        p.q.as_ref(),
-        p.r.as_ref(),
-        &opts,
-    )
-    .map_err(|e| BenchError::Model(format!("care on {}: {e}", p.name)))?;
+    time_care_with(plan, p, &CareOptions::default())
+}
+
+/// [`time_care`] with the given options (e.g. with the separation estimate, off by default).
+pub fn time_care_with(
+    plan: Plan,
+    p: &CareProblem,
+    opts: &CareOptions,
+) -> Result<(Stats, f64), BenchError> {
+    let s = care(p.a.as_ref(), p.b.as_ref(), p.q.as_ref(), p.r.as_ref(), opts)
+        .map_err(|e| BenchError::Model(format!("care on {}: {e}", p.name)))?;
     let t = measure(plan, || {
         let _ = black_box(care(
             black_box(p.a.as_ref()),
             p.b.as_ref(),
             p.q.as_ref(),
             p.r.as_ref(),
-            &opts,
+            opts,
         ));
     });
     Ok((t, s.relative_residual))
