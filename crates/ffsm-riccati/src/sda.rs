@@ -220,28 +220,30 @@ fn logdet_hamiltonian_q_definite(a: &Dm, g: &Dm, q: &Dm) -> Option<f64> {
     let n = a.r;
     let mut l = q.clone();
     let ld_q = cholesky_logdet(&mut l)?;
-    // Y = L⁻¹·Aᵀ by forward substitution, column j of Aᵀ being row j of A (multiplying by the
-    // reciprocal pivots)
+    // Y = L⁻¹·Aᵀ by forward substitution on all its columns at once, as Yᵀ (column k of Yᵀ is
+    // row k of Y): Yᵀ[.., k] = (A[.., k] − Σ_{i<k} L[k, i]·Yᵀ[.., i])·(1/L[k, k]), contiguous
+    // axpys over whole columns (the same operations in the same order as substituting column by
+    // column)
     let inv_diag: Vec<f64> = (0..n).map(|k| 1.0 / l[(k, k)]).collect();
-    let mut y = Dm::zeros(n, n);
-    for j in 0..n {
-        let yj = y.col_mut(j);
-        for (i, v) in yj.iter_mut().enumerate() {
-            *v = a[(j, i)];
-        }
-        for k in 0..n {
-            let lk = l.col(k);
-            let v = yj[k] * inv_diag[k];
-            yj[k] = v;
-            for (x, lik) in yj[k + 1..].iter_mut().zip(&lk[k + 1..]) {
-                *x -= v * lik;
+    let mut yt = a.clone();
+    for k in 0..n {
+        let (done, rest) = yt.d.split_at_mut(k * n);
+        let zk = &mut rest[..n];
+        for (i, zi) in done.chunks_exact(n).enumerate() {
+            let f = l.d[k + i * n];
+            for (x, y) in zk.iter_mut().zip(zi) {
+                *x -= f * y;
             }
+        }
+        let inv = inv_diag[k];
+        for x in zk.iter_mut() {
+            *x *= inv;
         }
     }
     // M = G + YᵀY
     let mut m = g.clone();
-    let mut yt = Dm::zeros(n, n);
-    transpose_into(&mut yt, &y);
+    let mut y = Dm::zeros(n, n);
+    transpose_into(&mut y, &yt);
     gemm(&mut m, true, yt.view(), y.view(), 1.0);
     let ld_m = cholesky_logdet(&mut m)?;
     let ld = ld_q + ld_m;
