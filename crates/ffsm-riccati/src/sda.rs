@@ -226,7 +226,7 @@ fn logdet_hamiltonian_q_definite(a: &Dm, g: &Dm, q: &Dm) -> Option<f64> {
     // column)
     let inv_diag: Vec<f64> = (0..n).map(|k| 1.0 / l[(k, k)]).collect();
     let mut yt = a.clone();
-    for k in 0..n {
+    for (k, &inv) in inv_diag.iter().enumerate() {
         let (done, rest) = yt.d.split_at_mut(k * n);
         let zk = &mut rest[..n];
         for (i, zi) in done.chunks_exact(n).enumerate() {
@@ -235,7 +235,6 @@ fn logdet_hamiltonian_q_definite(a: &Dm, g: &Dm, q: &Dm) -> Option<f64> {
                 *x -= f * y;
             }
         }
-        let inv = inv_diag[k];
         for x in zk.iter_mut() {
             *x *= inv;
         }
