@@ -464,9 +464,12 @@ const EXPLAIN: &str = r#"## How the costs grow
   serial chain has d = n), H* = H_m + H_bmᵀJ_bm is a 6·n² product, and the Jacobians are
   6×n. On ffsm7-sized arms its O(n) parts (kinematics, RNEA) still dominate, so the
   exponent fitted over the range lies between 1 and 2.
-- **CARE is O(n³)**: the ordered real Schur form of the 2n×2n Hamiltonian (Hessenberg
-  reduction and QR sweeps), the reordering and the n×n solves are all cubic. For small n the
-  fixed costs (balancing, condition estimates, allocation) flatten the curve.
+- **CARE is O(n³)**: by default the structure-preserving doubling on n×n matrices (per
+  doubling step one LU solve with 2n right-hand sides and six products; about six steps on
+  these problems), one Newton–Kleinman step (a squared Smith iteration, products again) and
+  the closed-loop eigenvalues (Hessenberg reduction and QR sweeps) are all cubic, as is the
+  ordered Schur method on the 2n×2n Hamiltonian that is the fallback. For small n the fixed
+  costs (balancing, condition estimates, allocation) flatten the curve.
 - **Lyapunov with a prepared factorization is O(n³)** too but without the Schur form: two
   n×n changes of basis and a triangular Sylvester solve.
 
