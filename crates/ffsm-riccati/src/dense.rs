@@ -801,55 +801,45 @@ fn solve_rows_kernel<S: pulp::Simd, const FUSED: bool>(
         let (head, tail) = aug.split_at_mut((i + 1) * ld);
         let (ui, yi) = head[i * ld..(i + 1) * ld].split_at_mut(off);
         let ui = &ui[..n];
-        let inv = simd.splat_f64s(1.0 / ui[i]);
+        let inv_s = 1.0 / ui[i];
+        let inv = simd.splat_f64s(inv_s);
         let below = &tail[..(n - i - 1) * ld];
+        let rhs = yi.len();
         let (yv, ytail) = S::as_mut_simd_f64s(yi);
-        debug_assert!(ytail.is_empty());
+        // entries past the last whole vector (none with 4-lane vectors: the rows are multiples of
+        // 4 long), one at a time in the same order
+        let t0 = rhs - ytail.len();
+        for (t, y) in ytail.iter_mut().enumerate() {
+            let mut acc = *y;
+            for (rj, &uj) in below.chunks_exact(ld).zip(&ui[i + 1..]) {
+                acc = sub_mul::<FUSED>(acc, uj, rj[off + t0 + t]);
+            }
+            *y = acc * inv_s;
+        }
         let nv = yv.len();
         let mut g = 0;
         while g < nv {
             let w = (nv - g).min(4);
+            // one const-generic instance per group width
+            macro_rules! group {
+                ($w:literal) => {
+                    back_group::<S, FUSED, $w>(
+                        simd,
+                        &mut yv[g..g + $w],
+                        &ui[i + 1..],
+                        below,
+                        ld,
+                        off,
+                        g,
+                        inv,
+                    )
+                };
+            }
             match w {
-                4 => back_group::<S, FUSED, 4>(
-                    simd,
-                    &mut yv[g..g + 4],
-                    &ui[i + 1..],
-                    below,
-                    ld,
-                    off,
-                    g,
-                    inv,
-                ),
-                3 => back_group::<S, FUSED, 3>(
-                    simd,
-                    &mut yv[g..g + 3],
-                    &ui[i + 1..],
-                    below,
-                    ld,
-                    off,
-                    g,
-                    inv,
-                ),
-                2 => back_group::<S, FUSED, 2>(
-                    simd,
-                    &mut yv[g..g + 2],
-                    &ui[i + 1..],
-                    below,
-                    ld,
-                    off,
-                    g,
-                    inv,
-                ),
-                _ => back_group::<S, FUSED, 1>(
-                    simd,
-                    &mut yv[g..g + 1],
-                    &ui[i + 1..],
-                    below,
-                    ld,
-                    off,
-                    g,
-                    inv,
-                ),
+                4 => group!(4),
+                3 => group!(3),
+                2 => group!(2),
+                _ => group!(1),
             }
             g += w;
         }
@@ -910,20 +900,24 @@ mod tests {
                             aug0[off + j + i * ld] = b[(i, j)];
                         }
                     }
-                    // the dispatched kernel and the scalar fallback (no fused multiply-adds)
-                    for scalar in [false, true] {
+                    // the dispatched kernel, the scalar fallback (no fused multiply-adds) and
+                    // 8-lane vectors (emulated), whose rows end in a partial vector
+                    for kind in 0..3 {
+                        let scalar = kind > 0;
                         let mut aug = aug0.clone();
-                        let solved = if scalar {
+                        let op = SolveRows {
+                            aug: &mut aug,
+                            ld,
+                            n,
+                            off,
+                        };
+                        let solved = {
                             use pulp::WithSimd;
-                            SolveRows {
-                                aug: &mut aug,
-                                ld,
-                                n,
-                                off,
+                            match kind {
+                                0 => solve_rows(op.aug, ld, n, off),
+                                1 => op.with_simd(pulp::Scalar::new()),
+                                _ => op.with_simd(pulp::Scalar512b),
                             }
-                            .with_simd(pulp::Scalar::new())
-                        } else {
-                            solve_rows(&mut aug, ld, n, off)
                         };
                         if solved.is_none() {
                             // only an exactly singular M may refuse; these are not
