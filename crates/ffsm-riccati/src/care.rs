@@ -61,9 +61,9 @@ pub struct CareOptions {
     /// does not reach `warm_accept_tol`; otherwise it returns the error.
     pub warm_fallback: bool,
     /// Compute [`CareSolution::sep_estimate`]. Off by default: it needs the full real Schur form
-    /// of the closed loop (the abscissa alone needs only its eigenvalues) and one Lyapunov solve,
-    /// about 6 % of a 14-state solve (cf. SLICOT `SB02RD`, whose `JOB` asks for the solution
-    /// and the condition estimates separately).
+    /// of the closed loop (the abscissa alone needs only its eigenvalues) and one Lyapunov
+    /// solve, 4–6 % of a 14-state solve in `cargo xtask bench` (cf. SLICOT `SB02RD`, whose
+    /// `JOB` asks for the solution and the condition estimates separately).
     pub estimate_sep: bool,
     /// Which algorithm [`care`] uses (see [`CareAlgorithm`]; default [`CareAlgorithm::Auto`]).
     pub algorithm: CareAlgorithm,
