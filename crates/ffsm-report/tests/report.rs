@@ -1,4 +1,4 @@
-//! The report writer on a real (small, infeasible) planning run: every file is written, summary.json carries the conventions.md keys with the run's numbers, the markdown states the failure, the CSVs have the documented layouts; SVG ticks follow 1-2-5.
+//! The report writer on a real (small, infeasible) planning run: every file is written, summary.json carries the conventions.md keys with the run's numbers, the markdown states the failure, the CSVs have the documented layouts; on a task-space run, the IK and J_float conditioning lines carry the run's numbers; SVG ticks follow 1-2-5.
 
 use ffsm_planner::{Scenario, plan};
 use ffsm_report::{ReportInput, svg, write_report};
@@ -94,4 +94,69 @@ fn ticks_are_one_two_five() {
     let t = svg::ticks(-0.013, 0.021, 6);
     assert_eq!(t.len(), 4);
     assert!((t[1] - t[0] - 0.01).abs() < 1e-15 && (t[0] + 0.01).abs() < 1e-15);
+}
+
+/// A task-space run's report states the IK accuracy and the J_float conditioning with the
+/// run's own numbers: the end effector is sent 0.2 m beyond the reach of the planar arm, so
+/// J_float loses rank on the way and the damped samples are reported.
+#[test]
+fn report_states_the_j_float_conditioning_of_a_task_space_run() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../ffsm-planner/tests/data");
+    let text = std::fs::read_to_string(dir.join("planar2.ron")).unwrap();
+    let old =
+        "motion: JointPolynomialDelta(profile: Quintic, dq_deg: [60.0, 45.0], duration: 4.0),";
+    assert!(text.contains(old));
+    // the end effector at q = 10°, 30° with the base at the origin, moved 0.2 m past the reach
+    // along the arm's direction at 25° (as crates/ffsm-planner/tests/faults.rs)
+    let (r0, a) = (2.0 * 15f64.to_radians().cos(), 25f64.to_radians());
+    let (x, y) = (
+        0.5 + 10f64.to_radians().cos() + 40f64.to_radians().cos() + (2.2 - r0) * a.cos(),
+        10f64.to_radians().sin() + 40f64.to_radians().sin() + (2.2 - r0) * a.sin(),
+    );
+    let motion = format!(
+        "motion: TaskSpace(waypoints: [(t: 3.0, position: ({x}, {y}, 0.0))], scaling: Quintic, \
+         ik: (damping: 0.01, error_gain: 2.0, null_space: None, orientation_scale: 0.001)),"
+    );
+    let sc = Scenario::from_ron_str(&text.replace(old, &motion), Path::new("stretch.ron"), &dir)
+        .unwrap();
+    let res = plan(&sc, &mut |_| {}).unwrap();
+    let ik = res.ik.as_ref().expect("a task-space run has an IK summary");
+    let c = &ik.conditioning;
+    let damped_from = c.first_damped_time.expect("the stretch is damped");
+    let out = std::env::temp_dir().join(format!("ffsm-report-ik-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let input = ReportInput {
+        scenario: &sc,
+        plan: &res,
+        wall_time_s: 1.0,
+        not_built: vec![],
+        tradeoff: vec![],
+        ablations: vec![],
+        notes: vec![],
+    };
+    write_report(&out, &input).unwrap();
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let line = md
+        .lines()
+        .find(|l| l.starts_with("J_float conditioning:"))
+        .expect("the report has the J_float conditioning line");
+    assert!(
+        line.contains(&format!(
+            "smallest singular value {:.3e} at t = {:.3} s (damping λ = {})",
+            c.min_singular_value, c.min_singular_time, c.damping
+        )),
+        "{line}"
+    );
+    assert!(
+        line.contains(&format!(
+            "near-singular (σ_min < λ, damped) on {} samples from t = {damped_from:.3} s",
+            c.damped_samples
+        )),
+        "{line}"
+    );
+    assert!(md.contains(&format!(
+        "IK of the task-space path: max deviation {:.5} m",
+        ik.max_position_error
+    )));
+    let _ = std::fs::remove_dir_all(&out);
 }
