@@ -1,8 +1,21 @@
 //! The report writer on a real (small, infeasible) planning run: every file is written, summary.json carries the conventions.md keys with the run's numbers, the markdown states the failure, the CSVs have the documented layouts; on a task-space run, the IK and J_float conditioning lines carry the run's numbers; SVG ticks follow 1-2-5.
 
-use ffsm_planner::{Scenario, plan};
+use ffsm_planner::{PlanResult, Scenario, plan};
 use ffsm_report::{ReportInput, svg, write_report};
 use std::path::Path;
+
+/// The report input of a planning run with no trade-off, ablation or note sections.
+fn input<'a>(sc: &'a Scenario, res: &'a PlanResult, not_built: Vec<String>) -> ReportInput<'a> {
+    ReportInput {
+        scenario: sc,
+        plan: res,
+        wall_time_s: 1.0,
+        not_built,
+        tradeoff: vec![],
+        ablations: vec![],
+        notes: vec![],
+    }
+}
 
 #[test]
 fn report_of_an_infeasible_run() {
@@ -12,15 +25,7 @@ fn report_of_an_infeasible_run() {
     let res = plan(&sc, &mut |_| {}).unwrap();
     let out = std::env::temp_dir().join(format!("ffsm-report-test-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let input = ReportInput {
-        scenario: &sc,
-        plan: &res,
-        wall_time_s: 1.0,
-        not_built: vec!["thing X".into()],
-        tradeoff: vec![],
-        ablations: vec![],
-        notes: vec![],
-    };
+    let input = input(&sc, &res, vec!["thing X".into()]);
     let files = write_report(&out, &input).unwrap();
     assert_eq!(files.len(), 12);
     for f in &files {
@@ -125,15 +130,7 @@ fn report_states_the_j_float_conditioning_of_a_task_space_run() {
     let damped_from = c.first_damped_time.expect("the stretch is damped");
     let out = std::env::temp_dir().join(format!("ffsm-report-ik-test-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let input = ReportInput {
-        scenario: &sc,
-        plan: &res,
-        wall_time_s: 1.0,
-        not_built: vec![],
-        tradeoff: vec![],
-        ablations: vec![],
-        notes: vec![],
-    };
+    let input = input(&sc, &res, vec![]);
     write_report(&out, &input).unwrap();
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     let line = md

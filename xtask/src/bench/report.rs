@@ -465,8 +465,8 @@ const EXPLAIN: &str = r#"## How the costs grow
   6×n. On ffsm7-sized arms its O(n) parts (kinematics, RNEA) still dominate, so the
   exponent fitted over the range lies between 1 and 2.
 - **CARE is O(n³)**: by default the structure-preserving doubling on n×n matrices (per
-  doubling step one LU solve with 2n right-hand sides and six products; about six steps on
-  these problems), one Newton–Kleinman step (a squared Smith iteration, products again) and
+  doubling step one LU solve with 2n right-hand sides and six products; six steps on the
+  FFSM problem), one Newton–Kleinman step (a squared Smith iteration, products again) and
   the closed-loop eigenvalues (Hessenberg reduction and QR sweeps) are all cubic, as is the
   ordered Schur method on the 2n×2n Hamiltonian that is the fallback. For small n the fixed
   costs (balancing, condition estimates, allocation) flatten the curve.
