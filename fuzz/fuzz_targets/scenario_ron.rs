@@ -1,4 +1,4 @@
-//! Fuzz target: planning-scenario RON text → `ffsm_planner::scenario::parse_ron`, then `Scenario::from_spec` against the repository's robots (embedded, no file is read); any panic is a bug, errors must be typed and name the file, and a scenario that validates must give finite, consistent derived quantities.
+//! Fuzz target: planning-scenario RON text → `ffsm_planner::file::parse_ron`, then `Problem::new` against the repository's robots (embedded, no file is read); any panic is a bug, errors must be typed and name the file, and a scenario that validates must give finite, consistent derived quantities.
 
 #![no_main]
 
@@ -6,24 +6,25 @@ use std::path::{Path, PathBuf};
 use std::sync::LazyLock;
 
 use ffsm_dynamics::{Model, Payload};
-use ffsm_planner::scenario::{MAX_GRID_STEPS, parse_ron};
+use ffsm_planner::file::{MAX_GRID_STEPS, parse_ron};
 use ffsm_planner::trajectory::JointTrajectory;
-use ffsm_planner::{PlannerError, Scenario};
+use ffsm_planner::{PlannerError, Problem};
 use libfuzzer_sys::fuzz_target;
 
-/// A robot of the repository: the bare model and, when it has one, the model with its payload.
+/// A robot of the repository: the bare model and, when it has one, its payload.
 struct Robot {
     bare: Model,
-    loaded: Option<Model>,
+    payload: Option<Payload>,
 }
 
 fn robot(urdf: &str, name: &str, payload: Option<(&str, &str)>) -> Robot {
     let bare = Model::from_urdf_str(urdf, name).expect("repository robot loads");
-    let loaded = payload.map(|(text, file)| {
+    let payload = payload.map(|(text, file)| {
         let p = Payload::from_ron_str(text, file).expect("repository payload parses");
-        bare.with_payload(&p).expect("repository payload applies")
+        bare.with_payload(&p).expect("repository payload applies");
+        p
     });
-    Robot { bare, loaded }
+    Robot { bare, payload }
 }
 
 /// The robots a scenario may name, by file stem; any other name gets ffsm7.
@@ -102,12 +103,19 @@ fuzz_target!(|data: &[u8]| {
         .iter()
         .find(|(name, _)| *name == stem)
         .map_or(&robots[0].1, |(_, r)| r);
-    let model = match (&spec.payload, &r.loaded) {
-        (Some(_), Some(m)) => m.clone(),
-        _ => r.bare.clone(),
+    let payload = match (&spec.payload, &r.payload) {
+        (Some(_), Some(p)) => Some(p.clone()),
+        _ => None,
     };
-    let n = model.nq();
-    let sc = match Scenario::from_spec(spec, file, PathBuf::from("robot.urdf"), None, model) {
+    let n = r.bare.nq();
+    let sc = match Problem::new(
+        spec,
+        file,
+        PathBuf::from("robot.urdf"),
+        None,
+        r.bare.clone(),
+        payload,
+    ) {
         Ok(sc) => sc,
         Err(e) => {
             assert!(matches!(e, PlannerError::Field { .. }), "{e:?}");
@@ -118,7 +126,7 @@ fuzz_target!(|data: &[u8]| {
     // Validated: the derived quantities the planner starts from are finite and consistent.
     assert_eq!(sc.n(), n);
     let (q0, qd0) = (sc.q0(), sc.qd0());
-    assert!(q0.len() == n && qd0.len() == n && finite(&q0) && finite(&qd0));
+    assert!(q0.len() == n && qd0.len() == n && finite(q0) && finite(qd0));
     let pose = sc.base_pose0();
     let r = pose.rot;
     assert!(
@@ -137,11 +145,11 @@ fuzz_target!(|data: &[u8]| {
         assert!(l.u_min[i].is_finite() && l.u_max[i].is_finite());
         assert!(l.joint_rate_max[i] > 0.0 && l.joint_rate_max[i].is_finite());
     }
-    let w = sc.initial_weights();
+    let w = &sc.weights().initial;
     assert!(w.q.len() == 2 * n && w.r.len() == n && w.s.len() == 6);
     assert!(w.q.iter().chain(&w.s).all(|&x| x >= 0.0 && x.is_finite()));
     assert!(w.r.iter().all(|&x| x > 0.0 && x.is_finite()));
-    let g = &sc.spec.integration;
+    let g = sc.grid();
     let end = sc.motion_end();
     assert!(
         end.is_finite() && end <= g.horizon + 1e-9,

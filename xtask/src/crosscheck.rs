@@ -606,7 +606,7 @@ fn ffsm_accelerations(
     dt: f64,
 ) -> Result<Value, CrosscheckError> {
     use ffsm_spatial::{Force, Motion, Transform, quat};
-    use nalgebra::{DMatrix, DVector, Quaternion, UnitQuaternion, Vector3};
+    use nalgebra::{DVector, Quaternion, UnitQuaternion, Vector3};
     let n = model.nq();
     let mut data = ffsm_dynamics::Data::new(model);
     let err = |k: usize, e: &dyn std::fmt::Display| CrosscheckError::Output {
@@ -628,12 +628,7 @@ fn ffsm_accelerations(
         a.extend(data.qdd.iter());
         aba.push(a);
         ffsm_dynamics::crba(model, &mut data, &pose, q).map_err(|e| err(k, &e))?;
-        let mut h = DMatrix::<f64>::zeros(6 + n, 6 + n);
-        h.view_mut((0, 0), (6, 6)).copy_from(&data.ff.h_b);
-        h.view_mut((0, 6), (6, n)).copy_from(&data.ff.h_bm);
-        h.view_mut((6, 0), (n, 6))
-            .copy_from(&data.ff.h_bm.transpose());
-        h.view_mut((6, 6), (n, n)).copy_from(&data.ff.h_m);
+        let h = data.ff.mass_matrix();
         ffsm_dynamics::nonlinear_effects(model, &mut data, &pose, q, &x, qd)
             .map_err(|e| err(k, &e))?;
         let mut rhs = DVector::<f64>::zeros(6 + n);

@@ -292,7 +292,7 @@ pub fn run(args: &[String]) -> Result<(), ReplayError> {
 
     let sc_path = root.join(format!("robots/scenarios/{scenario_name}.ron"));
     let sc =
-        ffsm_planner::Scenario::from_ron_file(&sc_path).map_err(|e| ReplayError::Malformed {
+        ffsm_planner::Problem::from_ron_file(&sc_path).map_err(|e| ReplayError::Malformed {
             file: sc_path.clone(),
             line: 0,
             detail: e.to_string(),
@@ -355,15 +355,16 @@ pub fn run(args: &[String]) -> Result<(), ReplayError> {
     // (up to the CSV's 13 significant digits: the open loop amplifies that rounding of q0,
     // ~2e-13 rad, to ~3e-9 rad over the paper's 130 s), else row 0 as written.
     let r0 = &traj.rows[0];
-    let sc_pose: Vec<f64> = sc
-        .spec
-        .initial
-        .base_position
+    let pose0 = sc.base_pose0();
+    let rot = nalgebra::Rotation3::from_matrix_unchecked(pose0.rot);
+    let quat = nalgebra::UnitQuaternion::from_rotation_matrix(&rot);
+    let sc_pose: Vec<f64> = pose0
+        .trans
         .iter()
-        .chain(&sc.spec.initial.base_orientation_wxyz)
         .copied()
+        .chain([quat.w, quat.i, quat.j, quat.k])
         .collect();
-    let (sc_q0, sc_qd0) = (sc.q0(), sc.qd0());
+    let (sc_q0, sc_qd0) = (sc.q0().to_vec(), sc.qd0().to_vec());
     let row0: Vec<f64> = r0[1..8]
         .iter()
         .chain(&r0[8..8 + n])
@@ -402,8 +403,8 @@ pub fn run(args: &[String]) -> Result<(), ReplayError> {
     std::fs::create_dir_all(&out_dir).map_err(|e| ReplayError::Io(out_dir.clone(), e))?;
     let a_path = out_dir.join("ffsm_simulate_traj.csv");
     let mut c = Command::new(&ffsm);
-    c.arg("simulate").arg("--robot").arg(&sc.robot_path);
-    if let Some(p) = &sc.payload_path {
+    c.arg("simulate").arg("--robot").arg(sc.robot_path());
+    if let Some(p) = sc.payload_path() {
         c.arg("--payload").arg(p);
     }
     c.arg(format!("--q0={}", join(q0)))
@@ -434,12 +435,12 @@ pub fn run(args: &[String]) -> Result<(), ReplayError> {
     // --- replay B: Pinocchio -------------------------------------------------------------
     let probe_out = {
         let mut c = Command::new(&ffsm);
-        c.arg("inspect").arg("--robot").arg(&sc.robot_path);
-        if let Some(p) = &sc.payload_path {
+        c.arg("inspect").arg("--robot").arg(sc.robot_path());
+        if let Some(p) = sc.payload_path() {
             c.arg("--payload").arg(p);
         }
         c.arg("--ee")
-            .arg(&sc.spec.ee_frame)
+            .arg(sc.ee_frame_name())
             .arg(format!("--q={}", join(q0)))
             .arg("--json");
         run_cmd(&mut c, "ffsm inspect")?
@@ -454,7 +455,7 @@ pub fn run(args: &[String]) -> Result<(), ReplayError> {
     })?;
     let req_path = out_dir.join("pin_replay_request.json");
     let req = json!({
-        "urdf": sc.robot_path, "ee": sc.spec.ee_frame, "joint_names": probe["joint_names"],
+        "urdf": sc.robot_path(), "ee": sc.ee_frame_name(), "joint_names": probe["joint_names"],
         "payload": probe["payload"], "trajectory_csv": traj_path, "torques_csv": torques_path,
         "desired_csv": desired_path.as_ref().filter(|p| p.is_file()),
         "q0": q0, "qd0": qd0,
@@ -579,7 +580,7 @@ pub fn run(args: &[String]) -> Result<(), ReplayError> {
     );
     println!(
         "end effector (Pinocchio forward kinematics, frame {:?}; travel {:.4} m): max ||ee_replay - ee_report||: B(a) {:.2e} m, B(b) {:.2e} m",
-        sc.spec.ee_frame,
+        sc.ee_frame_name(),
         num(&res, "ee.travel", what)?,
         num(&res, "ee.a_vs_report", what)?,
         num(&res, "ee.b_vs_report", what)?

@@ -1,9 +1,8 @@
 //! `cargo xtask reproduce [--out DIR]`: the paper's 7-DOF case end to end — loads robots/scenarios/paper-7dof.ron, runs the planning loop of Fig. 2 (SDRE on the reduced model, truth = full free-floating simulator), a trade-off study (R scaled, and the computed-torque baseline), and writes the report (default target/reproduce/).
 
-use ffsm_planner::controller::from_spec;
-use ffsm_planner::scenario::{ControllerSpec, PenaltySpec, SdreGainSpec};
-use ffsm_planner::{Motions, PlanResult, Progress, Scenario, plan_prepared, prepare_motions};
-use ffsm_report::{ReportInput, TradeoffPoint, write_report};
+use ffsm_planner::study::{run_study, tradeoff_and_ablations};
+use ffsm_planner::{PlanResult, Problem, Progress, from_spec, plan_prepared, prepare_motions};
+use ffsm_report::{PaperFigures, ReportInput, StudyTables, TradeoffPoint, write_report};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -11,9 +10,57 @@ use std::time::Instant;
 /// report, never faked.
 const NOT_BUILT: &[&str] = &[
     "payload capacity is not run here (about 2 min on ffsm7): `ffsm capacity robots/scenarios/paper-7dof.ron` (docs/getting-started.md)",
-    "the paper's own desired path (Figs. 4-5) is not given numerically: the findings.md quintic is used instead",
+    "the paper's own desired path (Figs. 4-5) is not given numerically: the quintic joint move of docs/reproduction.md is used instead",
     "time-varying R(t) within a run (eq. 30 on the previous iteration's torque profile) not built: the costate sweep takes constant weights per run",
 ];
+
+/// The paper's claims that `reproduce` guards: the peak torque and the energy of the returned
+/// plan relative to the desired path's must not exceed these (paper Section 5: about 15 % less
+/// peak torque, 82.01 % of the energy), and the plan must be feasible.
+pub const CLAIM_TORQUE_RATIO: f64 = 0.85;
+/// See [`CLAIM_TORQUE_RATIO`].
+pub const CLAIM_ENERGY_RATIO: f64 = 0.82;
+
+/// The paper's reported figures (Section 5), for the report's comparison table.
+fn paper_figures() -> PaperFigures {
+    PaperFigures {
+        source: "paper (Section 5)".into(),
+        max_torque_desired: 413.26,
+        max_torque_actual: 354.73,
+        energy_ratio: 0.8201,
+        max_ee_position_error: 0.0167,
+        max_ee_orientation_error_deg: 1.078,
+        // 0.3926 is the paper's number, not π/8.
+        #[allow(clippy::approx_constant)]
+        final_ee_error: [0.0039, 0.0040, 0.0170, 0.3926, 0.4061, 0.2086],
+        base_rate_limit_deg_s: 1.0,
+        final_max_joint_rate_deg_s: 0.0931,
+        caveat: "The paper's desired path is not given numerically; this run's desired path is the scenario's (docs/reproduction.md, \"Reproduction scenario\"), so the desired-path peak differs from the paper's.".into(),
+    }
+}
+
+/// Whether a plan meets the paper's claims ([`CLAIM_TORQUE_RATIO`], [`CLAIM_ENERGY_RATIO`],
+/// feasible); the reasons it does not.
+pub fn claim_failures(r: &PlanResult) -> Vec<String> {
+    let m = &r.best_iteration().metrics;
+    let torque = m.max_torque_actual / m.max_torque_desired;
+    let energy = m.energy_actual / m.energy_desired;
+    let mut out = Vec::new();
+    if !r.feasible {
+        out.push("the returned plan violates a constraint".to_string());
+    }
+    if torque.is_nan() || torque > CLAIM_TORQUE_RATIO {
+        out.push(format!(
+            "peak torque ratio {torque:.4} is above the paper's claim {CLAIM_TORQUE_RATIO}"
+        ));
+    }
+    if energy.is_nan() || energy > CLAIM_ENERGY_RATIO {
+        out.push(format!(
+            "energy ratio {energy:.4} is above the paper's claim {CLAIM_ENERGY_RATIO}"
+        ));
+    }
+    out
+}
 
 fn workspace_root() -> PathBuf {
     // xtask/ lives directly under the workspace root.
@@ -61,29 +108,6 @@ fn progress_printer(label: String, t0: Instant) -> impl FnMut(Progress) {
     }
 }
 
-/// Stage and iteration lines only (for runs on worker threads).
-fn quiet_printer(label: String, t0: Instant) -> impl FnMut(Progress) {
-    move |p| match p {
-        Progress::Stage(s) | Progress::IterationDone(s) => {
-            eprintln!("[{:6.1} s] {label}: {s}", t0.elapsed().as_secs_f64())
-        }
-        Progress::Step { .. } => {}
-    }
-}
-
-fn point(label: String, r: &PlanResult) -> TradeoffPoint {
-    let m = &r.best_iteration().metrics;
-    TradeoffPoint {
-        label,
-        torque_ratio: m.max_torque_actual / m.max_torque_desired,
-        energy_ratio: m.energy_actual / m.energy_desired,
-        max_ee_position_error: m.max_ee_position_error,
-        max_ee_orientation_error_deg: m.max_ee_orientation_error_deg,
-        max_base_rate_deg_s: m.max_base_angular_rate_deg_s,
-        feasible: r.feasible,
-    }
-}
-
 /// Runs the task.
 pub fn run(args: &[String]) -> Result<(), String> {
     let root = workspace_root();
@@ -102,7 +126,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
     let t0 = Instant::now();
     let cpu0 = cpu_seconds();
     let path = root.join("robots/scenarios/paper-7dof.ron");
-    let sc = Scenario::from_ron_file(&path).map_err(|e| e.to_string())?;
+    let sc = Problem::from_ron_file(&path).map_err(|e| e.to_string())?;
     eprintln!(
         "[{:6.1} s] loaded {}",
         t0.elapsed().as_secs_f64(),
@@ -110,208 +134,47 @@ pub fn run(args: &[String]) -> Result<(), String> {
     );
     let motions = prepare_motions(&sc, &mut progress_printer("plan".into(), t0))
         .map_err(|e| e.to_string())?;
-    let run = |v: &Scenario, m: &Motions, label: &str| -> Result<PlanResult, String> {
-        let mut c = from_spec(&v.model, &v.spec.controller).map_err(|e| e.to_string())?;
-        plan_prepared(v, c.as_mut(), m, &mut progress_printer(label.into(), t0))
-            .map_err(|e| e.to_string())
-    };
-    let res = run(&sc, &motions, "plan")?;
+    let mut controller = from_spec(sc.model(), sc.controller()).map_err(|e| e.to_string())?;
+    let res = plan_prepared(
+        &sc,
+        controller.as_mut(),
+        &motions,
+        &mut progress_printer("plan".into(), t0),
+    )
+    .map_err(|e| e.to_string())?;
     let main_wall = t0.elapsed().as_secs_f64();
-    let mut failed: Vec<String> = Vec::new();
-    let mut record =
-        |label: String, r: Result<PlanResult, String>, into: &mut Vec<TradeoffPoint>| match r {
-            Ok(r) => into.push(point(label, &r)),
-            Err(e) => {
-                eprintln!(
-                    "\n[{:6.1} s] {label}: failed: {e}",
-                    t0.elapsed().as_secs_f64()
-                );
-                failed.push(format!("run `{label}` failed (no numbers): {e}"));
-            }
-        };
-    let one = |mut v: Scenario| {
-        v.spec.planning.max_iterations = 1;
-        v
-    };
-    let frac = sc
-        .spec
-        .replan
-        .as_ref()
-        .map_or(0.0, |r| r.tolerance_fraction);
+    let frac = sc.replan().map_or(0.0, |r| r.tolerance_fraction);
 
-    // The side runs (trade-off and ablations) are independent: they are listed as jobs and run
-    // on two worker threads (the machine has 2 cores), then recorded in list order.
-    struct Job<'a> {
-        label: String,
-        scenario: Scenario,
-        /// Prepared motions, or None to prepare them (re-planning) inside the job.
-        motions: Option<&'a Motions>,
-        ablation: bool,
-    }
-    let no_replan = Motions {
-        replanned: None,
-        ..motions.clone()
-    };
-    let mut jobs: Vec<Job<'_>> = Vec::new();
-    // Trade-off: how much of the EE tolerance the re-planning may use, and R scaled.
-    jobs.push(Job {
-        label: "no re-planning (desired path tracked)".into(),
-        scenario: one(sc.clone()),
-        motions: Some(&no_replan),
-        ablation: false,
-    });
-    if let Some(rp) = &sc.spec.replan {
-        for f in [0.3, 0.6] {
-            let mut v = one(sc.clone());
-            v.spec.replan = Some(ffsm_planner::replan::ReplanSpec {
-                tolerance_fraction: f,
-                ..rp.clone()
-            });
-            jobs.push(Job {
-                label: format!("re-planning within {f} × tolerance"),
-                scenario: v,
-                motions: None,
-                ablation: false,
-            });
-        }
-    }
-    for scale in [10.0, 100.0] {
-        let mut v = one(sc.clone());
-        v.spec.weights.r = v.spec.weights.r.iter().map(|r| r * scale).collect();
-        jobs.push(Job {
-            label: format!("R × {scale} (re-planned path)"),
-            scenario: v,
-            motions: Some(&motions),
-            ablation: false,
-        });
-    }
-
-    // Ablations on the re-planned path (one run each).
-    let sdre = |v: &mut Scenario, f: &dyn Fn(&mut SdreGainSpec, &mut bool, &mut PenaltySpec)| {
-        if let ControllerSpec::Sdre {
-            gain,
-            feedforward,
-            penalty,
-            ..
-        } = &mut v.spec.controller
-        {
-            f(gain, feedforward, penalty);
-        }
-    };
-    fn ablation<'a>(label: &str, v: Scenario, m: &'a Motions) -> Job<'a> {
-        Job {
-            label: label.into(),
-            scenario: v,
-            motions: Some(m),
-            ablation: true,
-        }
-    }
-    let mut v = one(sc.clone());
-    sdre(&mut v, &|_, ff, _| *ff = false);
-    jobs.push(ablation("costate feed-forward off", v, &motions));
-    let mut v = one(sc.clone());
-    sdre(&mut v, &|_, _, p| *p = PenaltySpec::Deviation);
-    jobs.push(ablation(
-        "penalty Deviation (u − u_des)ᵀR(u − u_des) instead of uᵀRu",
-        v,
-        &motions,
-    ));
-    let mut v = one(sc.clone());
-    sdre(&mut v, &|g, _, _| *g = SdreGainSpec::Taylor(1));
-    jobs.push(ablation(
-        "Taylor SDRE order 1 (eq. 24) instead of exact",
-        v,
-        &motions,
-    ));
-    // S by paper eq. 29 from the main plan's base-rate margins: S_ii = ξ_S / (ω_max − max|ω|)
-    // (rad/s), floored at 1 % of ω_max so that a limit already reached gives a large finite S.
-    let worst = res.iterations[res.best].metrics.max_base_rate_deg_s;
-    let mut s_eq29 = [0.0; 6];
-    for a in 0..3 {
-        let wmax = sc.spec.constraints.base_rate_max_deg_s[a].to_radians();
-        let margin = (wmax - worst[a].to_radians()).max(0.01 * wmax);
-        s_eq29[3 + a] = sc.spec.weights.xi_s / margin;
-    }
-    let mut v = one(sc.clone());
-    v.spec.weights.s = s_eq29;
-    jobs.push(ablation(
-        &format!(
-            "base term S on (eq. 29 from the main plan's margins: S = {:.2e}, {:.2e}, {:.2e}; the scenario has S = 0)",
-            s_eq29[3], s_eq29[4], s_eq29[5]
-        ),
-        v,
-        &motions,
-    ));
-    let mut base = one(sc.clone());
-    base.spec.controller = ControllerSpec::ComputedTorquePd {
-        natural_frequency: 1.0,
-        damping_ratio: 1.0,
-    };
-    jobs.push(ablation(
-        "baseline computed-torque PD (ω = 1 rad/s, ζ = 1) on the re-planned path, not the paper's method",
-        base.clone(),
-        &motions,
-    ));
-    jobs.push(ablation(
-        "baseline computed-torque PD on the desired path",
-        base,
-        &no_replan,
-    ));
-
-    let run_job = |j: &Job<'_>| -> Result<PlanResult, String> {
-        // Stage lines only: two workers' carriage-return progress bars would garble each other.
-        let mut pr = quiet_printer(j.label.clone(), t0);
-        let prepared;
-        let m = match j.motions {
-            Some(m) => m,
-            None => {
-                prepared = prepare_motions(&j.scenario, &mut pr).map_err(|e| e.to_string())?;
-                &prepared
-            }
-        };
-        let mut c =
-            from_spec(&j.scenario.model, &j.scenario.spec.controller).map_err(|e| e.to_string())?;
-        plan_prepared(&j.scenario, c.as_mut(), m, &mut pr).map_err(|e| e.to_string())
-    };
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let results: Vec<std::sync::Mutex<Option<Result<PlanResult, String>>>> =
-        jobs.iter().map(|_| std::sync::Mutex::new(None)).collect();
-    std::thread::scope(|scope| {
-        for _ in 0..2 {
-            scope.spawn(|| {
-                loop {
-                    let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                    let Some(j) = jobs.get(i) else { break };
-                    let r = run_job(j);
-                    // A poisoned slot only means another worker panicked; keep the result.
-                    let mut slot = results[i].lock().unwrap_or_else(|e| e.into_inner());
-                    *slot = Some(r);
-                }
-            });
+    // The side runs (trade-off and ablations) of ffsm_planner::study, in parallel; stage lines
+    // only (the workers' progress bars would garble each other).
+    let no_replan = motions.without_replan();
+    let runs =
+        tradeoff_and_ablations(&sc, &res, &motions, &no_replan).map_err(|e| e.to_string())?;
+    let lines = std::sync::Mutex::new(());
+    let results = run_study(&runs, &|label, p| {
+        if let Progress::Stage(s) | Progress::IterationDone(s) = p {
+            let _guard = lines.lock();
+            eprintln!("[{:6.1} s] {label}: {s}", t0.elapsed().as_secs_f64());
         }
     });
-    let mut tradeoff = vec![point(
+    let study = StudyTables::from_results(results);
+    for f in &study.failed {
+        eprintln!("[{:6.1} s] {f}", t0.elapsed().as_secs_f64());
+    }
+    let mut tradeoff = vec![TradeoffPoint::from_plan(
         format!("scenario as given (re-planning within {frac} × tolerance)"),
         &res,
     )];
-    let mut ablations = Vec::new();
-    for (j, r) in jobs.iter().zip(results) {
-        let r = r
-            .into_inner()
-            .unwrap_or_else(|e| e.into_inner())
-            .unwrap_or_else(|| Err("the job did not run (worker thread panicked)".into()));
-        let into = if j.ablation {
-            &mut ablations
-        } else {
-            &mut tradeoff
-        };
-        record(j.label.clone(), r, into);
-    }
+    tradeoff.extend(study.tradeoff);
+    let ablations = study.ablations;
+    let failed = study.failed;
 
     let wall = t0.elapsed().as_secs_f64();
     let cpu = cpu_seconds().map(|c| c - cpu0.unwrap_or(0.0));
+    let paper = paper_figures();
     let input = ReportInput {
-        scenario: &sc,
+        problem: &sc,
+        paper: Some(&paper),
         plan: &res,
         wall_time_s: main_wall,
         not_built: NOT_BUILT.iter().map(|s| s.to_string()).collect(),
@@ -329,7 +192,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
     let files = write_report(&out, &input).map_err(|e| e.to_string())?;
 
     let m = &res.best_iteration().metrics;
-    println!("== ffsm reproduce: {} ==", sc.spec.name);
+    println!("== ffsm reproduce: {} ==", sc.name());
     println!("controller               : {}", res.controller.description);
     println!(
         "iterations               : {} (returned: {}), constraints satisfied: {}",
@@ -402,5 +265,15 @@ pub fn run(args: &[String]) -> Result<(), String> {
         println!("  - {s}");
     }
     println!("wrote {} files to {}", files.len(), out.display());
+    let claims = claim_failures(&res);
+    if !claims.is_empty() {
+        return Err(format!(
+            "the reproduction does not meet the paper's claims: {}",
+            claims.join("; ")
+        ));
+    }
+    println!(
+        "paper's claims met: feasible, peak torque ratio ≤ {CLAIM_TORQUE_RATIO}, energy ratio ≤ {CLAIM_ENERGY_RATIO}"
+    );
     Ok(())
 }

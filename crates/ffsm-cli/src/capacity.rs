@@ -3,72 +3,12 @@
 use crate::CapacityArgs;
 use crate::error::CliError;
 use crate::output::write_atomic;
-use crate::scenario_io::Loaded;
-use ffsm_planner::plan;
+use crate::scenario_io;
+use ffsm_planner::Problem;
+use ffsm_planner::study::{CAPACITY_FAMILY as FAMILY, CapacityOptions, CapacitySearch, capacity};
 use ffsm_report::svg::{LinePlot, Series};
-use rayon::prelude::*;
 use serde_json::{Value, json};
 use std::time::Instant;
-
-/// The mass family searched, as printed and stored.
-pub const FAMILY: &str = "payload mass m with its rotational inertia scaled by m / m_file (inertia ∝ mass at fixed geometry: same centre of mass, same axes, uniform density)";
-
-/// How a search ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Status {
-    /// `capacity` feasible, `infeasible_at` infeasible, `infeasible_at − capacity ≤ tol`.
-    Bracketed,
-    /// The range maximum itself is feasible: the capacity is at least that.
-    AtLeastRangeMax,
-    /// The range minimum is infeasible: no capacity within the range.
-    BelowRangeMin,
-}
-
-impl Status {
-    fn label(self) -> &'static str {
-        match self {
-            Status::Bracketed => "bracketed",
-            Status::AtLeastRangeMax => "at_least_range_max",
-            Status::BelowRangeMin => "below_range_min",
-        }
-    }
-}
-
-/// The result of one search (one torque limit).
-#[derive(Debug, Clone)]
-pub struct Search {
-    /// The uniform torque limit (N·m), or `None` for the scenario's own limits.
-    pub torque_limit: Option<f64>,
-    /// The largest mass evaluated feasible (kg), `None` when the range minimum is infeasible.
-    pub capacity: Option<f64>,
-    /// The smallest mass evaluated infeasible above `capacity` (kg), `None` when the range
-    /// maximum is feasible.
-    pub infeasible_at: Option<f64>,
-    /// How the search ended.
-    pub status: Status,
-    /// Number of planning runs.
-    pub evaluations: usize,
-    /// Number of k-section rounds.
-    pub rounds: usize,
-    /// How many rounds saw a feasible mass above an infeasible one (feasibility not monotone in
-    /// mass there; the bracket is then the lowest infeasible point's).
-    pub non_monotone_rounds: usize,
-    /// Planning runs that failed outright (counted infeasible), with the mass and the reason.
-    pub failures: Vec<(f64, String)>,
-    /// The constraints violated by the returned plan at `infeasible_at` (what limits the
-    /// capacity), e.g. `joint torque (upper limit) [4]`.
-    pub limiting: Vec<String>,
-}
-
-/// One planning run's verdict.
-#[derive(Debug, Clone)]
-struct Verdict {
-    feasible: bool,
-    /// The error of a run that failed outright.
-    failure: Option<String>,
-    /// The violated constraints of the returned plan.
-    violated: Vec<String>,
-}
 
 /// Parses `LO..HI` (kg, 0 < LO < HI).
 pub fn parse_mass_range(text: &str) -> Result<(f64, f64), CliError> {
@@ -97,116 +37,11 @@ pub fn parse_mass_range(text: &str) -> Result<(f64, f64), CliError> {
     Ok((lo, hi))
 }
 
-/// Feasibility of the scenario with payload mass `m` and torque limit `limit`; a planning run
-/// that fails outright (e.g. divergence on the first run) counts as infeasible, with its reason.
-fn feasible(loaded: &Loaded, m: f64, limit: Option<f64>) -> Result<Verdict, CliError> {
-    let sc = loaded.variant(Some(m), limit)?;
-    Ok(match plan(&sc, &mut |_| {}) {
-        Ok(r) => Verdict {
-            feasible: r.feasible,
-            failure: None,
-            violated: r
-                .best_iteration()
-                .report
-                .violations()
-                .map(|c| format!("{} [{}]", c.kind.label(), c.index + 1))
-                .collect(),
-        },
-        Err(e) => Verdict {
-            feasible: false,
-            failure: Some(e.to_string()),
-            violated: Vec::new(),
-        },
-    })
-}
-
-/// One search by k-section: the range ends first, then `k` interior points per round evaluated
-/// in parallel; the bracket becomes [last feasible point before the first infeasible one, that
-/// infeasible point] until it is at most `tol` wide (assumes feasibility is monotone in mass;
-/// rounds where it is not are counted).
-pub fn search(
-    loaded: &Loaded,
-    range: (f64, f64),
-    tol: f64,
-    k: usize,
-    limit: Option<f64>,
-    progress: &mut dyn FnMut(usize, usize, f64, f64),
-) -> Result<Search, CliError> {
-    let (mut lo, mut hi) = range;
-    let eval = |ms: &[f64]| -> Result<Vec<Verdict>, CliError> {
-        ms.par_iter().map(|&m| feasible(loaded, m, limit)).collect()
-    };
-    let mut s = Search {
-        torque_limit: limit,
-        capacity: None,
-        infeasible_at: None,
-        status: Status::Bracketed,
-        evaluations: 2,
-        rounds: 0,
-        non_monotone_rounds: 0,
-        failures: Vec::new(),
-        limiting: Vec::new(),
-    };
-    let ends = eval(&[lo, hi])?;
-    for (m, v) in [lo, hi].iter().zip(&ends) {
-        if let Some(w) = &v.failure {
-            s.failures.push((*m, w.clone()));
-        }
-    }
-    let mut limiting = ends[1].violated.clone();
-    if !ends[0].feasible {
-        s.status = Status::BelowRangeMin;
-        s.infeasible_at = Some(lo);
-        s.limiting = ends[0].violated.clone();
-        return Ok(s);
-    }
-    if ends[1].feasible {
-        s.status = Status::AtLeastRangeMax;
-        s.capacity = Some(hi);
-        return Ok(s);
-    }
-    let rounds_needed = (((hi - lo) / tol).ln() / ((k + 1) as f64).ln())
-        .ceil()
-        .max(0.0) as usize;
-    while hi - lo > tol {
-        s.rounds += 1;
-        progress(s.rounds, rounds_needed, lo, hi);
-        let pts: Vec<f64> = (1..=k)
-            .map(|i| lo + (hi - lo) * i as f64 / (k + 1) as f64)
-            .collect();
-        let res = eval(&pts)?;
-        s.evaluations += k;
-        for (m, v) in pts.iter().zip(&res) {
-            if let Some(w) = &v.failure {
-                s.failures.push((*m, w.clone()));
-            }
-        }
-        match res.iter().position(|v| !v.feasible) {
-            None => lo = pts[k - 1],
-            Some(j) => {
-                if res[j..].iter().any(|v| v.feasible) {
-                    s.non_monotone_rounds += 1;
-                }
-                hi = pts[j];
-                limiting.clone_from(&res[j].violated);
-                if j > 0 {
-                    lo = pts[j - 1];
-                }
-            }
-        }
-    }
-    progress(s.rounds, s.rounds, lo, hi);
-    s.capacity = Some(lo);
-    s.infeasible_at = Some(hi);
-    s.limiting = limiting;
-    Ok(s)
-}
-
 fn opt(x: Option<f64>) -> Value {
     x.map_or(Value::Null, |v| json!(v))
 }
 
-fn search_json(s: &Search) -> Value {
+fn search_json(s: &CapacitySearch) -> Value {
     json!({
         "torque_limit": opt(s.torque_limit),
         "capacity": opt(s.capacity),
@@ -227,8 +62,8 @@ fn fmt_opt(x: Option<f64>) -> String {
 /// Runs the command.
 pub fn run(a: &CapacityArgs) -> Result<(), CliError> {
     let t0 = Instant::now();
-    let loaded = Loaded::load(&a.scenario)?;
-    let m_file = loaded.payload_mass("SCENARIO")?;
+    let problem = scenario_io::load(&a.scenario)?;
+    let m_file = scenario_io::payload_mass(&problem, "SCENARIO")?;
     let range = match &a.mass_range {
         Some(t) => parse_mass_range(t)?,
         None => (0.1 * m_file, 4.0 * m_file),
@@ -284,7 +119,13 @@ pub fn run(a: &CapacityArgs) -> Result<(), CliError> {
         });
         let prefix = format!("limit {}/{} ({label})", i + 1, limits.len());
         let mut started = false;
-        let s = search(&loaded, range, tol, k, *l, &mut |r, of, lo, hi| {
+        let opts = CapacityOptions {
+            range,
+            tol,
+            points: k,
+            torque_limit: *l,
+        };
+        let s = capacity(&problem, &opts, &mut |r, of, lo, hi| {
             if !started {
                 display.start(&prefix, of as u64, "rounds");
                 started = true;
@@ -302,7 +143,7 @@ pub fn run(a: &CapacityArgs) -> Result<(), CliError> {
     }
     let wall = t0.elapsed().as_secs_f64();
     let doc = json!({
-        "scenario": loaded.scenario.spec.name,
+        "scenario": problem.name(),
         "scenario_file": a.scenario.display().to_string(),
         "family": FAMILY,
         "payload_mass_file": m_file,
@@ -314,12 +155,12 @@ pub fn run(a: &CapacityArgs) -> Result<(), CliError> {
         "wall_time_s": wall,
     });
     if let Some(dir) = &a.out {
-        write_outputs(dir, &doc, &results, &loaded)?;
+        write_outputs(dir, &doc, &results, &problem)?;
     }
     if a.json {
         println!("{}", serde_json::to_string_pretty(&doc).unwrap_or_default());
     } else {
-        println!("== ffsm capacity: {} ==", loaded.scenario.spec.name);
+        println!("== ffsm capacity: {} ==", problem.name());
         println!("family: {FAMILY}");
         println!(
             "range {:.3}..{:.3} kg, tolerance {tol} kg, {k} points per round",
@@ -374,8 +215,8 @@ pub fn run(a: &CapacityArgs) -> Result<(), CliError> {
 fn write_outputs(
     dir: &std::path::Path,
     doc: &Value,
-    results: &[Search],
-    loaded: &Loaded,
+    results: &[CapacitySearch],
+    problem: &Problem,
 ) -> Result<(), CliError> {
     std::fs::create_dir_all(dir).map_err(|source| CliError::Write {
         path: dir.to_path_buf(),
@@ -418,10 +259,7 @@ fn write_outputs(
         .collect();
     if pts.len() >= 2 {
         let plot = LinePlot {
-            title: format!(
-                "{}: payload capacity against torque limit",
-                loaded.scenario.spec.name
-            ),
+            title: format!("{}: payload capacity against torque limit", problem.name()),
             x_label: "torque limit |u| ≤ L (N·m)".into(),
             y_label: "payload capacity (kg)".into(),
             series: vec![Series {

@@ -104,6 +104,10 @@ pub struct PlanArgs {
     /// Replace every joint's torque limits by ±NM (N·m).
     #[arg(long, value_name = "NM", allow_hyphen_values = true)]
     pub torque_limit: Option<String>,
+    /// Also run the trade-off and ablation study (tolerance fraction, R scaled, feed-forward,
+    /// penalty, Taylor gain, base term, computed-torque baseline; in parallel) into the report.
+    #[arg(long)]
+    pub study: bool,
 }
 
 /// Flags of `ffsm capacity`.

@@ -2,9 +2,12 @@
 
 use crate::PlanArgs;
 use crate::error::CliError;
-use crate::scenario_io::Loaded;
-use ffsm_planner::{PlanResult, Progress, Scenario, plan};
-use ffsm_report::{ReportInput, summary_json, write_report};
+use crate::scenario_io;
+use ffsm_planner::study::{run_study, tradeoff_and_ablations};
+use ffsm_planner::{
+    Motions, PlanResult, Problem, Progress, from_spec, plan_prepared, prepare_motions,
+};
+use ffsm_report::{ReportInput, StudyTables, TradeoffPoint, summary_json, write_report};
 use serde_json::json;
 use std::time::Instant;
 
@@ -33,20 +36,40 @@ pub fn progress_printer(label: String, t0: Instant) -> impl FnMut(Progress) {
     }
 }
 
-/// Runs `plan` on `sc` with a stderr progress display (or none when `quiet`).
-pub fn run_plan(sc: &Scenario, quiet: bool) -> Result<PlanResult, CliError> {
-    let t0 = Instant::now();
-    if quiet {
-        Ok(plan(sc, &mut |_| {})?)
-    } else {
-        Ok(plan(sc, &mut progress_printer("plan".into(), t0))?)
-    }
+/// Prepares the motions of `pb` and runs the planning loop on them, with a stderr progress
+/// display.
+pub fn run_plan(pb: &Problem, t0: Instant) -> Result<(Motions, PlanResult), CliError> {
+    let mut pr = progress_printer("plan".into(), t0);
+    let motions = prepare_motions(pb, &mut pr)?;
+    let mut controller = from_spec(pb.model(), pb.controller())?;
+    let res = plan_prepared(pb, controller.as_mut(), &motions, &mut pr)?;
+    Ok((motions, res))
+}
+
+/// The trade-off and ablation runs of a plan ([`tradeoff_and_ablations`], in parallel), as
+/// report tables, with a stage line per run on stderr.
+pub fn run_tradeoff_study(
+    pb: &Problem,
+    res: &PlanResult,
+    motions: &Motions,
+    t0: Instant,
+) -> Result<StudyTables, CliError> {
+    let no_replan = motions.without_replan();
+    let runs = tradeoff_and_ablations(pb, res, motions, &no_replan)?;
+    let lines = std::sync::Mutex::new(());
+    let results = run_study(&runs, &|label, p| {
+        if let Progress::Stage(s) | Progress::IterationDone(s) = p {
+            let _guard = lines.lock();
+            eprintln!("[{:6.1} s] {label}: {s}", t0.elapsed().as_secs_f64());
+        }
+    });
+    Ok(StudyTables::from_results(results))
 }
 
 /// Runs the command.
 pub fn run(a: &PlanArgs) -> Result<(), CliError> {
     let t0 = Instant::now();
-    let loaded = Loaded::load(&a.scenario)?;
+    let loaded = scenario_io::load(&a.scenario)?;
     let mass = a
         .payload_mass
         .as_deref()
@@ -57,18 +80,29 @@ pub fn run(a: &PlanArgs) -> Result<(), CliError> {
         .as_deref()
         .map(|s| crate::parse::parse_list("--torque-limit", s, 1).map(|v| v[0]))
         .transpose()?;
-    let sc = loaded.variant(mass, limit)?;
+    let sc = scenario_io::variant(&loaded, mass, limit)?;
     eprintln!(
         "[{:6.1} s] loaded {} ({} joints{})",
         t0.elapsed().as_secs_f64(),
         a.scenario.display(),
         sc.n(),
-        sc.model
+        sc.model()
             .payload()
             .map_or(String::new(), |p| format!(", payload {} kg", p.mass))
     );
-    let res = run_plan(&sc, false)?;
+    let (motions, res) = run_plan(&sc, t0)?;
     let wall = t0.elapsed().as_secs_f64();
+    let mut study = if a.study {
+        run_tradeoff_study(&sc, &res, &motions, t0)?
+    } else {
+        StudyTables::default()
+    };
+    if a.study {
+        study.tradeoff.insert(
+            0,
+            TradeoffPoint::from_plan("scenario as given".into(), &res),
+        );
+    }
     let mut notes = vec![format!(
         "written by `ffsm plan {}`; wall time {wall:.2} s",
         a.scenario.display()
@@ -81,13 +115,15 @@ pub fn run(a: &PlanArgs) -> Result<(), CliError> {
     if let Some(l) = limit {
         notes.push(format!("torque limits set to ±{l} N·m by --torque-limit"));
     }
+    notes.extend(study.failed);
     let input = ReportInput {
-        scenario: &sc,
+        problem: &sc,
+        paper: None,
         plan: &res,
         wall_time_s: wall,
         not_built: Vec::new(),
-        tradeoff: Vec::new(),
-        ablations: Vec::new(),
+        tradeoff: study.tradeoff,
+        ablations: study.ablations,
         notes,
     };
     let files = write_report(&a.out, &input)?;
@@ -107,13 +143,13 @@ pub fn run(a: &PlanArgs) -> Result<(), CliError> {
             );
             o.insert(
                 "payload_mass".into(),
-                json!(sc.model.payload().map(|p| p.mass)),
+                json!(sc.model().payload().map(|p| p.mass)),
             );
-            o.insert("u_max".into(), json!(sc.spec.constraints.u_max));
+            o.insert("u_max".into(), json!(sc.limits().u_max));
         }
         println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
     } else {
-        println!("== ffsm plan: {} ==", sc.spec.name);
+        println!("== ffsm plan: {} ==", sc.name());
         println!("controller               : {}", res.controller.description);
         println!(
             "iterations               : {} (returned: {}), constraints satisfied: {}",

@@ -161,6 +161,19 @@ pub struct FreeFloatingTerms {
 }
 
 impl FreeFloatingTerms {
+    /// The full (6+n)×(6+n) mass matrix of paper eq. 1, `H = [[H_b, H_bm], [H_bmᵀ, H_m]]` (base
+    /// rows and columns first, `[v_o; ω]` in Σ_I axes), assembled from the blocks of the last
+    /// [`crate::crba`] (allocates: for cross-checks and reports, not for hot loops).
+    pub fn mass_matrix(&self) -> DMatrix<f64> {
+        let n = self.h_m.nrows();
+        let mut h = DMatrix::zeros(6 + n, 6 + n);
+        h.view_mut((0, 0), (6, 6)).copy_from(&self.h_b);
+        h.view_mut((0, 6), (6, n)).copy_from(&self.h_bm);
+        h.view_mut((6, 0), (n, 6)).tr_copy_from(&self.h_bm);
+        h.view_mut((6, 6), (n, n)).copy_from(&self.h_m);
+        h
+    }
+
     fn new(n: usize) -> Self {
         Self {
             base_twist: Motion::zero(),

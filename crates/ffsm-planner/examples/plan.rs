@@ -1,6 +1,6 @@
 //! Runs the planning loop on a scenario file and prints each iteration and the returned plan's metrics: `cargo run --release -p ffsm-planner --example plan -- robots/scenarios/paper-7dof.ron`.
 
-use ffsm_planner::{Progress, Scenario, plan};
+use ffsm_planner::{Problem, Progress, plan};
 use std::time::Instant;
 
 fn main() {
@@ -8,7 +8,7 @@ fn main() {
         eprintln!("usage: plan <scenario.ron>");
         std::process::exit(2);
     };
-    let sc = match Scenario::from_ron_file(&path) {
+    let sc = match Problem::from_ron_file(&path) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");

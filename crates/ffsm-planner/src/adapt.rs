@@ -10,26 +10,9 @@
 
 use crate::closed_loop::RunRecord;
 use crate::constraints::{ConstraintKind, ConstraintReport};
-use crate::scenario::{AdaptationSpec, Limits};
-
-/// Diagonal weights of one planning iteration (paper eq. 9): Q over [q; q̇] (2n), R over τ (n),
-/// S over the base twist `[v; ω]` in base axes (6).
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlanWeights {
-    /// diag Q.
-    pub q: Vec<f64>,
-    /// diag R.
-    pub r: Vec<f64>,
-    /// diag S.
-    pub s: Vec<f64>,
-}
-
-impl PlanWeights {
-    /// Constant diagonal weights.
-    pub fn constant(q: Vec<f64>, r: Vec<f64>, s: Vec<f64>) -> PlanWeights {
-        PlanWeights { q, r, s }
-    }
-}
+use crate::file::AdaptationSpec;
+use crate::problem::Limits;
+use crate::weights::PlanWeights;
 
 /// What one adaptation step changed, for the report.
 #[derive(Debug, Clone, PartialEq, Default)]

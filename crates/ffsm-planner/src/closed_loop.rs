@@ -1,13 +1,13 @@
 //! One closed-loop run: the truth is the full free-floating simulator (ffsm-dynamics `Simulator`, RK4 with the torque held over each step), the controller sees the actual state; records the actual trajectory, the applied torques, the actual end-effector pose (forward kinematics at the actual base pose and joints, paper eq. 25-27), the errors against the desired path (eq. 28) and the run's metrics (eq. 9, 31).
 
 use crate::PlannerError;
-use crate::adapt::PlanWeights;
 use crate::controller::Controller;
 use crate::desired::DesiredMotion;
 use crate::error::check_finite;
 use crate::metrics::{
     RunMetrics, base_rate_in_base, cost_integrand, ee_error, energy_index, peak_abs, trapezoid,
 };
+use crate::weights::PlanWeights;
 use ffsm_dynamics::{Data, FloatingState, Model, Simulator, forward_velocity, frame_twist};
 use ffsm_spatial::{Force, Motion, Transform, Vec3};
 use nalgebra::DVector;

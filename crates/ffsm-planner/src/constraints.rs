@@ -1,7 +1,8 @@
 //! Constraint checks of a run (paper Section 4.2): end-effector tracking (eq. 28, separate position and orientation tolerances under a stated norm), base angular rate per base axis (eq. 29's limits), joint torques u_min ≤ τ ≤ u_max (eq. 30's limits) and joint rates; for each the worst violation, when and by how much.
 
 use crate::closed_loop::RunRecord;
-use crate::scenario::{ErrorNorm, Limits};
+use crate::file::ErrorNorm;
+use crate::problem::Limits;
 use ffsm_spatial::Vec3;
 
 /// Which constraint.
@@ -19,6 +20,10 @@ pub enum ConstraintKind {
     TorqueLower,
     /// |q̇_i| ≤ limit (rad/s); `index` = joint.
     JointRate,
+    /// q_i ≤ upper URDF position limit (rad or m); `index` = joint.
+    PositionUpper,
+    /// q_i ≥ lower URDF position limit (rad or m); `index` = joint.
+    PositionLower,
 }
 
 impl ConstraintKind {
@@ -31,7 +36,17 @@ impl ConstraintKind {
             ConstraintKind::TorqueUpper => "joint torque (upper limit)",
             ConstraintKind::TorqueLower => "joint torque (lower limit)",
             ConstraintKind::JointRate => "joint rate",
+            ConstraintKind::PositionUpper => "joint position (upper limit)",
+            ConstraintKind::PositionLower => "joint position (lower limit)",
         }
+    }
+
+    /// True for a lower bound (the value must stay at or above the limit).
+    pub fn is_lower(self) -> bool {
+        matches!(
+            self,
+            ConstraintKind::TorqueLower | ConstraintKind::PositionLower
+        )
     }
 }
 
@@ -57,15 +72,23 @@ pub struct ConstraintCheck {
 impl ConstraintCheck {
     /// Amount by which the limit is exceeded at the worst point (≤ 0 when satisfied), same units.
     pub fn excess(&self) -> f64 {
-        match self.kind {
-            ConstraintKind::TorqueLower => self.limit - self.worst_value,
-            _ => self.worst_value - self.limit,
+        if self.kind.is_lower() {
+            self.limit - self.worst_value
+        } else {
+            self.worst_value - self.limit
         }
     }
 
-    /// Excess relative to the limit's magnitude.
+    /// Excess relative to the limit's magnitude (for a joint position limit, which may be 0,
+    /// relative to max(|limit|, 1 rad or 1 m)).
     pub fn relative_excess(&self) -> f64 {
-        self.excess() / self.limit.abs().max(f64::MIN_POSITIVE)
+        let scale = match self.kind {
+            ConstraintKind::PositionUpper | ConstraintKind::PositionLower => {
+                self.limit.abs().max(1.0)
+            }
+            _ => self.limit.abs().max(f64::MIN_POSITIVE),
+        };
+        self.excess() / scale
     }
 
     /// True when never violated.
@@ -116,7 +139,7 @@ fn scan(
     dt: f64,
     value: impl Fn(usize) -> f64,
 ) -> ConstraintCheck {
-    let lower = kind == ConstraintKind::TorqueLower;
+    let lower = kind.is_lower();
     let mut c = ConstraintCheck {
         kind,
         index,
@@ -217,6 +240,15 @@ pub fn check(rec: &RunRecord, limits: &Limits, dt: f64) -> ConstraintReport {
             dt,
             |k| rec.states[k].qd[i].abs(),
         ));
+    }
+    for (i, lim) in limits.joint_position.iter().enumerate() {
+        let Some((lo, hi)) = *lim else { continue };
+        checks.push(scan(ConstraintKind::PositionUpper, i, hi, t, dt, |k| {
+            rec.states[k].q[i]
+        }));
+        checks.push(scan(ConstraintKind::PositionLower, i, lo, t, dt, |k| {
+            rec.states[k].q[i]
+        }));
     }
     ConstraintReport { checks }
 }

@@ -1,9 +1,9 @@
 //! Controllers of the closed loop: the `Controller` trait, the SDRE tracking controller on the reduced model (paper eq. 8, 12-15, 24, via ffsm-sdre), and a computed-torque PD baseline (an ablation, not the paper's method).
 
 use crate::PlannerError;
-use crate::adapt::PlanWeights;
 use crate::desired::DesiredMotion;
-use crate::scenario::{ControllerSpec, PenaltySpec, SdreGainSpec};
+use crate::file::{ControllerSpec, PenaltySpec, SdreGainSpec};
+use crate::weights::PlanWeights;
 use ffsm_dynamics::{Data, FloatingState, Model, free_floating_terms};
 use ffsm_sdre::{
     ArmFactorization, CostateSweep, DesiredSample, Expansion, FreeFloatingArm, PointwiseOptions,

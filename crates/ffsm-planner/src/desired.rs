@@ -61,12 +61,12 @@ impl DesiredMotion {
             });
         }
         let steps = (horizon + settle) / dt;
-        if !(horizon >= 0.0 && settle >= 0.0 && steps <= crate::scenario::MAX_GRID_STEPS) {
+        if !(horizon >= 0.0 && settle >= 0.0 && steps <= crate::file::MAX_GRID_STEPS) {
             return Err(PlannerError::InvalidArgument {
                 name: "horizon, settle, dt",
                 reason: format!(
                     "need horizon, settle ≥ 0 and (horizon + settle)/dt ≤ {:e}, got ({horizon} + {settle})/{dt}",
-                    crate::scenario::MAX_GRID_STEPS
+                    crate::file::MAX_GRID_STEPS
                 ),
             });
         }

@@ -1,7 +1,7 @@
 //! Task-space paths (end-effector waypoints with a per-segment time profile) and their inverse kinematics through the generalized Jacobian J_float (paper eq. 4): closed-loop resolved rate, damped least squares, null-space redundancy resolution, the base following from zero momentum.
 
 use crate::PlannerError;
-use crate::scenario::{IkSpec, NullSpace, Profile, TaskWaypoint};
+use crate::file::{IkSpec, NullSpace, Profile};
 use crate::trajectory::SampledTrajectory;
 use ffsm_dynamics::{Data, Model, free_floating_terms};
 use ffsm_spatial::{Mat3, Transform, Vec3, quat, so3};
@@ -30,19 +30,27 @@ pub struct TaskSample {
     pub angular_velocity: Vec3,
 }
 
+/// One end-effector waypoint of a task-space path, in SI (Σ_I).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Waypoint {
+    /// Arrival time (s), strictly increasing, > 0.
+    pub t: f64,
+    /// End-effector position (m).
+    pub position: Vec3,
+    /// End-effector attitude; `None`: the previous waypoint's (the start attitude for the first).
+    pub rotation: Option<Mat3>,
+}
+
 impl TaskPath {
-    /// The path from `start` through `waypoints` (angles in the waypoints in degrees).
-    pub fn new(start: &Transform, waypoints: &[TaskWaypoint], profile: Profile) -> TaskPath {
+    /// The path from `start` through `waypoints`.
+    pub fn new(start: &Transform, waypoints: &[Waypoint], profile: Profile) -> TaskPath {
         let mut times = vec![0.0];
         let mut positions = vec![start.trans];
         let mut rotations = vec![start.rot];
         for w in waypoints {
             times.push(w.t);
-            positions.push(Vec3::from(w.position));
-            let r = match w.rpy_deg {
-                Some(a) => so3::from_rpy(a[0].to_radians(), a[1].to_radians(), a[2].to_radians()),
-                None => rotations[rotations.len() - 1],
-            };
+            positions.push(w.position);
+            let r = w.rotation.unwrap_or(rotations[rotations.len() - 1]);
             rotations.push(r);
         }
         TaskPath {
@@ -157,12 +165,12 @@ pub fn solve_ik(
 ) -> Result<IkResult, PlannerError> {
     let n = model.nq();
     let steps = t_end / h;
-    if !(h > 0.0 && t_end >= 0.0 && steps <= crate::scenario::MAX_GRID_STEPS) {
+    if !(h > 0.0 && t_end >= 0.0 && steps <= crate::file::MAX_GRID_STEPS) {
         return Err(PlannerError::InvalidArgument {
             name: "h, t_end",
             reason: format!(
                 "need h > 0, t_end ≥ 0 and t_end/h ≤ {:e}, got {t_end}/{h}",
-                crate::scenario::MAX_GRID_STEPS
+                crate::file::MAX_GRID_STEPS
             ),
         });
     }

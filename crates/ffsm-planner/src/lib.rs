@@ -1,6 +1,12 @@
 //! Constrained motion planning for a free-floating space manipulator carrying a heavy payload: scenarios (RON), desired motions (joint polynomials, task-space paths through IK on J_float), the closed loop (truth: full free-floating simulator; controller: SDRE or a computed-torque baseline), constraint checks and weight adaptation (paper eq. 28-30) inside the loop of Fig. 2, and metrics (eq. 9, 31).
 //!
-//! Entry points: [`Scenario::from_ron_file`] then [`plan`]; the pieces ([`DesiredMotion`],
+//! Layers, each importing only the ones before it: [`file`] (the RON format as written) →
+//! [`problem`] (built once, validated, SI units, immutable; builders for variations) → the
+//! motion ([`trajectory`], [`ik`], [`desired`], [`replan`]) → the closed loop ([`controller`],
+//! [`closed_loop`], [`constraints`], [`adapt`], [`plan`]) → [`study`] (payload capacity,
+//! trade-off and ablation runs in parallel).
+//!
+//! Entry points: [`Problem::from_ron_file`] then [`plan`]; the pieces ([`DesiredMotion`],
 //! [`run_closed_loop`], [`check`](constraints::check), [`adapt`](adapt::adapt)) are public for
 //! tests and other drivers.
 //!
@@ -9,15 +15,15 @@
 //! plan is feasible:
 //!
 //! ```
-//! use ffsm_planner::{Scenario, plan};
+//! use ffsm_planner::{Problem, plan};
 //!
 //! let file = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/planar2.ron");
-//! let sc = Scenario::from_ron_file(file)?;
-//! let res = plan(&sc, &mut |_progress| {})?;
+//! let pb = Problem::from_ron_file(file)?;
+//! let res = plan(&pb, &mut |_progress| {})?;
 //! let m = &res.best_iteration().metrics;
 //! assert!(res.feasible);
-//! assert!(m.max_ee_position_error <= sc.spec.constraints.ee_position_tol_m);
-//! let u_max = sc.spec.constraints.u_max.iter().cloned().fold(f64::INFINITY, f64::min);
+//! assert!(m.max_ee_position_error <= pb.limits().ee_position_tol);
+//! let u_max = pb.limits().u_max.iter().cloned().fold(f64::INFINITY, f64::min);
 //! assert!(m.max_torque_actual <= u_max);
 //! # Ok::<(), ffsm_planner::PlannerError>(())
 //! ```
@@ -28,23 +34,27 @@ pub mod constraints;
 pub mod controller;
 pub mod desired;
 mod error;
+pub mod file;
 pub mod ik;
 pub mod metrics;
 pub mod plan;
+pub mod problem;
 pub mod replan;
-pub mod scenario;
+pub mod study;
 pub mod trajectory;
+pub mod weights;
 
-pub use adapt::PlanWeights;
 pub use closed_loop::{RunRecord, metrics as run_metrics, metrics_against, run_closed_loop};
 pub use constraints::{ConstraintCheck, ConstraintKind, ConstraintReport};
-pub use controller::{ComputedTorquePd, Controller, ControllerInfo, SdreController};
+pub use controller::{ComputedTorquePd, Controller, ControllerInfo, SdreController, from_spec};
 pub use desired::DesiredMotion;
 pub use error::PlannerError;
+pub use file::ScenarioFile;
 pub use metrics::RunMetrics;
 pub use plan::{
     IkSummary, IterationSummary, Motions, PlanResult, Progress, desired_motion, plan,
     plan_prepared, plan_with, prepare_motions, replanned_motion,
 };
-pub use scenario::{Limits, Scenario, ScenarioFile};
+pub use problem::{Grid, JointInfo, Limits, Motion, Problem, WeightSettings};
 pub use trajectory::{JointTrajectory, PolynomialMove, SampledTrajectory};
+pub use weights::PlanWeights;

@@ -1,15 +1,16 @@
-//! The motion-planning loop of paper Fig. 2: desired motion → closed-loop run with the optimal-control law → constraint check (eq. 28-30 limits) → weight adaptation (eq. 29, 30, Q) → repeat until feasible or the iteration budget is spent; returns the first feasible plan, or the best infeasible one with a report of what failed.
+//! The motion-planning loop of paper Fig. 2 on a [`Problem`]: desired motion → closed-loop run with the optimal-control law → constraint check (eq. 28-30 limits) → weight adaptation (eq. 29, 30, Q) → repeat until feasible or the iteration budget is spent; returns the first feasible plan, or the best infeasible one with a report of what failed.
 
 use crate::PlannerError;
-use crate::adapt::{AdaptationNote, PlanWeights, adapt};
+use crate::adapt::{AdaptationNote, adapt};
 use crate::closed_loop::{RunRecord, metrics_against, run_closed_loop};
 use crate::constraints::{ConstraintReport, check};
 use crate::controller::{Controller, ControllerInfo, from_spec};
 use crate::desired::DesiredMotion;
 use crate::ik::{TaskPath, solve_ik};
 use crate::metrics::RunMetrics;
+use crate::problem::{Motion, Problem};
 use crate::replan::{ReplanProblem, ReplanSummary, replan};
-use crate::scenario::{MotionSpec, Scenario};
+use crate::weights::PlanWeights;
 use ffsm_dynamics::{Data, FloatingState, forward_kinematics};
 
 /// Progress events of [`plan`] (for a terminal progress display).
@@ -91,55 +92,46 @@ impl PlanResult {
     }
 }
 
-/// Builds the desired motion of a scenario on its grid (joint polynomial, or task-space path
+/// Builds the desired motion of a problem on its grid (joint polynomial, or task-space path
 /// through IK), with the base following from zero momentum.
-pub fn desired_motion(sc: &Scenario) -> Result<(DesiredMotion, Option<IkSummary>), PlannerError> {
-    let g = &sc.spec.integration;
-    let q0 = sc.q0();
-    let pose0 = sc.base_pose0();
+pub fn desired_motion(pb: &Problem) -> Result<(DesiredMotion, Option<IkSummary>), PlannerError> {
+    let g = pb.grid();
     let build = |traj: &dyn crate::trajectory::JointTrajectory| {
         DesiredMotion::build(
-            &sc.model,
+            pb.model(),
             traj,
-            &pose0,
-            sc.ee_frame,
+            pb.base_pose0(),
+            pb.ee_frame(),
             g.dt,
             g.horizon,
             g.settle,
         )
     };
-    if let Some(mv) = sc.joint_move() {
-        return Ok((build(&mv)?, None));
-    }
-    let MotionSpec::TaskSpace {
-        waypoints,
-        scaling,
-        ik,
-    } = &sc.spec.motion
-    else {
-        return Err(PlannerError::InvalidArgument {
-            name: "motion",
-            reason: "neither a joint polynomial nor a task-space path".into(),
-        });
+    let (waypoints, scaling, ik) = match pb.motion() {
+        Motion::Joint(mv) => return Ok((build(mv)?, None)),
+        Motion::TaskSpace {
+            waypoints,
+            scaling,
+            ik,
+        } => (waypoints, scaling, ik),
     };
-    let mut data = Data::new(&sc.model);
-    forward_kinematics(&sc.model, &mut data, &pose0, &q0).map_err(PlannerError::dynamics(
-        "the initial end-effector pose",
-        Some(0.0),
-    ))?;
+    let mut data = Data::new(pb.model());
+    forward_kinematics(pb.model(), &mut data, pb.base_pose0(), pb.q0()).map_err(
+        PlannerError::dynamics("the initial end-effector pose", Some(0.0)),
+    )?;
     let start = *data
-        .frame_pose(sc.ee_frame)
+        .frame_pose(pb.ee_frame())
         .ok_or(PlannerError::InvalidArgument {
             name: "ee_frame",
             reason: "out of range".into(),
         })?;
     let path = TaskPath::new(&start, waypoints, *scaling);
     let res = solve_ik(
-        &sc.model,
+        pb.model(),
         &path,
-        &q0,
-        &pose0,
-        sc.ee_frame,
+        pb.q0(),
+        pb.base_pose0(),
+        pb.ee_frame(),
         ik,
         g.dt,
         g.horizon + g.settle,
@@ -157,32 +149,32 @@ pub fn desired_motion(sc: &Scenario) -> Result<(DesiredMotion, Option<IkSummary>
 /// in place of its own so that the closed loop measures eq. 28 against the original path.
 /// `None` without a `replan` section. Only joint-polynomial motions can be re-planned.
 pub fn replanned_motion(
-    sc: &Scenario,
+    pb: &Problem,
     desired: &DesiredMotion,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Option<(DesiredMotion, ReplanSummary)>, PlannerError> {
-    let Some(spec) = &sc.spec.replan else {
+    let Some(spec) = pb.replan() else {
         return Ok(None);
     };
-    let Some(mv) = sc.joint_move() else {
+    let Some(mv) = pb.joint_move() else {
         return Err(PlannerError::InvalidArgument {
             name: "replan",
             reason: "re-planning is built for joint-polynomial motions only".into(),
         });
     };
     progress(Progress::Stage("re-planning the desired joint path".into()));
-    let lim = sc.limits();
-    let g = &sc.spec.integration;
-    let pb = ReplanProblem {
-        model: &sc.model,
-        base: &mv,
-        base_pose0: sc.base_pose0(),
-        ee_frame: sc.ee_frame,
+    let lim = pb.limits();
+    let g = pb.grid();
+    let rp = ReplanProblem {
+        model: pb.model(),
+        base: mv,
+        base_pose0: *pb.base_pose0(),
+        ee_frame: pb.ee_frame(),
         window: (mv.t0, mv.duration),
         horizon: g.horizon,
         tolerances: (lim.ee_position_tol, lim.ee_orientation_tol),
     };
-    let (traj, summary) = replan(&pb, spec, g.dt, &mut |it, f| {
+    let (traj, summary) = replan(&rp, spec, g.dt, &mut |it, f| {
         if it % 25 == 0 {
             progress(Progress::Stage(format!(
                 "re-planning: BFGS iteration {it}, objective {f:.5}"
@@ -198,10 +190,10 @@ pub fn replanned_motion(
         summary.iterations
     )));
     let mut tracked = DesiredMotion::build(
-        &sc.model,
+        pb.model(),
         &traj,
-        &sc.base_pose0(),
-        sc.ee_frame,
+        pb.base_pose0(),
+        pb.ee_frame(),
         g.dt,
         g.horizon,
         g.settle,
@@ -211,23 +203,23 @@ pub fn replanned_motion(
     Ok(Some((tracked, summary)))
 }
 
-/// Runs the planning loop of paper Fig. 2 for a scenario with the controller its file names.
-pub fn plan(sc: &Scenario, progress: &mut dyn FnMut(Progress)) -> Result<PlanResult, PlannerError> {
-    let mut controller = from_spec(&sc.model, &sc.spec.controller)?;
-    plan_with(sc, controller.as_mut(), progress)
+/// Runs the planning loop of paper Fig. 2 for a problem with the controller it names.
+pub fn plan(pb: &Problem, progress: &mut dyn FnMut(Progress)) -> Result<PlanResult, PlannerError> {
+    let mut controller = from_spec(pb.model(), pb.controller())?;
+    plan_with(pb, controller.as_mut(), progress)
 }
 
 /// Runs the planning loop of paper Fig. 2 with a given controller.
 pub fn plan_with(
-    sc: &Scenario,
+    pb: &Problem,
     controller: &mut dyn Controller,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<PlanResult, PlannerError> {
-    let motions = prepare_motions(sc, progress)?;
-    plan_prepared(sc, controller, &motions, progress)
+    let motions = prepare_motions(pb, progress)?;
+    plan_prepared(pb, controller, &motions, progress)
 }
 
-/// The motions of a scenario, computed once and reusable across planning runs that differ only
+/// The motions of a problem, computed once and reusable across planning runs that differ only
 /// in weights or controller (the re-planning is the expensive part).
 #[derive(Debug, Clone)]
 pub struct Motions {
@@ -239,14 +231,25 @@ pub struct Motions {
     pub replanned: Option<(DesiredMotion, ReplanSummary)>,
 }
 
-/// Builds the desired motion and, when the scenario has a `replan` section, the re-planned one.
+impl Motions {
+    /// The same motions without the re-planned path (the desired path is tracked).
+    pub fn without_replan(&self) -> Motions {
+        Motions {
+            desired: self.desired.clone(),
+            ik: self.ik,
+            replanned: None,
+        }
+    }
+}
+
+/// Builds the desired motion and, when the problem re-plans, the re-planned one.
 pub fn prepare_motions(
-    sc: &Scenario,
+    pb: &Problem,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Motions, PlannerError> {
     progress(Progress::Stage("desired motion".into()));
-    let (desired, ik) = desired_motion(sc)?;
-    let replanned = replanned_motion(sc, &desired, progress)?;
+    let (desired, ik) = desired_motion(pb)?;
+    let replanned = replanned_motion(pb, &desired, progress)?;
     Ok(Motions {
         desired,
         ik,
@@ -254,10 +257,10 @@ pub fn prepare_motions(
     })
 }
 
-/// The planning loop of paper Fig. 2 on prepared motions (the scenario's `motion` and `replan`
-/// sections are not looked at again; `motions.replanned`, when present, is tracked).
+/// The planning loop of paper Fig. 2 on prepared motions (the problem's motion and re-planning
+/// settings are not looked at again; `motions.replanned`, when present, is tracked).
 pub fn plan_prepared(
-    sc: &Scenario,
+    pb: &Problem,
     controller: &mut dyn Controller,
     motions: &Motions,
     progress: &mut dyn FnMut(Progress),
@@ -269,18 +272,18 @@ pub fn plan_prepared(
         None => (None, None),
     };
     let target = tracked.as_ref().unwrap_or(&desired);
-    let mut data = Data::new(&sc.model);
+    let mut data = Data::new(pb.model());
     let initial =
-        FloatingState::zero_momentum(&sc.model, &mut data, &sc.base_pose0(), &sc.q0(), &sc.qd0())
+        FloatingState::zero_momentum(pb.model(), &mut data, pb.base_pose0(), pb.q0(), pb.qd0())
             .map_err(PlannerError::dynamics("the initial state", Some(0.0)))?;
-    let limits = sc.limits();
-    let wspec = &sc.spec.weights;
+    let limits = pb.limits();
+    let wspec = pb.weights();
     let budget = if controller.uses_weights() {
-        sc.spec.planning.max_iterations
+        pb.max_iterations()
     } else {
         1
     };
-    let mut weights = sc.initial_weights();
+    let mut weights = wspec.initial.clone();
     let mut iterations: Vec<IterationSummary> = Vec::new();
     let mut best: Option<(usize, RunRecord, f64)> = None;
     let mut feasible = false;
@@ -288,8 +291,8 @@ pub fn plan_prepared(
     for it in 1..=budget {
         progress(Progress::Stage(format!("closed-loop run {it}/{budget}")));
         let run = run_closed_loop(
-            &sc.model,
-            sc.ee_frame,
+            pb.model(),
+            pb.ee_frame(),
             target,
             controller,
             &weights,
@@ -316,7 +319,7 @@ pub fn plan_prepared(
             Err(e) => return Err(e),
         };
         let m = metrics_against(&desired, target, &rec, &weights);
-        let report = check(&rec, &limits, desired.dt);
+        let report = check(&rec, limits, desired.dt);
         let score = report.violation_score();
         progress(Progress::IterationDone(format!(
             "iteration {it}: {} (violation score {score:.4}); max EE error {:.4} m / {:.3}°, peak torque {:.2} N·m, max base rate {:.4}°/s",
@@ -339,7 +342,7 @@ pub fn plan_prepared(
                 &weights,
                 &rec,
                 &report,
-                &limits,
+                limits,
                 wspec.xi_s,
                 wspec.xi_r,
                 &wspec.adaptation,

@@ -6,102 +6,11 @@
 
 use crate::PlannerError;
 use crate::desired::DesiredMotion;
+use crate::file::ReplanSpec;
 use crate::metrics::{ee_error, energy_index};
 use crate::trajectory::JointTrajectory;
 use ffsm_dynamics::Model;
 use ffsm_spatial::Transform;
-use serde::Deserialize;
-
-/// Options of the re-planning (scenario field `replan`).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ReplanSpec {
-    /// Number of basis functions per joint (1..=12): 64 (s(1−s))³ P_j(2s − 1), P_j Legendre.
-    #[serde(default = "d_basis")]
-    pub basis: usize,
-    /// The end-effector path may deviate by at most this fraction of the tolerances (0, 1]
-    /// (the rest is left to the closed-loop tracking error).
-    #[serde(default = "d_frac")]
-    pub tolerance_fraction: f64,
-    /// Weight of the energy ratio (eq. 31) against the peak-torque ratio in the objective (≥ 0).
-    #[serde(default = "d_energy")]
-    pub energy_weight: f64,
-    /// Exponent p of the smooth peak (‖τ‖_p over samples and joints), ≥ 2.
-    #[serde(default = "d_p")]
-    pub p: f64,
-    /// Grid step of the optimization (s); the result is then evaluated on the scenario's grid.
-    #[serde(default = "d_dt")]
-    pub dt: f64,
-    /// BFGS iterations (≥ 1).
-    #[serde(default = "d_it")]
-    pub max_iterations: usize,
-    /// Smoothing continuation towards the true peak (minimax): after the first BFGS run at `p`,
-    /// further BFGS runs warm-started from the previous one at p × 3, p × 9, … up to `p_final`
-    /// (the p-norm tends to the max norm as p → ∞). `p_final` ≤ `p` (the default: equal) skips
-    /// the continuation.
-    #[serde(default)]
-    pub p_final: f64,
-    /// BFGS iterations of each continuation stage.
-    #[serde(default = "d_refine")]
-    pub refine_iterations: usize,
-}
-
-fn d_refine() -> usize {
-    60
-}
-
-fn d_basis() -> usize {
-    4
-}
-fn d_frac() -> f64 {
-    0.8
-}
-fn d_energy() -> f64 {
-    1.0
-}
-fn d_p() -> f64 {
-    24.0
-}
-fn d_dt() -> f64 {
-    1.0
-}
-fn d_it() -> usize {
-    40
-}
-
-impl ReplanSpec {
-    /// Checks the ranges; the error names the field.
-    pub fn validate(&self) -> Result<(), (&'static str, String)> {
-        if !(1..=12).contains(&self.basis) {
-            return Err((
-                "replan.basis",
-                format!("must be 1..=12, got {}", self.basis),
-            ));
-        }
-        if !(self.tolerance_fraction > 0.0 && self.tolerance_fraction <= 1.0) {
-            return Err((
-                "replan.tolerance_fraction",
-                format!("must be in (0, 1], got {}", self.tolerance_fraction),
-            ));
-        }
-        if !(self.energy_weight >= 0.0 && self.energy_weight.is_finite()) {
-            return Err(("replan.energy_weight", "must be finite and ≥ 0".into()));
-        }
-        if !(self.p >= 2.0 && self.p.is_finite()) {
-            return Err(("replan.p", "must be finite and ≥ 2".into()));
-        }
-        if !(self.dt > 0.0 && self.dt.is_finite()) {
-            return Err(("replan.dt", "must be finite and > 0".into()));
-        }
-        if !self.p_final.is_finite() || self.p_final < 0.0 {
-            return Err(("replan.p_final", "must be finite and ≥ 0".into()));
-        }
-        if self.max_iterations == 0 {
-            return Err(("replan.max_iterations", "must be ≥ 1".into()));
-        }
-        Ok(())
-    }
-}
 
 /// A base trajectory plus a smooth correction on [t₀, t₀ + T]:
 /// q(t) = q_b(t) + Σ_j c_ij φ_j(s), s = (t − t₀)/T, φ_j(s) = 64 (s(1−s))³ P_j(2s − 1) (Legendre

@@ -1,6 +1,6 @@
 //! Point-to-point time profiles (linear, cubic, quintic) and joint-space trajectories: polynomial moves between configurations and sampled trajectories (from IK) with exact values at the samples.
 
-use crate::scenario::Profile;
+use crate::file::Profile;
 
 impl Profile {
     /// s(τ), ṡ(τ) = ds/dτ, s̈(τ) = d²s/dτ² for τ clamped to [0, 1].

@@ -1,6 +1,6 @@
 //! Malformed-scenario corpus (tests/corpus/scenario): each file fails with the specific `PlannerError` variant, a message naming the scenario file and the line:column or the field (and, for robot/payload failures, the robot or payload file), and no panic; the two valid files load.
 
-use ffsm_planner::{PlannerError, Scenario};
+use ffsm_planner::{PlannerError, Problem};
 use std::path::PathBuf;
 
 fn corpus(name: &str) -> PathBuf {
@@ -12,7 +12,7 @@ fn corpus(name: &str) -> PathBuf {
 /// Loads the corpus file, which must fail; the message must name the file and every `part`.
 fn expect_err(name: &str, parts: &[&str]) -> PlannerError {
     let path = corpus(name);
-    let err = match Scenario::from_ron_file(&path) {
+    let err = match Problem::from_ron_file(&path) {
         Ok(_) => panic!("{name} loaded without error"),
         Err(e) => e,
     };
@@ -135,9 +135,9 @@ fn missing_or_broken_robot_and_payload_files_are_model_errors_naming_both_files(
 
 #[test]
 fn valid_files_load_and_a_huge_quaternion_is_normalised() {
-    let a = Scenario::from_ron_file(corpus("valid_sat6.ron")).unwrap();
+    let a = Problem::from_ron_file(corpus("valid_sat6.ron")).unwrap();
     assert_eq!(a.n(), 6);
-    let b = Scenario::from_ron_file(corpus("valid_huge_quaternion.ron")).unwrap();
+    let b = Problem::from_ron_file(corpus("valid_huge_quaternion.ron")).unwrap();
     // [2e200, 0, 0, 0]: the squares overflow; the attitude must still be the identity.
     let r = b.base_pose0().rot;
     assert!(r.iter().all(|x| x.is_finite()), "{r}");

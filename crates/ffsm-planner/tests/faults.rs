@@ -2,23 +2,23 @@
 
 use ffsm_dynamics::FloatingState;
 use ffsm_dynamics::{DynamicsError, Model};
+use ffsm_planner::file::{IkSpec, NullSpace, PenaltySpec, Profile, SdreGainSpec};
 use ffsm_planner::ik::{TaskPath, solve_ik};
-use ffsm_planner::scenario::{IkSpec, NullSpace, PenaltySpec, Profile, SdreGainSpec, TaskWaypoint};
 use ffsm_planner::{
-    Controller, ControllerInfo, DesiredMotion, PlanWeights, PlannerError, Scenario, SdreController,
+    Controller, ControllerInfo, DesiredMotion, PlanWeights, PlannerError, Problem, SdreController,
     desired_motion, run_closed_loop,
 };
 use ffsm_sdre::SdreError;
 use nalgebra::DVector;
 
-fn planar2() -> Scenario {
+fn planar2() -> Problem {
     let p = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/planar2.ron");
-    Scenario::from_ron_file(p).expect("planar2.ron loads")
+    Problem::from_ron_file(p).expect("planar2.ron loads")
 }
 
-fn initial_state(sc: &Scenario) -> FloatingState {
-    let mut data = ffsm_dynamics::Data::new(&sc.model);
-    FloatingState::zero_momentum(&sc.model, &mut data, &sc.base_pose0(), &sc.q0(), &sc.qd0())
+fn initial_state(sc: &Problem) -> FloatingState {
+    let mut data = ffsm_dynamics::Data::new(sc.model());
+    FloatingState::zero_momentum(sc.model(), &mut data, sc.base_pose0(), sc.q0(), sc.qd0())
         .expect("zero-momentum initial state")
 }
 
@@ -66,19 +66,25 @@ impl Controller for Glitch {
 fn riccati_failure_mid_run_names_step_time_and_state() {
     let sc = planar2();
     let (d, _) = desired_motion(&sc).unwrap();
-    let inner =
-        SdreController::new(&sc.model, SdreGainSpec::Exact, false, PenaltySpec::Total, 1).unwrap();
+    let inner = SdreController::new(
+        sc.model(),
+        SdreGainSpec::Exact,
+        false,
+        PenaltySpec::Total,
+        1,
+    )
+    .unwrap();
     let mut c = Glitch {
         inner,
         from: 20,
         seen: None,
     };
     let err = run_closed_loop(
-        &sc.model,
-        sc.ee_frame,
+        sc.model(),
+        sc.ee_frame(),
         &d,
         &mut c,
-        &sc.initial_weights(),
+        &sc.weights().initial,
         &initial_state(&sc),
         &mut |_, _| {},
     )
@@ -114,17 +120,17 @@ fn riccati_failure_mid_run_names_step_time_and_state() {
     assert!(msg.contains(&format!("{:.6e}", seen[2])), "{msg}");
 }
 
-fn ik_to(sc: &Scenario, goal_offset: [f64; 3], damping: f64) -> ffsm_planner::ik::IkResult {
-    let mut data = ffsm_dynamics::Data::new(&sc.model);
-    ffsm_dynamics::forward_kinematics(&sc.model, &mut data, &sc.base_pose0(), &sc.q0()).unwrap();
-    let start = *data.frame_pose(sc.ee_frame).unwrap();
+fn ik_to(sc: &Problem, goal_offset: [f64; 3], damping: f64) -> ffsm_planner::ik::IkResult {
+    let mut data = ffsm_dynamics::Data::new(sc.model());
+    ffsm_dynamics::forward_kinematics(sc.model(), &mut data, sc.base_pose0(), sc.q0()).unwrap();
+    let start = *data.frame_pose(sc.ee_frame()).unwrap();
     let goal = start.trans + nalgebra::Vector3::from(goal_offset);
     let path = TaskPath::new(
         &start,
-        &[TaskWaypoint {
+        &[ffsm_planner::ik::Waypoint {
             t: 3.0,
-            position: [goal.x, goal.y, goal.z],
-            rpy_deg: None,
+            position: goal,
+            rotation: None,
         }],
         Profile::Quintic,
     );
@@ -136,11 +142,11 @@ fn ik_to(sc: &Scenario, goal_offset: [f64; 3], damping: f64) -> ffsm_planner::ik
         orientation_scale: 1e-3,
     };
     solve_ik(
-        &sc.model,
+        sc.model(),
         &path,
-        &sc.q0(),
-        &sc.base_pose0(),
-        sc.ee_frame,
+        sc.q0(),
+        sc.base_pose0(),
+        sc.ee_frame(),
         &spec,
         0.005,
         4.0,
@@ -185,11 +191,11 @@ fn overflow_in_the_truth_simulation_stops_the_run_naming_time_and_quantity() {
     let (d, _) = desired_motion(&sc).unwrap();
     for level in [1e100, 1e200, 1e300] {
         let err = run_closed_loop(
-            &sc.model,
-            sc.ee_frame,
+            sc.model(),
+            sc.ee_frame(),
             &d,
             &mut Blowup { from: 10, level },
-            &sc.initial_weights(),
+            &sc.weights().initial,
             &initial_state(&sc),
             &mut |_, _| {},
         )
@@ -282,7 +288,7 @@ fn a_task_space_scenario_reports_the_rank_loss_in_its_ik_summary() {
         "motion: TaskSpace(waypoints: [(t: 3.0, position: ({x}, {y}, 0.0))], scaling: Quintic, \
          ik: (damping: 0.01, error_gain: 2.0, null_space: None, orientation_scale: 0.001)),"
     );
-    let sc = Scenario::from_ron_str(
+    let sc = Problem::from_ron_str(
         &text.replace(old, &motion),
         std::path::Path::new("stretch.ron"),
         std::path::Path::new(dir),

@@ -1,7 +1,7 @@
 //! Metrics and profiles against hand-computed values: eq. 31 energy index, eq. 9 integrand and the trapezoidal rule, end-effector errors, quintic/cubic boundary conditions and derivative consistency.
 
+use ffsm_planner::file::Profile;
 use ffsm_planner::metrics::{cost_integrand, ee_error, energy_index, peak_abs, trapezoid};
-use ffsm_planner::scenario::Profile;
 use ffsm_planner::trajectory::{JointTrajectory, PolynomialMove};
 use ffsm_spatial::{Transform, Vec3, so3};
 use nalgebra::DVector;

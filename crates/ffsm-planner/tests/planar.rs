@@ -2,15 +2,15 @@
 
 use ffsm_dynamics::{FloatingState, Model, ReducedSimulator, ReducedState};
 use ffsm_planner::controller::{ComputedTorquePd, Controller, ControllerInfo};
-use ffsm_planner::scenario::{IkSpec, NullSpace, Profile, TaskWaypoint};
+use ffsm_planner::file::{IkSpec, NullSpace, Profile};
 use ffsm_planner::{
-    ConstraintKind, DesiredMotion, PlannerError, Scenario, desired_motion, plan, plan_with,
+    ConstraintKind, DesiredMotion, PlannerError, Problem, desired_motion, plan, plan_with,
     run_closed_loop,
 };
 use nalgebra::DVector;
 
-fn load(name: &str) -> Scenario {
-    Scenario::from_ron_file(format!("{}/tests/data/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
+fn load(name: &str) -> Problem {
+    Problem::from_ron_file(format!("{}/tests/data/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
 }
 
 #[test]
@@ -78,7 +78,7 @@ fn desired_motion_matches_the_reduced_simulator_under_the_desired_torques() {
         assert!(d.qd[kf][i].abs() < 1e-12 && d.qdd[kf][i].abs() < 1e-12);
     }
     // Replay τ_des open loop on the reduced model (paper eq. 5-6): q and the base pose must follow.
-    let mut sim = ReducedSimulator::new(&sc.model);
+    let mut sim = ReducedSimulator::new(sc.model());
     let mut st = ReducedState {
         base_position: d.base_pose[0].trans,
         base_orientation: ffsm_spatial::quat::from_matrix(&d.base_pose[0].rot),
@@ -91,7 +91,7 @@ fn desired_motion_matches_the_reduced_simulator_under_the_desired_torques() {
     for k in 0..steps {
         // The torque at the step's midpoint is exact for the zero-order hold to O(h²).
         let tau = (&d.tau[k] + &d.tau[k + 1]) * 0.5;
-        sim.step(&sc.model, &mut st, tau.as_slice(), d.dt).unwrap();
+        sim.step(sc.model(), &mut st, tau.as_slice(), d.dt).unwrap();
         worst_q = worst_q.max((&st.q - &d.q[k + 1]).amax());
         worst_p = worst_p.max((st.base_position - d.base_pose[k + 1].trans).norm());
     }
@@ -104,7 +104,7 @@ fn desired_motion_matches_the_reduced_simulator_under_the_desired_torques() {
 #[test]
 fn baseline_computed_torque_tracks_the_desired_path() {
     let sc = load("planar2.ron");
-    let mut ctl = ComputedTorquePd::new(&sc.model, 5.0, 1.0);
+    let mut ctl = ComputedTorquePd::new(sc.model(), 5.0, 1.0);
     let res = plan_with(&sc, &mut ctl, &mut |_| {}).unwrap();
     assert_eq!(res.iterations.len(), 1); // the baseline ignores the weights
     let m = &res.best_iteration().metrics;
@@ -155,16 +155,16 @@ impl Controller for NanAfter {
 fn non_finite_torque_stops_the_run_naming_quantity_and_time() {
     let sc = load("planar2.ron");
     let (d, _) = desired_motion(&sc).unwrap();
-    let mut data = ffsm_dynamics::Data::new(&sc.model);
+    let mut data = ffsm_dynamics::Data::new(sc.model());
     let x0 =
-        FloatingState::zero_momentum(&sc.model, &mut data, &sc.base_pose0(), &sc.q0(), &sc.qd0())
+        FloatingState::zero_momentum(sc.model(), &mut data, sc.base_pose0(), sc.q0(), sc.qd0())
             .unwrap();
     let err = run_closed_loop(
-        &sc.model,
-        sc.ee_frame,
+        sc.model(),
+        sc.ee_frame(),
         &d,
         &mut NanAfter(10),
-        &sc.initial_weights(),
+        &sc.weights().initial,
         &x0,
         &mut |_, _| {},
     )
@@ -188,16 +188,16 @@ fn non_finite_torque_stops_the_run_naming_quantity_and_time() {
 #[test]
 fn task_space_ik_follows_a_straight_line() {
     let sc = load("planar2.ron");
-    let mut data = ffsm_dynamics::Data::new(&sc.model);
-    ffsm_dynamics::forward_kinematics(&sc.model, &mut data, &sc.base_pose0(), &sc.q0()).unwrap();
-    let start = *data.frame_pose(sc.ee_frame).unwrap();
+    let mut data = ffsm_dynamics::Data::new(sc.model());
+    ffsm_dynamics::forward_kinematics(sc.model(), &mut data, sc.base_pose0(), sc.q0()).unwrap();
+    let start = *data.frame_pose(sc.ee_frame()).unwrap();
     let goal = start.trans + nalgebra::Vector3::new(-0.3, 0.2, 0.0);
     let path = ffsm_planner::ik::TaskPath::new(
         &start,
-        &[TaskWaypoint {
+        &[ffsm_planner::ik::Waypoint {
             t: 3.0,
-            position: [goal.x, goal.y, goal.z],
-            rpy_deg: None,
+            position: goal,
+            rotation: None,
         }],
         Profile::Quintic,
     );
@@ -209,11 +209,11 @@ fn task_space_ik_follows_a_straight_line() {
         orientation_scale: 1e-3,
     };
     let res = ffsm_planner::ik::solve_ik(
-        &sc.model,
+        sc.model(),
         &path,
-        &sc.q0(),
-        &sc.base_pose0(),
-        sc.ee_frame,
+        sc.q0(),
+        sc.base_pose0(),
+        sc.ee_frame(),
         &spec,
         0.005,
         3.0,
@@ -226,10 +226,10 @@ fn task_space_ik_follows_a_straight_line() {
     );
     // The joints moved, and the final sample sits at the goal under free-floating kinematics.
     let d = DesiredMotion::build(
-        &sc.model,
+        sc.model(),
         &res.trajectory,
-        &sc.base_pose0(),
-        sc.ee_frame,
+        sc.base_pose0(),
+        sc.ee_frame(),
         0.005,
         3.0,
         0.0,

@@ -1,40 +1,22 @@
 //! Re-planning of the desired joint path (replan.rs) on the paper's 7-DOF robot: the objective falls, the end-effector path stays within the allowed fraction of the tolerance of the original path, the boundary states are kept, and the basis derivatives match finite differences.
 
-use ffsm_planner::replan::{ReplanProblem, ReplanSpec, bump, replan};
-use ffsm_planner::scenario::MotionSpec;
+use ffsm_planner::file::ReplanSpec;
+use ffsm_planner::replan::{ReplanProblem, bump, replan};
 use ffsm_planner::trajectory::PolynomialMove;
-use ffsm_planner::{JointTrajectory, Scenario};
+use ffsm_planner::{JointTrajectory, Problem};
 
-fn scenario() -> Scenario {
+fn scenario() -> Problem {
     let root = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../robots/scenarios/paper-7dof.ron"
     );
-    Scenario::from_ron_file(root).unwrap()
+    Problem::from_ron_file(root).unwrap()
 }
 
-fn paper_move(sc: &Scenario) -> PolynomialMove {
-    let MotionSpec::JointPolynomialDelta {
-        profile,
-        dq_deg,
-        t_start,
-        duration,
-    } = &sc.spec.motion
-    else {
-        panic!("paper scenario is a JointPolynomialDelta");
-    };
-    let q0 = sc.q0();
-    PolynomialMove {
-        q1: q0
-            .iter()
-            .zip(dq_deg)
-            .map(|(q, d)| q + d.to_radians())
-            .collect(),
-        q0,
-        t0: *t_start,
-        duration: *duration,
-        profile: *profile,
-    }
+fn paper_move(sc: &Problem) -> PolynomialMove {
+    sc.joint_move()
+        .expect("the paper scenario is a joint polynomial")
+        .clone()
 }
 
 #[test]
@@ -72,12 +54,12 @@ fn replanning_lowers_torque_and_energy_within_the_tolerance_on_ffsm7() {
     let mv = paper_move(&sc);
     let lim = sc.limits();
     let pb = ReplanProblem {
-        model: &sc.model,
+        model: sc.model(),
         base: &mv,
-        base_pose0: sc.base_pose0(),
-        ee_frame: sc.ee_frame,
+        base_pose0: *sc.base_pose0(),
+        ee_frame: sc.ee_frame(),
         window: (mv.t0, mv.duration),
-        horizon: sc.spec.integration.horizon,
+        horizon: sc.grid().horizon,
         tolerances: (lim.ee_position_tol, lim.ee_orientation_tol),
     };
     let spec = ReplanSpec {
@@ -128,12 +110,12 @@ fn replan_explore_with_env_spec() {
     let mv = paper_move(&sc);
     let lim = sc.limits();
     let pb = ReplanProblem {
-        model: &sc.model,
+        model: sc.model(),
         base: &mv,
-        base_pose0: sc.base_pose0(),
-        ee_frame: sc.ee_frame,
+        base_pose0: *sc.base_pose0(),
+        ee_frame: sc.ee_frame(),
         window: (mv.t0, mv.duration),
-        horizon: sc.spec.integration.horizon,
+        horizon: sc.grid().horizon,
         tolerances: (lim.ee_position_tol, lim.ee_orientation_tol),
     };
     let t = std::time::Instant::now();
@@ -161,12 +143,12 @@ fn continuation_towards_the_true_peak_lowers_it_within_the_tolerance_on_ffsm7() 
     let mv = paper_move(&sc);
     let lim = sc.limits();
     let pb = ReplanProblem {
-        model: &sc.model,
+        model: sc.model(),
         base: &mv,
-        base_pose0: sc.base_pose0(),
-        ee_frame: sc.ee_frame,
+        base_pose0: *sc.base_pose0(),
+        ee_frame: sc.ee_frame(),
         window: (mv.t0, mv.duration),
-        horizon: sc.spec.integration.horizon,
+        horizon: sc.grid().horizon,
         tolerances: (lim.ee_position_tol, lim.ee_orientation_tol),
     };
     let smooth = ReplanSpec {
@@ -215,12 +197,12 @@ fn invalid_p_final_is_a_typed_error_naming_the_field() {
     let mv = paper_move(&sc);
     let lim = sc.limits();
     let pb = ReplanProblem {
-        model: &sc.model,
+        model: sc.model(),
         base: &mv,
-        base_pose0: sc.base_pose0(),
-        ee_frame: sc.ee_frame,
+        base_pose0: *sc.base_pose0(),
+        ee_frame: sc.ee_frame(),
         window: (mv.t0, mv.duration),
-        horizon: sc.spec.integration.horizon,
+        horizon: sc.grid().horizon,
         tolerances: (lim.ee_position_tol, lim.ee_orientation_tol),
     };
     for bad in [-1.0, f64::NAN, f64::INFINITY] {

@@ -1,6 +1,6 @@
-//! Scenario parsing and validation errors name the file and the line/column or the field; the paper scenario loads with the documented values.
+//! Problem parsing and validation errors name the file and the line/column or the field; the paper scenario loads with the documented values.
 
-use ffsm_planner::{PlannerError, Scenario};
+use ffsm_planner::{PlannerError, Problem};
 use std::path::Path;
 
 fn data_dir() -> std::path::PathBuf {
@@ -11,8 +11,8 @@ fn text() -> String {
     std::fs::read_to_string(data_dir().join("planar2.ron")).unwrap()
 }
 
-fn parse(t: &str) -> Result<Scenario, PlannerError> {
-    Scenario::from_ron_str(t, Path::new("my-scenario.ron"), &data_dir())
+fn parse(t: &str) -> Result<Problem, PlannerError> {
+    Problem::from_ron_str(t, Path::new("my-scenario.ron"), &data_dir())
 }
 
 #[test]
@@ -128,7 +128,7 @@ fn unknown_ee_frame_names_the_field() {
 #[test]
 fn paper_scenario_loads_with_the_documented_values() {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/scenarios/paper-7dof.ron");
-    let sc = Scenario::from_ron_file(&p).unwrap();
+    let sc = Problem::from_ron_file(&p).unwrap();
     assert_eq!(sc.n(), 7);
     let q0 = sc.q0();
     let want = [-20.0f64, 0.0, -10.0, -140.0, 110.0, 155.0, 70.0];
@@ -144,5 +144,5 @@ fn paper_scenario_loads_with_the_documented_values() {
             .all(|w| (w - 1f64.to_radians()).abs() < 1e-15)
     );
     assert!((sc.motion_end() - 120.0).abs() < 1e-12);
-    assert!(sc.model.payload().is_some());
+    assert!(sc.model().payload().is_some());
 }

@@ -1,6 +1,6 @@
 //! Plans a scenario file and writes its report (report.md, summary.json, CSVs, SVGs) with ffsm-report alone: `cargo run --release -p ffsm-report --example report -- robots/scenarios/sat6-move.ron target/sat6-report`.
 
-use ffsm_planner::{Scenario, plan};
+use ffsm_planner::{Problem, plan};
 use ffsm_report::{ReportInput, write_report};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -12,12 +12,13 @@ fn main() {
         std::process::exit(2);
     };
     let t0 = Instant::now();
-    let result = Scenario::from_ron_file(scenario)
+    let result = Problem::from_ron_file(scenario)
         .map_err(|e| e.to_string())
         .and_then(|sc| {
             let res = plan(&sc, &mut |_| {}).map_err(|e| e.to_string())?;
             let input = ReportInput {
-                scenario: &sc,
+                problem: &sc,
+                paper: None,
                 plan: &res,
                 wall_time_s: t0.elapsed().as_secs_f64(),
                 not_built: Vec::new(),

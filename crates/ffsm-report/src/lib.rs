@@ -1,18 +1,19 @@
-//! Reproduction report for an ffsm planning run: `report.md` (paper vs ours), `summary.json` (conventions.md keys), the trajectory and torque CSVs (`ffsm simulate` layouts), and SVG plots matching the paper's Figs. 4-9; every file is written under a temporary name and renamed only when all are written.
+//! The report of an ffsm planning run: `report.md` (with a table beside published figures when the caller gives them, as the reproduction does), `summary.json` (conventions.md keys), the trajectory and torque CSVs (`ffsm simulate` layouts), and SVG plots matching the paper's Figs. 4-9; every file is written under a temporary name and renamed only when all are written.
 //!
 //! The crate used alone: plan a scenario with ffsm-planner, write its report, read summary.json
 //! back (keys of docs/conventions.md):
 //!
 //! ```
-//! use ffsm_planner::{Scenario, plan};
+//! use ffsm_planner::{Problem, plan};
 //! use ffsm_report::{ReportInput, write_report};
 //!
 //! let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../ffsm-planner/tests/data/planar2.ron");
-//! let sc = Scenario::from_ron_file(file)?;
-//! let res = plan(&sc, &mut |_| {})?;
+//! let pb = Problem::from_ron_file(file)?;
+//! let res = plan(&pb, &mut |_| {})?;
 //! let dir = std::env::temp_dir().join(format!("ffsm-report-doc-{}", std::process::id()));
 //! let input = ReportInput {
-//!     scenario: &sc,
+//!     problem: &pb,
+//!     paper: None,
 //!     plan: &res,
 //!     wall_time_s: 0.0,
 //!     not_built: Vec::new(),
@@ -32,7 +33,7 @@
 
 pub mod svg;
 
-use ffsm_planner::{ConstraintKind, PlanResult, Scenario};
+use ffsm_planner::{ConstraintKind, PlanResult, Problem};
 use serde_json::json;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -51,25 +52,31 @@ pub enum ReportError {
     },
 }
 
-/// The paper's reported figures (Section 5), for the comparison table.
-pub mod paper {
+/// A published result to put beside this run's (the reproduction's "Paper vs this run" table);
+/// a plan of a user's own scenario has none. The values are the caller's (`cargo xtask
+/// reproduce` passes the paper's Section 5 figures).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PaperFigures {
+    /// Where the figures come from, e.g. "paper (Section 5)".
+    pub source: String,
     /// Peak joint torque along the desired path (N·m).
-    pub const MAX_TORQUE_DESIRED: f64 = 413.26;
+    pub max_torque_desired: f64,
     /// Peak joint torque along the actual optimal path (N·m).
-    pub const MAX_TORQUE_ACTUAL: f64 = 354.73;
+    pub max_torque_actual: f64,
     /// E_actual / E_desired (eq. 31).
-    pub const ENERGY_RATIO: f64 = 0.8201;
+    pub energy_ratio: f64,
     /// Max end-effector position error (m).
-    pub const MAX_EE_POSITION_ERROR: f64 = 0.0167;
+    pub max_ee_position_error: f64,
     /// Max end-effector orientation error (deg).
-    pub const MAX_EE_ORIENTATION_ERROR_DEG: f64 = 1.078;
-    /// Final end-effector error [x, y, z (m), α, β, γ (deg)] (0.3926 is the paper's number, not π/8).
-    #[allow(clippy::approx_constant)]
-    pub const FINAL_EE_ERROR: [f64; 6] = [0.0039, 0.0040, 0.0170, 0.3926, 0.4061, 0.2086];
+    pub max_ee_orientation_error_deg: f64,
+    /// Final end-effector error [x, y, z (m), α, β, γ (deg)].
+    pub final_ee_error: [f64; 6],
     /// Base angular-rate limit (deg/s), reported as satisfied.
-    pub const BASE_RATE_LIMIT_DEG_S: f64 = 1.0;
+    pub base_rate_limit_deg_s: f64,
     /// max |q̇(t_f)| (deg/s).
-    pub const FINAL_MAX_JOINT_RATE_DEG_S: f64 = 0.0931;
+    pub final_max_joint_rate_deg_s: f64,
+    /// A sentence on how the compared runs differ (shown under the table).
+    pub caveat: String,
 }
 
 /// One point of a trade-off study (e.g. R scaled), from a real run.
@@ -91,10 +98,62 @@ pub struct TradeoffPoint {
     pub feasible: bool,
 }
 
+impl TradeoffPoint {
+    /// The point of a finished plan: the returned iteration's ratios and worst values.
+    pub fn from_plan(label: String, r: &PlanResult) -> TradeoffPoint {
+        let m = &r.best_iteration().metrics;
+        TradeoffPoint {
+            label,
+            torque_ratio: m.max_torque_actual / m.max_torque_desired,
+            energy_ratio: m.energy_actual / m.energy_desired,
+            max_ee_position_error: m.max_ee_position_error,
+            max_ee_orientation_error_deg: m.max_ee_orientation_error_deg,
+            max_base_rate_deg_s: m.max_base_angular_rate_deg_s,
+            feasible: r.feasible,
+        }
+    }
+}
+
+/// The trade-off and ablation tables of a study ([`ffsm_planner::study::run_study`]): one row per
+/// finished run, in list order; a run that failed is a note with its error, not a row.
+#[derive(Debug, Clone, Default)]
+pub struct StudyTables {
+    /// Trade-off rows.
+    pub tradeoff: Vec<TradeoffPoint>,
+    /// Ablation rows.
+    pub ablations: Vec<TradeoffPoint>,
+    /// One line per failed run.
+    pub failed: Vec<String>,
+}
+
+impl StudyTables {
+    /// Sorts study results into the two tables.
+    pub fn from_results(results: Vec<ffsm_planner::study::StudyResult>) -> StudyTables {
+        let mut t = StudyTables::default();
+        for r in results {
+            match r.result {
+                Ok(plan) => {
+                    let point = TradeoffPoint::from_plan(r.label, &plan);
+                    match r.group {
+                        ffsm_planner::study::RunGroup::Tradeoff => t.tradeoff.push(point),
+                        ffsm_planner::study::RunGroup::Ablation => t.ablations.push(point),
+                    }
+                }
+                Err(e) => t
+                    .failed
+                    .push(format!("run `{}` failed (no numbers): {e}", r.label)),
+            }
+        }
+        t
+    }
+}
+
 /// Everything the report needs.
 pub struct ReportInput<'a> {
-    /// The scenario.
-    pub scenario: &'a Scenario,
+    /// The planning problem.
+    pub problem: &'a Problem,
+    /// Published figures to compare with (the reproduction's table), or `None`.
+    pub paper: Option<&'a PaperFigures>,
     /// The planning result.
     pub plan: &'a PlanResult,
     /// Wall time of the whole run (s).
@@ -255,7 +314,7 @@ pub fn summary_json(input: &ReportInput<'_>) -> serde_json::Value {
     let it = plan.best_iteration();
     let m = &it.metrics;
     json!({
-        "scenario": input.scenario.spec.name,
+        "scenario": input.problem.name(),
         "dt": plan.desired.dt,
         "iterations": plan.iterations.len(),
         "best_iteration": plan.best + 1,
@@ -298,23 +357,46 @@ fn pct(x: f64) -> String {
     format!("{:+.1} %", 100.0 * x)
 }
 
+/// The display scale and unit of a constraint's values (SI → deg for angles; a joint's own unit
+/// for joint efforts, rates and positions).
+fn constraint_unit(pb: &Problem, kind: ConstraintKind, index: usize) -> (f64, &'static str) {
+    let joint = pb.joints().get(index);
+    let prismatic = joint.is_some_and(|j| j.is_prismatic());
+    match kind {
+        ConstraintKind::EePosition => (1.0, "m"),
+        ConstraintKind::EeOrientation => (1f64.to_degrees(), "deg"),
+        ConstraintKind::BaseRate => (1f64.to_degrees(), "deg/s"),
+        ConstraintKind::JointRate if prismatic => (1.0, "m/s"),
+        ConstraintKind::JointRate => (1f64.to_degrees(), "deg/s"),
+        ConstraintKind::TorqueUpper | ConstraintKind::TorqueLower if prismatic => (1.0, "N"),
+        ConstraintKind::TorqueUpper | ConstraintKind::TorqueLower => (1.0, "N·m"),
+        ConstraintKind::PositionUpper | ConstraintKind::PositionLower if prismatic => (1.0, "m"),
+        ConstraintKind::PositionUpper | ConstraintKind::PositionLower => (1f64.to_degrees(), "deg"),
+    }
+}
+
 /// `report.md`.
 pub fn report_md(input: &ReportInput<'_>) -> String {
     let plan = input.plan;
-    let sc = input.scenario;
+    let pb = input.problem;
     let it = plan.best_iteration();
     let m = &it.metrics;
-    let lim = sc.limits();
+    let lim = pb.limits();
     let mut o = String::new();
-    let _ = writeln!(o, "# Reproduction report: `{}`\n", sc.spec.name);
-    let _ = writeln!(o, "{}\n", sc.spec.description);
-    let _ = writeln!(o, "- scenario file: `{}`", sc.file.display());
+    let title = if input.paper.is_some() {
+        "Reproduction report"
+    } else {
+        "Plan report"
+    };
+    let _ = writeln!(o, "# {title}: `{}`\n", pb.name());
+    let _ = writeln!(o, "{}\n", pb.description());
+    let _ = writeln!(o, "- scenario file: `{}`", pb.file().display());
     let _ = writeln!(
         o,
         "- controller: {} ({})",
         plan.controller.kind, plan.controller.description
     );
-    let g = &sc.spec.integration;
+    let g = pb.grid();
     let _ = writeln!(
         o,
         "- grid: dt = {} s, t_f = {} s, settling tail {} s; truth = full free-floating simulator (RK4/RKMK, torque held per step)",
@@ -324,7 +406,7 @@ pub fn report_md(input: &ReportInput<'_>) -> String {
         o,
         "- planning iterations run: {} of budget {}; returned plan: iteration {}; all constraints satisfied: **{}**",
         plan.iterations.len(),
-        sc.spec.planning.max_iterations,
+        pb.max_iterations(),
         plan.best + 1,
         plan.feasible
     );
@@ -338,103 +420,95 @@ pub fn report_md(input: &ReportInput<'_>) -> String {
         1e6 * m.controller_time_per_step_s
     );
 
-    let _ = writeln!(o, "## Paper vs this run\n");
-    let _ = writeln!(o, "| quantity | paper (Section 5) | this run |");
-    let _ = writeln!(o, "|---|---|---|");
-    let _ = writeln!(
-        o,
-        "| peak joint torque, desired path (N·m) | {:.2} | {:.2} |",
-        paper::MAX_TORQUE_DESIRED,
-        m.max_torque_desired
-    );
-    let _ = writeln!(
-        o,
-        "| peak joint torque, actual path (N·m) | {:.2} | {:.2} |",
-        paper::MAX_TORQUE_ACTUAL,
-        m.max_torque_actual
-    );
-    let _ = writeln!(
-        o,
-        "| change of peak torque | {} (paper: \"about 15 percent\") | {} |",
-        pct(paper::MAX_TORQUE_ACTUAL / paper::MAX_TORQUE_DESIRED - 1.0),
-        pct(m.max_torque_actual / m.max_torque_desired - 1.0)
-    );
-    let _ = writeln!(
-        o,
-        "| E_actual / E_desired (eq. 31) | {:.2} % | {:.2} % (E_desired = {:.4e}, E_actual = {:.4e}) |",
-        100.0 * paper::ENERGY_RATIO,
-        100.0 * m.energy_actual / m.energy_desired,
-        m.energy_desired,
-        m.energy_actual
-    );
-    let _ = writeln!(
-        o,
-        "| max EE position error (m, ‖·‖₂) | {} | {:.4} |",
-        paper::MAX_EE_POSITION_ERROR,
-        m.max_ee_position_error
-    );
-    let _ = writeln!(
-        o,
-        "| max EE orientation error (deg, rotation angle of R_desᵀR) | {} | {:.4} |",
-        paper::MAX_EE_ORIENTATION_ERROR_DEG,
-        m.max_ee_orientation_error_deg
-    );
-    let f = m.final_ee_error;
-    let _ = writeln!(
-        o,
-        "| final EE error [x, y, z (m); rx, ry, rz (deg)] | [{}; {}] | [{}; {}] |",
-        join(&paper::FINAL_EE_ERROR[..3], 4),
-        join(&paper::FINAL_EE_ERROR[3..], 4),
-        join(&f[..3], 4),
-        join(&f[3..], 4)
-    );
-    let _ = writeln!(
-        o,
-        "| max base angular rate (deg/s, per base axis) | ≤ {} | {:.4} (x {:.4}, y {:.4}, z {:.4}) |",
-        paper::BASE_RATE_LIMIT_DEG_S,
-        m.max_base_angular_rate_deg_s,
-        m.max_base_rate_deg_s[0],
-        m.max_base_rate_deg_s[1],
-        m.max_base_rate_deg_s[2]
-    );
-    let _ = writeln!(
-        o,
-        "| max joint rate at the end (deg/s) | {} | {:.4} |",
-        paper::FINAL_MAX_JOINT_RATE_DEG_S,
-        m.final_max_joint_rate_deg_s
-    );
-    let _ = writeln!(
-        o,
-        "| cost J (eq. 9, trapezoidal, [0, t_f]) | not reported | {:.6e} |\n",
-        m.cost_j
-    );
-    let _ = writeln!(
-        o,
-        "The paper's desired path is not given numerically; this run's desired path is the scenario's (findings.md), so the desired-path peak differs from the paper's. \
-         The final EE error is taken at the last sample (t_f + settling tail); the orientation components are those of the rotation vector of R_desᵀR, in the desired EE axes.\n"
-    );
-
+    if let Some(paper) = input.paper {
+        let _ = writeln!(o, "## Paper vs this run\n");
+        let _ = writeln!(o, "| quantity | {} | this run |", paper.source);
+        let _ = writeln!(o, "|---|---|---|");
+        let _ = writeln!(
+            o,
+            "| peak joint torque, desired path (N·m) | {:.2} | {:.2} |",
+            paper.max_torque_desired, m.max_torque_desired
+        );
+        let _ = writeln!(
+            o,
+            "| peak joint torque, actual path (N·m) | {:.2} | {:.2} |",
+            paper.max_torque_actual, m.max_torque_actual
+        );
+        let _ = writeln!(
+            o,
+            "| change of peak torque | {} (paper: \"about 15 percent\") | {} |",
+            pct(paper.max_torque_actual / paper.max_torque_desired - 1.0),
+            pct(m.max_torque_actual / m.max_torque_desired - 1.0)
+        );
+        let _ = writeln!(
+            o,
+            "| E_actual / E_desired (eq. 31) | {:.2} % | {:.2} % (E_desired = {:.4e}, E_actual = {:.4e}) |",
+            100.0 * paper.energy_ratio,
+            100.0 * m.energy_actual / m.energy_desired,
+            m.energy_desired,
+            m.energy_actual
+        );
+        let _ = writeln!(
+            o,
+            "| max EE position error (m, ‖·‖₂) | {} | {:.4} |",
+            paper.max_ee_position_error, m.max_ee_position_error
+        );
+        let _ = writeln!(
+            o,
+            "| max EE orientation error (deg, rotation angle of R_desᵀR) | {} | {:.4} |",
+            paper.max_ee_orientation_error_deg, m.max_ee_orientation_error_deg
+        );
+        let f = m.final_ee_error;
+        let _ = writeln!(
+            o,
+            "| final EE error [x, y, z (m); rx, ry, rz (deg)] | [{}; {}] | [{}; {}] |",
+            join(&paper.final_ee_error[..3], 4),
+            join(&paper.final_ee_error[3..], 4),
+            join(&f[..3], 4),
+            join(&f[3..], 4)
+        );
+        let _ = writeln!(
+            o,
+            "| max base angular rate (deg/s, per base axis) | ≤ {} | {:.4} (x {:.4}, y {:.4}, z {:.4}) |",
+            paper.base_rate_limit_deg_s,
+            m.max_base_angular_rate_deg_s,
+            m.max_base_rate_deg_s[0],
+            m.max_base_rate_deg_s[1],
+            m.max_base_rate_deg_s[2]
+        );
+        let _ = writeln!(
+            o,
+            "| max joint rate at the end (deg/s) | {} | {:.4} |",
+            paper.final_max_joint_rate_deg_s, m.final_max_joint_rate_deg_s
+        );
+        let _ = writeln!(
+            o,
+            "| cost J (eq. 9, trapezoidal, [0, t_f]) | not reported | {:.6e} |\n",
+            m.cost_j
+        );
+        let _ = writeln!(
+            o,
+            "{} The final EE error is taken at the last sample (t_f + settling tail); the orientation components are those of the rotation vector of R_desᵀR, in the desired EE axes.\n",
+            paper.caveat
+        );
+    }
     let _ = writeln!(o, "## Constraints of the returned plan\n");
     let _ = writeln!(
         o,
-        "Tolerances: EE position {} m and orientation {}° under the {:?} norm; base rate {:?} °/s per base axis; torques within [u_min, u_max]; joint rates within the limits.\n",
-        sc.spec.constraints.ee_position_tol_m,
-        sc.spec.constraints.ee_orientation_tol_deg,
+        "Tolerances: EE position {} m and orientation {}° under the {:?} norm; base rate {:?} °/s per base axis; joint efforts within [u_min, u_max]; joint rates within the limits; joint positions within the URDF limits ({:?}). The margin is how far the worst value stays inside its limit (negative: violated).\n",
+        lim.ee_position_tol,
+        lim.ee_orientation_tol.to_degrees(),
         lim.norm,
-        sc.spec.constraints.base_rate_max_deg_s
+        lim.base_rate_max.map(f64::to_degrees),
+        pb.position_limit_mode()
     );
     let _ = writeln!(
         o,
-        "| constraint | joint/axis | worst value | limit | at t (s) | status |"
+        "| constraint | joint/axis | worst value | limit | margin | at t (s) | status |"
     );
-    let _ = writeln!(o, "|---|---|---|---|---|---|");
+    let _ = writeln!(o, "|---|---|---|---|---|---|---|");
     for c in &it.report.checks {
-        let (scale, unit) = match c.kind {
-            ConstraintKind::EePosition => (1.0, "m"),
-            ConstraintKind::EeOrientation => (1f64.to_degrees(), "deg"),
-            ConstraintKind::BaseRate | ConstraintKind::JointRate => (1f64.to_degrees(), "deg/s"),
-            ConstraintKind::TorqueUpper | ConstraintKind::TorqueLower => (1.0, "N·m"),
-        };
+        let (scale, unit) = constraint_unit(pb, c.kind, c.index);
         let idx = match c.kind {
             ConstraintKind::EePosition | ConstraintKind::EeOrientation => "-".to_string(),
             ConstraintKind::BaseRate => ["x", "y", "z"][c.index.min(2)].to_string(),
@@ -450,10 +524,11 @@ pub fn report_md(input: &ReportInput<'_>) -> String {
         };
         let _ = writeln!(
             o,
-            "| {} | {idx} | {:.5} {unit} | {:.5} {unit} | {:.2} | {status} |",
+            "| {} | {idx} | {:.5} {unit} | {:.5} {unit} | {:.5} {unit} | {:.2} | {status} |",
             c.kind.label(),
             c.worst_value * scale,
             c.limit * scale,
+            -c.excess() * scale,
             c.worst_time
         );
     }
@@ -651,9 +726,29 @@ pub const FIGURES: [(&str, &str); 7] = [
     ("fig9_base_rates.svg", "Fig. 9"),
 ];
 
-/// The figures as (file name, SVG text).
-pub fn figures(plan: &PlanResult) -> Vec<(&'static str, String)> {
+/// The figures as (file name, SVG text). Joint positions are drawn in deg (a prismatic joint's
+/// in m) and efforts in N·m (a prismatic joint's in N); the axis label says so.
+pub fn figures(problem: &Problem, plan: &PlanResult) -> Vec<(&'static str, String)> {
     let d = &plan.desired;
+    let joints_info = problem.joints();
+    let prismatic: Vec<usize> = joints_info
+        .iter()
+        .enumerate()
+        .filter(|(_, j)| j.is_prismatic())
+        .map(|(i, _)| i + 1)
+        .collect();
+    let in_own_unit = |quantity: &str, revolute: &str, prismatic_unit: &str| {
+        if prismatic.is_empty() {
+            format!("{quantity} ({revolute})")
+        } else {
+            let list: Vec<String> = prismatic.iter().map(|i| format!("{i}")).collect();
+            format!(
+                "{quantity} ({revolute}; joint {} in {prismatic_unit})",
+                list.join(", ")
+            )
+        }
+    };
+    let show = |i: usize, x: f64| joints_info.get(i).map_or(x.to_degrees(), |j| j.display(x));
     let r = &plan.best_run;
     let n = d.q.first().map_or(0, |v| v.len());
     let t = d.t.clone();
@@ -681,7 +776,7 @@ pub fn figures(plan: &PlanResult) -> Vec<(&'static str, String)> {
         .map(|i| {
             ser(
                 format!("q{} desired", i + 1),
-                d.q.iter().map(|q| q[i].to_degrees()).collect(),
+                d.q.iter().map(|q| show(i, q[i])).collect(),
                 false,
             )
         })
@@ -754,7 +849,11 @@ pub fn figures(plan: &PlanResult) -> Vec<(&'static str, String)> {
         ),
         (
             FIGURES[1].0,
-            plot("Desired joint trajectories", "joint angle (deg)", joints),
+            plot(
+                "Desired joint trajectories",
+                &in_own_unit("joint position", "deg", "m"),
+                joints,
+            ),
         ),
         (
             FIGURES[2].0,
@@ -772,7 +871,7 @@ pub fn figures(plan: &PlanResult) -> Vec<(&'static str, String)> {
             FIGURES[4].0,
             plot(
                 "Joint torques along the desired path (inverse dynamics)",
-                "torque (N·m)",
+                &in_own_unit("torque", "N·m", "N"),
                 tdes,
             ),
         ),
@@ -780,7 +879,7 @@ pub fn figures(plan: &PlanResult) -> Vec<(&'static str, String)> {
             FIGURES[5].0,
             plot(
                 "Joint torques along the actual path (applied)",
-                "torque (N·m)",
+                &in_own_unit("torque", "N·m", "N"),
                 tact,
             ),
         ),
@@ -826,7 +925,7 @@ pub fn write_report(out_dir: &Path, input: &ReportInput<'_>) -> Result<Vec<PathB
         (TORQUES_CSV.into(), torques_csv(input.plan)),
         (DESIRED_CSV.into(), desired_csv(input.plan)),
     ];
-    for (name, text) in figures(input.plan) {
+    for (name, text) in figures(input.problem, input.plan) {
         files.push((name.into(), text));
     }
     if input.tradeoff.len() >= 2 {

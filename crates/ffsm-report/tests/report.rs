@@ -1,13 +1,14 @@
 //! The report writer on a real (small, infeasible) planning run: every file is written, summary.json carries the conventions.md keys with the run's numbers, the markdown states the failure, the CSVs have the documented layouts; on a task-space run, the IK and J_float conditioning lines carry the run's numbers; SVG ticks follow 1-2-5.
 
-use ffsm_planner::{PlanResult, Scenario, plan};
+use ffsm_planner::{PlanResult, Problem, plan};
 use ffsm_report::{ReportInput, svg, write_report};
 use std::path::Path;
 
 /// The report input of a planning run with no trade-off, ablation or note sections.
-fn input<'a>(sc: &'a Scenario, res: &'a PlanResult, not_built: Vec<String>) -> ReportInput<'a> {
+fn input<'a>(sc: &'a Problem, res: &'a PlanResult, not_built: Vec<String>) -> ReportInput<'a> {
     ReportInput {
-        scenario: sc,
+        problem: sc,
+        paper: None,
         plan: res,
         wall_time_s: 1.0,
         not_built,
@@ -21,7 +22,7 @@ fn input<'a>(sc: &'a Scenario, res: &'a PlanResult, not_built: Vec<String>) -> R
 fn report_of_an_infeasible_run() {
     let p = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../ffsm-planner/tests/data/planar2-infeasible.ron");
-    let sc = Scenario::from_ron_file(&p).unwrap();
+    let sc = Problem::from_ron_file(&p).unwrap();
     let res = plan(&sc, &mut |_| {}).unwrap();
     let out = std::env::temp_dir().join(format!("ffsm-report-test-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
@@ -122,8 +123,8 @@ fn report_states_the_j_float_conditioning_of_a_task_space_run() {
         "motion: TaskSpace(waypoints: [(t: 3.0, position: ({x}, {y}, 0.0))], scaling: Quintic, \
          ik: (damping: 0.01, error_gain: 2.0, null_space: None, orientation_scale: 0.001)),"
     );
-    let sc = Scenario::from_ron_str(&text.replace(old, &motion), Path::new("stretch.ron"), &dir)
-        .unwrap();
+    let sc =
+        Problem::from_ron_str(&text.replace(old, &motion), Path::new("stretch.ron"), &dir).unwrap();
     let res = plan(&sc, &mut |_| {}).unwrap();
     let ik = res.ik.as_ref().expect("a task-space run has an IK summary");
     let c = &ik.conditioning;
@@ -156,4 +157,148 @@ fn report_states_the_j_float_conditioning_of_a_task_space_run() {
         ik.max_position_error
     )));
     let _ = std::fs::remove_dir_all(&out);
+}
+
+/// The published figures of a comparison, invented for the test (not the paper's).
+fn figures() -> ffsm_report::PaperFigures {
+    ffsm_report::PaperFigures {
+        source: "published run X".into(),
+        max_torque_desired: 11.0,
+        max_torque_actual: 9.0,
+        energy_ratio: 0.5,
+        max_ee_position_error: 0.02,
+        max_ee_orientation_error_deg: 1.5,
+        final_ee_error: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6],
+        base_rate_limit_deg_s: 2.0,
+        final_max_joint_rate_deg_s: 0.25,
+        caveat: "Caveat sentence Y.".into(),
+    }
+}
+
+#[test]
+fn the_comparison_table_is_written_only_when_figures_are_given() {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../ffsm-planner/tests/data/planar2.ron");
+    let sc = Problem::from_ron_file(&p).unwrap();
+    let res = plan(&sc, &mut |_| {}).unwrap();
+    let plain = ffsm_report::report_md(&input(&sc, &res, vec![]));
+    assert!(plain.starts_with("# Plan report: `planar2`"), "{plain}");
+    assert!(!plain.contains("Paper vs this run"));
+    assert!(!plain.contains("paper ("));
+    let fig = figures();
+    let mut with = input(&sc, &res, vec![]);
+    with.paper = Some(&fig);
+    let md = ffsm_report::report_md(&with);
+    assert!(md.starts_with("# Reproduction report: `planar2`"));
+    assert!(md.contains("## Paper vs this run"));
+    assert!(md.contains("| quantity | published run X | this run |"));
+    assert!(md.contains("| peak joint torque, desired path (N·m) | 11.00 |"));
+    assert!(md.contains("| E_actual / E_desired (eq. 31) | 50.00 % |"));
+    assert!(md.contains("Caveat sentence Y."));
+}
+
+/// The keys that docs/conventions.md lists for summary.json (the backticked names of its
+/// "`summary.json` keys:" paragraph, before the `ffsm plan --json` extras).
+fn documented_summary_keys() -> Vec<String> {
+    let doc = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/conventions.md"),
+    )
+    .unwrap();
+    let start = doc
+        .find("`summary.json` keys:")
+        .expect("the summary.json paragraph");
+    let rest = &doc[start + "`summary.json` keys:".len()..];
+    let end = rest
+        .find("`ffsm plan --json`")
+        .expect("the paragraph's end");
+    rest[..end]
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .filter(|t| !t.is_empty() && t.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'))
+        .filter(|t| *t != "null")
+        .map(str::to_string)
+        .collect()
+}
+
+#[test]
+fn every_documented_summary_key_is_present_and_typed() {
+    use serde_json::Value;
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../ffsm-planner/tests/data/planar2.ron");
+    let sc = Problem::from_ron_file(&p).unwrap();
+    let res = plan(&sc, &mut |_| {}).unwrap();
+    let js = ffsm_report::summary_json(&input(&sc, &res, vec!["x".into()]));
+    let keys = documented_summary_keys();
+    assert!(keys.len() >= 20, "read {keys:?}");
+    let number = |v: &Value| v.as_f64().is_some_and(f64::is_finite);
+    let numbers = |v: &Value, n: usize| {
+        v.as_array()
+            .is_some_and(|a| a.len() == n && a.iter().all(number))
+    };
+    for k in &keys {
+        let v = js
+            .get(k)
+            .unwrap_or_else(|| panic!("summary.json lacks documented key `{k}`"));
+        let ok = match k.as_str() {
+            "scenario" | "trajectory_csv" | "torques_csv" | "desired_csv" => v.is_string(),
+            "constraints_satisfied" => v.is_boolean(),
+            "iterations" | "best_iteration" => v.as_u64().is_some_and(|n| n >= 1),
+            "final_ee_error" => numbers(v, 6),
+            "max_base_rate_per_axis_deg_s" => numbers(v, 3),
+            "controller" => {
+                v["kind"].is_string() && v["feedforward"].is_boolean() && v.get("order").is_some()
+            }
+            "replan" => v.is_null() || v.is_object(),
+            "aborted" => v.is_null() || v.is_string(),
+            "not_built" => v.as_array().is_some_and(|a| a.iter().all(Value::is_string)),
+            "dt"
+            | "max_torque_desired"
+            | "max_torque_actual"
+            | "energy_desired"
+            | "energy_actual"
+            | "max_ee_position_error"
+            | "max_ee_orientation_error_deg"
+            | "max_base_angular_rate_deg_s"
+            | "final_max_joint_rate_deg_s"
+            | "cost_J"
+            | "controller_time_per_step_s"
+            | "wall_time_s" => number(v),
+            other => panic!("documented key `{other}` has no type check here: add one"),
+        };
+        assert!(ok, "summary.json key `{k}` has the wrong type: {v}");
+    }
+}
+
+#[test]
+fn prismatic_joints_are_labelled_in_their_own_units() {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../ffsm-planner/tests/data/slider2.ron");
+    let sc = Problem::from_ron_file(&p).unwrap();
+    let res = plan(&sc, &mut |_| {}).unwrap();
+    let md = ffsm_report::report_md(&input(&sc, &res, vec![]));
+    // Joint 2 is prismatic: its effort row in N, its rate in m/s, its position limit in m.
+    let row = |label: &str, idx: &str| {
+        md.lines()
+            .find(|l| l.starts_with(&format!("| {label} | {idx} |")))
+            .unwrap_or_else(|| panic!("no row `{label}` [{idx}] in\n{md}"))
+            .to_string()
+    };
+    assert!(row("joint torque (upper limit)", "2").contains(" N |"));
+    assert!(row("joint torque (upper limit)", "1").contains(" N·m |"));
+    assert!(row("joint rate", "2").contains(" m/s |"));
+    assert!(row("joint rate", "1").contains(" deg/s |"));
+    let pos = row("joint position (upper limit)", "2");
+    assert!(pos.contains("0.40000 m"), "{pos}");
+    assert!(row("joint position (upper limit)", "1").contains("160.00000 deg"));
+    let figs = ffsm_report::figures(&sc, &res);
+    let joints = &figs
+        .iter()
+        .find(|(n, _)| *n == "fig5_joints.svg")
+        .unwrap()
+        .1;
+    assert!(joints.contains("joint position (deg; joint 2 in m)"));
+    let torques = &figs
+        .iter()
+        .find(|(n, _)| *n == "fig8_torques_actual.svg")
+        .unwrap()
+        .1;
+    assert!(torques.contains("torque (N·m; joint 2 in N)"));
 }

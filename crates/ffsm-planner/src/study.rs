@@ -1,0 +1,401 @@
+//! Studies over many planning runs, built from a problem's validated builders and run in parallel with rayon: the payload capacity (k-section of the payload mass), and the trade-off and ablation runs of a plan.
+//!
+//! Every run of a study is an independent [`plan_prepared`] on a variant of one [`Problem`];
+//! the runs go to rayon's global pool (its size follows `RAYON_NUM_THREADS`, default the
+//! number of cores) and come back in the order they were listed, so a study's result does not
+//! depend on the number of threads.
+
+use crate::PlannerError;
+use crate::adapt::s_update;
+use crate::controller::from_spec;
+use crate::file::{ControllerSpec, PenaltySpec, SdreGainSpec};
+use crate::plan::{Motions, PlanResult, Progress, plan, plan_prepared, prepare_motions};
+use crate::problem::Problem;
+use rayon::prelude::*;
+
+/// How a capacity search ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CapacityStatus {
+    /// `capacity` feasible, `infeasible_at` infeasible, `infeasible_at − capacity ≤ tol`.
+    Bracketed,
+    /// The range maximum itself is feasible: the capacity is at least that.
+    AtLeastRangeMax,
+    /// The range minimum is infeasible: no capacity within the range.
+    BelowRangeMin,
+}
+
+impl CapacityStatus {
+    /// The label written to capacity.json / capacity.csv.
+    pub fn label(self) -> &'static str {
+        match self {
+            CapacityStatus::Bracketed => "bracketed",
+            CapacityStatus::AtLeastRangeMax => "at_least_range_max",
+            CapacityStatus::BelowRangeMin => "below_range_min",
+        }
+    }
+}
+
+/// The mass family a capacity search varies, as printed and stored.
+pub const CAPACITY_FAMILY: &str = "payload mass m with its rotational inertia scaled by m / m_file (inertia ∝ mass at fixed geometry: same centre of mass, same axes, uniform density)";
+
+/// Settings of one capacity search.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CapacityOptions {
+    /// Mass range `(lo, hi)` (kg, 0 < lo < hi).
+    pub range: (f64, f64),
+    /// Stop when the bracket is at most this wide (kg, > 0).
+    pub tol: f64,
+    /// Interior points evaluated per round (≥ 1), in parallel.
+    pub points: usize,
+    /// A uniform effort limit |u| ≤ L for every joint, or `None` for the problem's own limits.
+    pub torque_limit: Option<f64>,
+}
+
+/// The result of one capacity search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CapacitySearch {
+    /// The uniform torque limit (N·m), or `None` for the problem's own limits.
+    pub torque_limit: Option<f64>,
+    /// The largest mass evaluated feasible (kg), `None` when the range minimum is infeasible.
+    pub capacity: Option<f64>,
+    /// The smallest mass evaluated infeasible above `capacity` (kg), `None` when the range
+    /// maximum is feasible.
+    pub infeasible_at: Option<f64>,
+    /// How the search ended.
+    pub status: CapacityStatus,
+    /// Number of planning runs.
+    pub evaluations: usize,
+    /// Number of k-section rounds.
+    pub rounds: usize,
+    /// How many rounds saw a feasible mass above an infeasible one (feasibility not monotone in
+    /// mass there; the bracket is then the lowest infeasible point's).
+    pub non_monotone_rounds: usize,
+    /// Planning runs that failed outright (counted infeasible), with the mass and the reason.
+    pub failures: Vec<(f64, String)>,
+    /// The constraints violated by the returned plan at `infeasible_at` (what limits the
+    /// capacity), e.g. `joint torque (upper limit) [4]`.
+    pub limiting: Vec<String>,
+}
+
+/// One planning run's verdict.
+#[derive(Debug, Clone)]
+struct Verdict {
+    feasible: bool,
+    failure: Option<String>,
+    violated: Vec<String>,
+}
+
+/// Feasibility of `pb` with payload mass `m` (and the uniform limit, if any); a planning run
+/// that fails outright (e.g. divergence on the first run) counts as infeasible, with its
+/// reason. A mass or limit the builders refuse is an error of the search.
+fn verdict(pb: &Problem, m: f64, limit: Option<f64>) -> Result<Verdict, PlannerError> {
+    let mut v = pb.with_payload_mass(m)?;
+    if let Some(l) = limit {
+        v = v.with_torque_limit(l)?;
+    }
+    Ok(match plan(&v, &mut |_| {}) {
+        Ok(r) => Verdict {
+            feasible: r.feasible,
+            failure: None,
+            violated: r
+                .best_iteration()
+                .report
+                .violations()
+                .map(|c| format!("{} [{}]", c.kind.label(), c.index + 1))
+                .collect(),
+        },
+        Err(e) => Verdict {
+            feasible: false,
+            failure: Some(e.to_string()),
+            violated: Vec::new(),
+        },
+    })
+}
+
+/// The largest payload mass (inertia ∝ mass, [`CAPACITY_FAMILY`]) for which the planning loop of
+/// paper Fig. 2 returns a feasible plan, by k-section: the range ends first, then `points`
+/// interior points per round evaluated in parallel; the bracket becomes [last feasible point
+/// before the first infeasible one, that infeasible point] until it is at most `tol` wide
+/// (assumes feasibility is monotone in mass; rounds where it is not are counted).
+/// `progress(round, rounds_needed, lo, hi)` is called before each round and once at the end.
+pub fn capacity(
+    pb: &Problem,
+    opts: &CapacityOptions,
+    progress: &mut dyn FnMut(usize, usize, f64, f64),
+) -> Result<CapacitySearch, PlannerError> {
+    let (mut lo, mut hi) = opts.range;
+    let k = opts.points;
+    if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo) {
+        return Err(PlannerError::InvalidArgument {
+            name: "capacity mass range",
+            reason: format!("{lo}..{hi} is not an increasing range of positive masses"),
+        });
+    }
+    if !(opts.tol.is_finite() && opts.tol > 0.0) {
+        return Err(PlannerError::InvalidArgument {
+            name: "capacity tolerance",
+            reason: format!("must be a finite number > 0 kg, got {}", opts.tol),
+        });
+    }
+    if k == 0 {
+        return Err(PlannerError::InvalidArgument {
+            name: "capacity points per round",
+            reason: "must be at least 1".into(),
+        });
+    }
+    let limit = opts.torque_limit;
+    let eval = |ms: &[f64]| -> Result<Vec<Verdict>, PlannerError> {
+        ms.par_iter().map(|&m| verdict(pb, m, limit)).collect()
+    };
+    let mut s = CapacitySearch {
+        torque_limit: limit,
+        capacity: None,
+        infeasible_at: None,
+        status: CapacityStatus::Bracketed,
+        evaluations: 2,
+        rounds: 0,
+        non_monotone_rounds: 0,
+        failures: Vec::new(),
+        limiting: Vec::new(),
+    };
+    let ends = eval(&[lo, hi])?;
+    for (m, v) in [lo, hi].iter().zip(&ends) {
+        if let Some(w) = &v.failure {
+            s.failures.push((*m, w.clone()));
+        }
+    }
+    let mut limiting = ends[1].violated.clone();
+    if !ends[0].feasible {
+        s.status = CapacityStatus::BelowRangeMin;
+        s.infeasible_at = Some(lo);
+        s.limiting = ends[0].violated.clone();
+        return Ok(s);
+    }
+    if ends[1].feasible {
+        s.status = CapacityStatus::AtLeastRangeMax;
+        s.capacity = Some(hi);
+        return Ok(s);
+    }
+    let rounds_needed = (((hi - lo) / opts.tol).ln() / ((k + 1) as f64).ln())
+        .ceil()
+        .max(0.0) as usize;
+    while hi - lo > opts.tol {
+        s.rounds += 1;
+        progress(s.rounds, rounds_needed, lo, hi);
+        let pts: Vec<f64> = (1..=k)
+            .map(|i| lo + (hi - lo) * i as f64 / (k + 1) as f64)
+            .collect();
+        let res = eval(&pts)?;
+        s.evaluations += k;
+        for (m, v) in pts.iter().zip(&res) {
+            if let Some(w) = &v.failure {
+                s.failures.push((*m, w.clone()));
+            }
+        }
+        match res.iter().position(|v| !v.feasible) {
+            None => lo = pts[k - 1],
+            Some(j) => {
+                if res[j..].iter().any(|v| v.feasible) {
+                    s.non_monotone_rounds += 1;
+                }
+                hi = pts[j];
+                limiting.clone_from(&res[j].violated);
+                if j > 0 {
+                    lo = pts[j - 1];
+                }
+            }
+        }
+    }
+    progress(s.rounds, s.rounds, lo, hi);
+    s.capacity = Some(lo);
+    s.infeasible_at = Some(hi);
+    s.limiting = limiting;
+    Ok(s)
+}
+
+/// Which table a study run belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunGroup {
+    /// The trade-off between torque/energy and tracking (tolerance fraction, R scaled).
+    Tradeoff,
+    /// One element of the method switched off or replaced.
+    Ablation,
+}
+
+/// One run of a study: a variant of the problem and the motions it tracks.
+#[derive(Debug, Clone)]
+pub struct StudyRun<'a> {
+    /// What the run varies (report label).
+    pub label: String,
+    /// Trade-off or ablation.
+    pub group: RunGroup,
+    /// The variant.
+    pub problem: Problem,
+    /// Prepared motions to track, or `None` to prepare them (the re-planning) inside the run.
+    pub motions: Option<&'a Motions>,
+}
+
+/// A study run's outcome.
+#[derive(Debug)]
+pub struct StudyResult {
+    /// The run's label.
+    pub label: String,
+    /// Its group.
+    pub group: RunGroup,
+    /// The plan, or the error that stopped it.
+    pub result: Result<PlanResult, PlannerError>,
+}
+
+/// The trade-off and ablation runs of a plan of `pb` (`main` is its result, on `motions`),
+/// each run with one iteration of the Fig. 2 loop:
+/// - trade-off: no re-planning (the desired path tracked); re-planning within 0.3 and 0.6 of
+///   the tolerances (when the problem re-plans); R × 10 and R × 100 on the re-planned path;
+/// - ablations on the re-planned path: costate feed-forward off; the deviation penalty
+///   (u − u_des)ᵀR(u − u_des) instead of uᵀRu; the Taylor SDRE of order 1 (eq. 24) instead of
+///   the exact one (SDRE controllers only); the base term S on by eq. 29 from the main plan's
+///   base-rate margins ([`s_update`]); the computed-torque PD baseline on the re-planned and on
+///   the desired path.
+pub fn tradeoff_and_ablations<'a>(
+    pb: &Problem,
+    main: &PlanResult,
+    motions: &'a Motions,
+    no_replan: &'a Motions,
+) -> Result<Vec<StudyRun<'a>>, PlannerError> {
+    let one = pb.with_max_iterations(1)?;
+    let mut runs = Vec::new();
+    let mut push = |label: String, group, problem, motions| {
+        runs.push(StudyRun {
+            label,
+            group,
+            problem,
+            motions,
+        })
+    };
+    push(
+        "no re-planning (desired path tracked)".into(),
+        RunGroup::Tradeoff,
+        one.without_replan(),
+        Some(no_replan),
+    );
+    if pb.replan().is_some() {
+        for f in [0.3, 0.6] {
+            push(
+                format!("re-planning within {f} × tolerance"),
+                RunGroup::Tradeoff,
+                one.with_tolerance_fraction(f)?,
+                None,
+            );
+        }
+    }
+    for scale in [10.0, 100.0] {
+        push(
+            format!("R × {scale} (re-planned path)"),
+            RunGroup::Tradeoff,
+            one.with_r_scaled(scale)?,
+            Some(motions),
+        );
+    }
+    if let ControllerSpec::Sdre {
+        gain,
+        feedforward,
+        penalty,
+        gain_update_period,
+    } = *pb.controller()
+    {
+        let sdre = |gain, feedforward, penalty| ControllerSpec::Sdre {
+            gain,
+            feedforward,
+            penalty,
+            gain_update_period,
+        };
+        push(
+            "costate feed-forward off".into(),
+            RunGroup::Ablation,
+            one.with_controller(sdre(gain, false, penalty))?,
+            Some(motions),
+        );
+        push(
+            "penalty Deviation (u − u_des)ᵀR(u − u_des) instead of uᵀRu".into(),
+            RunGroup::Ablation,
+            one.with_controller(sdre(gain, feedforward, PenaltySpec::Deviation))?,
+            Some(motions),
+        );
+        push(
+            "Taylor SDRE order 1 (eq. 24) instead of exact".into(),
+            RunGroup::Ablation,
+            one.with_controller(sdre(SdreGainSpec::Taylor(1), feedforward, penalty))?,
+            Some(motions),
+        );
+    }
+    let w = pb.weights();
+    let s = s_update(
+        &w.initial.s,
+        &main.best_run,
+        pb.limits(),
+        w.xi_s,
+        &w.adaptation,
+    );
+    let mut with_s = w.initial.clone();
+    with_s.s.clone_from(&s);
+    push(
+        format!(
+            "base term S on (eq. 29 from the main plan's margins: S = {:.2e}, {:.2e}, {:.2e}; the scenario has S = {:.2e}, {:.2e}, {:.2e})",
+            s[3], s[4], s[5], w.initial.s[3], w.initial.s[4], w.initial.s[5]
+        ),
+        RunGroup::Ablation,
+        one.with_initial_weights(with_s)?,
+        Some(motions),
+    );
+    let baseline = one.with_controller(ControllerSpec::ComputedTorquePd {
+        natural_frequency: 1.0,
+        damping_ratio: 1.0,
+    })?;
+    push(
+        "baseline computed-torque PD (ω = 1 rad/s, ζ = 1) on the re-planned path, not the paper's method".into(),
+        RunGroup::Ablation,
+        baseline.clone(),
+        Some(motions),
+    );
+    push(
+        "baseline computed-torque PD on the desired path".into(),
+        RunGroup::Ablation,
+        baseline.without_replan(),
+        Some(no_replan),
+    );
+    Ok(runs)
+}
+
+/// Runs every study run in parallel (rayon) and returns the outcomes in list order.
+/// `progress(label, event)` receives each run's stage and iteration events (the per-sample
+/// `Progress::Step` events are not forwarded: several runs share the terminal).
+pub fn run_study(
+    runs: &[StudyRun<'_>],
+    progress: &(dyn Fn(&str, Progress) + Sync),
+) -> Vec<StudyResult> {
+    runs.par_iter()
+        .map(|r| {
+            let mut pr = |p: Progress| {
+                if !matches!(p, Progress::Step { .. }) {
+                    progress(&r.label, p)
+                }
+            };
+            let result = (|| {
+                let prepared;
+                let m = match r.motions {
+                    Some(m) => m,
+                    None => {
+                        prepared = prepare_motions(&r.problem, &mut pr)?;
+                        &prepared
+                    }
+                };
+                let mut c = from_spec(r.problem.model(), r.problem.controller())?;
+                plan_prepared(&r.problem, c.as_mut(), m, &mut pr)
+            })();
+            StudyResult {
+                label: r.label.clone(),
+                group: r.group,
+                result,
+            }
+        })
+        .collect()
+}
