@@ -1,5 +1,5 @@
 //! The 14-state SDRE Riccati problem of the paper's arm with the real H* at q_ini (the problem
-//! SLICOT SB02MD refuses, findings.md), solved by ffsm-riccati and checked against its closed form.
+//! SLICOT SB02MD refuses, docs/crosscheck.md "The CARE against SciPy and SLICOT"), solved by ffsm-riccati and checked against its closed form.
 
 use faer::Mat;
 use ffsm_dynamics::{Data, free_floating_terms};
@@ -64,7 +64,7 @@ fn ffsm7_sdre_care_at_q_ini_meets_the_residual_goal() {
     assert_eq!(n, 7);
     let eig = SymmetricEigen::new(h.clone()).eigenvalues;
     let (lo, hi) = (eig.min(), eig.max());
-    // findings.md: eig(H*) from 6.7e2 to 1.15e6 at q_ini.
+    // docs/robot-model.md, "Reference numbers": eig(H*) from 6.7e2 to 1.15e6 at q_ini.
     assert!(
         (6.0e2..7.5e2).contains(&lo) && (1.1e6..1.2e6).contains(&hi),
         "{lo} {hi}"

@@ -11,8 +11,8 @@ REQUEST.json: {"urdf": path, "ee": frame, "joint_names": [...],
                "states": [{"q": [...], "qd": [...],
                            "base_pose": {"position": [...], "quaternion_wxyz": [...]}}]}
 
-Conventions (ffsm, /work/shared/design/conventions.md) versus Pinocchio
-------------------------------------------------------------------------
+Conventions (ffsm, docs/conventions.md) versus Pinocchio
+--------------------------------------------------------
 ffsm base twist xdot_b = [v_o; w], both in inertial coordinates (v_o: velocity of the
 base origin).  Pinocchio's free-flyer velocity is the base twist in the LOCAL base frame:
 v_pin_b = [R^T v_o; R^T w].  With T = blockdiag(R, R) and D = blockdiag(T, I_n):

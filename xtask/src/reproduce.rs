@@ -11,7 +11,7 @@ use std::time::Instant;
 /// report, never faked.
 const NOT_BUILT: &[&str] = &[
     "payload capacity is not run here (about 2 min on ffsm7): `ffsm capacity robots/scenarios/paper-7dof.ron` (docs/getting-started.md)",
-    "the paper's own desired path (Figs. 4-5) is not given numerically: the findings.md quintic is used instead",
+    "the paper's own desired path (Figs. 4-5) is not given numerically: the scenario's joint-space quintic (docs/reproduction.md, \"Reproduction scenario\") is used instead",
     "time-varying R(t) within a run (eq. 30 on the previous iteration's torque profile) not built: the costate sweep takes constant weights per run",
 ];
 

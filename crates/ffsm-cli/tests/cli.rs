@@ -517,7 +517,7 @@ fn robots(name: &str) -> String {
         .to_string()
 }
 
-/// The paper's q_ini (findings.md) in radians.
+/// The paper's q_ini (docs/reproduction.md, "Reproduction scenario") in radians.
 const Q_INI: &str = "-0.3490658503988659,0,-0.17453292519943295,-2.443460952792061,1.9198621771937625,2.705260340591211,1.2217304763960306";
 
 #[test]

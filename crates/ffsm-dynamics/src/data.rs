@@ -119,7 +119,7 @@ pub(crate) struct BodyConst {
 }
 
 /// The free-floating quantities of paper eq. 1-5 for one state, in the
-/// project conventions (`/work/shared/design/conventions.md`): twists `[v; ω]`
+/// project conventions (docs/conventions.md, "Frames and ordering"): twists `[v; ω]`
 /// in Σ_I coordinates with `v` the velocity of the frame's origin, wrenches and
 /// momenta linear first, `ẍ_b` the classical time derivative of `ẋ_b`.
 #[derive(Debug, Clone, PartialEq)]

@@ -5,7 +5,7 @@
 //! failure is a [`ModelError`] naming the file and the element; every
 //! algorithm failure is a [`DynamicsError`].
 //!
-//! Conventions (`/work/shared/design/conventions.md`): twists `[v; ω]` in Σ_I
+//! Conventions (docs/conventions.md, "Frames and ordering"): twists `[v; ω]` in Σ_I
 //! coordinates with `v` the velocity of the frame's own origin; the base
 //! generalized velocity is `ẋ_b = [v_o; ω]` and `ẍ_b` its time derivative;
 //! wrenches and momenta linear first; joint order = body order.

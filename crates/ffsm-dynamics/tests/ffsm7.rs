@@ -117,7 +117,7 @@ fn end_effector_at_q_ini_matches_the_reference_model() {
     let q = deg(&Q_INI_DEG);
     let ee = bare.frame_placement(&q, "ee").unwrap().trans;
     eprintln!("EE at q_ini (base at origin, identity attitude): {ee:?}");
-    // findings.md: (-3.58, -3.18, 2.72) m, given to 1 cm.
+    // docs/robot-model.md, "Reference numbers": (-3.58, -3.18, 2.72) m, given to 1 cm.
     let reference = Vec3::new(-3.58, -3.18, 2.72);
     assert!((ee - reference).norm() < 0.01, "EE {ee:?}");
     // The payload does not move frames.

@@ -510,7 +510,7 @@ fn ffsm7_reduced_coriolis_matrix_gives_c_star_and_skew_property() {
 }
 
 /// The numbers measured with an independent Pinocchio 4.1 model of the same robot
-/// (/work/shared/design/findings.md) at q_ini, base at the origin, to the digits given there.
+/// (docs/robot-model.md, "Reference numbers") at q_ini, base at the origin, to the digits given there.
 #[test]
 fn ffsm7_matches_the_reference_model_at_q_ini() {
     let m = ffsm7();
@@ -539,6 +539,13 @@ fn ffsm7_matches_the_reference_model_at_q_ini() {
         e.max()
     );
     let sv = d.ff.j_float.clone().svd(false, false).singular_values;
+    eprintln!(
+        "q_ini: EE {p:?}; eig(H*) {:.4e} .. {:.4e} (condition {:.4e}); sigma_min(J_float) {:.4}",
+        e.min(),
+        e.max(),
+        e.max() / e.min(),
+        sv.min()
+    );
     assert!(
         (sv.min() - 0.07).abs() < 0.005,
         "sigma_min(J_float) {}",

@@ -1,8 +1,8 @@
-//! Weight adaptation between planning iterations (paper eq. 29 for S, eq. 30 for R, Q raised where tracking fails), done on whole-run worst cases with step limits so that it neither chatters nor overshoots the way a per-step eq. 30 does (findings.md).
+//! Weight adaptation between planning iterations (paper eq. 29 for S, eq. 30 for R, Q raised where tracking fails), done on whole-run worst cases with step limits so that it neither chatters nor overshoots the way a per-step eq. 30 does (docs/reproduction.md, "Design decisions").
 //!
 //! Why not per step: eq. 30 evaluated with the previous step's torque makes R jump whenever the
 //! torque nears a limit, the gain collapses, the torque swings back, and R drops again: the
-//! torque chatters and overshoots the limit (measured 2× in findings.md). Here eq. 29 and eq. 30
+//! torque chatters and overshoots the limit (docs/reproduction.md, "Design decisions"). Here eq. 29 and eq. 30
 //! are evaluated once per iteration on the run's worst margins, the margin is floored at a
 //! fraction of the admissible range (so a violated limit gives a large but finite weight instead
 //! of a negative or infinite one), and each weight may change by at most a factor `r_max_step`

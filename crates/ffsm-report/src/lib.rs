@@ -410,7 +410,7 @@ pub fn report_md(input: &ReportInput<'_>) -> String {
     );
     let _ = writeln!(
         o,
-        "The paper's desired path is not given numerically; this run's desired path is the scenario's (findings.md), so the desired-path peak differs from the paper's. \
+        "The paper's desired path is not given numerically; this run's desired path is the scenario's (docs/reproduction.md, \"Reproduction scenario\"), so the desired-path peak differs from the paper's. \
          The final EE error is taken at the last sample (t_f + settling tail); the orientation components are those of the rotation vector of R_desᵀR, in the desired EE axes.\n"
     );
 

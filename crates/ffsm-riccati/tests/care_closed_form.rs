@@ -424,7 +424,7 @@ fn carex_4_1_ill_conditioned_chain() {
     }
 }
 
-/// The 14-state FFSM SDRE problem (findings.md: SLICOT SB02MD refuses it): A0 = double integrator
+/// The 14-state FFSM SDRE problem (docs/crosscheck.md, "The CARE against SciPy and SLICOT": SB02MD refuses it): A0 = double integrator
 /// of size 14, B = [0; H*⁻¹], Q = diag(1e10·I7, 1e8·I7), R = I7. `hstar` is a parameter so that
 /// the real H* at q_ini can be substituted.
 fn check_ffsm(hstar: MatRef<'_, f64>) {

@@ -22,7 +22,7 @@ pub const PIP_PACKAGES: [&str; 6] = [
     "threadpoolctl",
 ];
 
-/// The compiler flags of pin_bench (see /work/shared/design/findings.md and the wheel's
+/// The compiler flags of pin_bench (see docs/performance.md, "Peers", and the wheel's
 /// `lib/cmake/pinocchio` targets): -O3 for baseline x86-64 (no -march=native: the wheel is
 /// built for baseline x86-64 and mixing breaks its ABI), the Boost MPL/Fusion limits the
 /// headers need, urdfdom and hpp-fcl/coal support. Header-only instantiation (no
@@ -136,7 +136,7 @@ pub fn pyenv(root: &Path) -> Result<PyEnv, BenchError> {
 }
 
 /// Builds target/bench/pin_bench (only when the source or the flags changed: a build takes
-/// several minutes on 2 cores). Returns the binary and the compile command line.
+/// several minutes on 2 cores). Returns the binary and the compile command line, with the venv written `$VENV` and the repository `<repo>`.
 pub fn build_pin_bench(root: &Path, env: &PyEnv) -> Result<(PathBuf, String), BenchError> {
     let src = root.join("xtask/cpp/pin_bench.cpp");
     let dir = root.join("target/bench");
@@ -175,7 +175,12 @@ pub fn build_pin_bench(root: &Path, env: &PyEnv) -> Result<(PathBuf, String), Be
         eprintln!("bench: compiled in {:.0} s", t0.elapsed().as_secs_f64());
         std::fs::write(&stamp, key).map_err(|e| BenchError::Io(stamp.clone(), e))?;
     }
-    Ok((bin, cmdline))
+    Ok((
+        bin,
+        cmdline
+            .replace(&root.join("target/pyenv").display().to_string(), "$VENV")
+            .replace(&root.display().to_string(), "<repo>"),
+    ))
 }
 
 /// FNV-1a 64-bit hash (to notice a changed source).

@@ -537,7 +537,7 @@ pub fn markdown(j: &Value, table: &str) -> String {
     if let Some(info) = j["peers"].get("info") {
         let _ = writeln!(
             s,
-            "\n## How the peers were built\n\n- Pinocchio: the `pin` wheel in target/pyenv (pip: {}), C++ compiled by xtask as\n  `{}`.\n  `-march=native` is not used: it breaks the ABI with the wheel's baseline-x86-64 libraries (segfaults).\n- SciPy: `xtask/py/bench_scipy.py` in the same venv, with OPENBLAS_CORETYPE and OPENBLAS_L2_SIZE removed from\n  its environment (they slow a current numpy's OpenBLAS) and BLAS limited to one thread (threadpoolctl), as ffsm's
+            "\n## How the peers were built\n\n- Pinocchio: the `pin` wheel in target/pyenv (pip: {}), C++ compiled by xtask as (`$VENV` = target/pyenv, `<repo>` = the repository)\n  `{}`.\n  `-march=native` is not used: it breaks the ABI with the wheel's baseline-x86-64 libraries (segfaults).\n- SciPy: `xtask/py/bench_scipy.py` in the same venv, with OPENBLAS_CORETYPE and OPENBLAS_L2_SIZE removed from\n  its environment (they slow a current numpy's OpenBLAS) and BLAS limited to one thread (threadpoolctl), as ffsm's
   solvers are single-threaded; BLAS as reported by threadpoolctl: {}.",
             super::peers::PIP_PACKAGES.join(" "),
             info["pin_bench_compile"].as_str().unwrap_or(""),

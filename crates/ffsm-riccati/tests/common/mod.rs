@@ -75,7 +75,7 @@ pub fn is_exactly_symmetric(x: MatRef<'_, f64>) -> bool {
 }
 
 /// Synthetic H* (7×7, SPD): `V·diag(λ)·Vᵀ`, eigenvalues log-spaced 6.7e2 … 1.15e6 (the spread
-/// measured at q_ini, findings.md), `V` a fixed seeded random orthogonal matrix.
+/// measured at q_ini, docs/robot-model.md "Reference numbers"), `V` a fixed seeded random orthogonal matrix.
 pub fn synthetic_hstar() -> Mat<f64> {
     let mut rng = Rng(0x5EED_F00D);
     let v = random_orthogonal(7, &mut rng);
