@@ -18,17 +18,13 @@ fn strategy_gives_physically_valid_inertias() {
         let eig = i.inertia_com.symmetric_eigen().eigenvalues;
         let s = eig.sum();
         for k in 0..3 {
-            ensure("principal moment > 0", -eig[k], 0.0)?;
+            ensure_le("principal moment ≥ 0", -eig[k], 0.0)?;
             // Triangle inequality: each principal moment ≤ the sum of the other two.
-            ensure("triangle inequality", 2.0 * eig[k] - s, 0.0)?;
+            ensure_le("triangle inequality", 2.0 * eig[k] - s, 0.0)?;
         }
-        ensure("mass > 0", -i.mass, 0.0)?;
+        ensure_le("mass ≥ 0", -i.mass, 0.0)?;
         let m = i.to_matrix();
-        ensure(
-            "6×6 symmetric",
-            mat_err(&m, &m.transpose()),
-            1e-15 * m.norm(),
-        )?;
+        ensure_abs!("6×6 symmetric", m, m.transpose(), 1e-15 * m.norm())?;
         if m.cholesky().is_none() {
             return Err(TestCaseError::fail("6×6 inertia not positive definite"));
         }
@@ -41,26 +37,26 @@ fn mul_motion_is_the_matrix_product() {
     check("mul_motion", (inertia(), motion()), |(i, v)| {
         let h = i.mul_motion(&v);
         let hm = i.to_matrix() * v.to_vector();
-        ensure(
+        ensure_abs!(
             "I v",
-            (h.to_vector() - hm).norm(),
-            1e-13 * inorm(&i) * v.to_vector().norm(),
+            h.to_vector(),
+            hm,
+            1e-13 * inorm(&i) * v.to_vector().norm()
         )?;
         let ke = 0.5 * v.to_vector().dot(&hm);
-        ensure(
+        ensure_abs!(
             "KE = ½ vᵀ I v",
-            (i.kinetic_energy(&v) - ke).abs(),
-            1e-13 * inorm(&i) * v.to_vector().norm_squared(),
+            i.kinetic_energy(&v),
+            ke,
+            1e-13 * inorm(&i) * v.to_vector().norm_squared()
         )?;
-        ensure("KE ≥ 0", -i.kinetic_energy(&v), 0.0)?;
+        ensure_le("KE ≥ 0", -i.kinetic_energy(&v), 0.0)?;
         // Rotational inertia about the origin (parallel axis), the lower-right block.
-        ensure(
+        ensure_abs!(
             "I_o block",
-            mat_err(
-                &i.inertia_origin(),
-                &i.to_matrix().fixed_view::<3, 3>(3, 3).into_owned(),
-            ),
-            0.0,
+            i.inertia_origin(),
+            i.to_matrix().fixed_view::<3, 3>(3, 3).into_owned(),
+            0.0
         )
     });
 }
@@ -75,37 +71,42 @@ fn transformed_inertia_is_congruence_and_preserves_energy() {
             let s = 1.0 + x.trans.norm();
             let xinv = x.inverse().to_motion_matrix();
             let congruence: Mat6 = x.to_force_matrix() * ib.to_matrix() * xinv;
-            ensure(
+            ensure_abs!(
                 "mat(X I) = X* I X⁻¹",
-                mat_err(&ia.to_matrix(), &congruence),
-                1e-13 * s * s * inorm(&ib),
+                ia.to_matrix(),
+                congruence,
+                1e-13 * s * s * inorm(&ib)
             )?;
             let va = x.act_motion(&vb);
             let ke = ib.kinetic_energy(&vb);
-            ensure(
+            ensure_abs!(
                 "KE(I_b, v_b) = KE(X I_b, X v_b)",
-                (ia.kinetic_energy(&va) - ke).abs(),
-                1e-13 * s * s * inorm(&ib) * vb.to_vector().norm_squared(),
+                ia.kinetic_energy(&va),
+                ke,
+                1e-13 * s * s * inorm(&ib) * vb.to_vector().norm_squared()
             )?;
             // Momentum is a force vector: X*(I v) = (X I)(X v).
             let h: Force = x.act_force(&ib.mul_motion(&vb));
-            ensure(
+            ensure_abs!(
                 "X*(I v) = (X I)(X v)",
-                (h.to_vector() - ia.mul_motion(&va).to_vector()).norm(),
-                1e-13 * s * s * inorm(&ib) * vb.to_vector().norm(),
+                h.to_vector(),
+                ia.mul_motion(&va).to_vector(),
+                1e-13 * s * s * inorm(&ib) * vb.to_vector().norm()
             )?;
             let back = ia.inv_transformed(&x);
-            ensure(
+            ensure_abs!(
                 "inv_transformed ∘ transformed = id",
-                mat_err(&back.to_matrix(), &ib.to_matrix()),
-                1e-13 * s * s * inorm(&ib),
+                back.to_matrix(),
+                ib.to_matrix(),
+                1e-13 * s * s * inorm(&ib)
             )?;
             // Composition: transforming by A then B equals transforming by B·A.
             let twice = ib.transformed(&x).transformed(&x);
-            ensure(
+            ensure_abs!(
                 "transform by X twice = by X·X",
-                mat_err(&twice.to_matrix(), &ib.transformed(&(x * x)).to_matrix()),
-                1e-12 * s * s * s * s * inorm(&ib),
+                twice.to_matrix(),
+                ib.transformed(&(x * x)).to_matrix(),
+                1e-12 * s * s * s * s * inorm(&ib)
             )
         },
     );
@@ -121,22 +122,20 @@ fn sum_of_inertias_is_sum_of_matrices() {
             let b = b.transformed(&x);
             let s = a + b;
             let scale = inorm(&a) + inorm(&b);
-            ensure(
+            ensure_abs!(
                 "mat(I₁ + I₂) = mat(I₁) + mat(I₂)",
-                mat_err(&s.to_matrix(), &(a.to_matrix() + b.to_matrix())),
-                1e-13 * scale,
+                s.to_matrix(),
+                (a.to_matrix() + b.to_matrix()),
+                1e-13 * scale
             )?;
             let mut t = a;
             t += b;
-            ensure(
-                "+= agrees with +",
-                mat_err(&t.to_matrix(), &s.to_matrix()),
-                0.0,
-            )?;
-            ensure(
+            ensure_abs!("+= agrees with +", t.to_matrix(), s.to_matrix(), 0.0)?;
+            ensure_abs!(
                 "zero is neutral",
-                mat_err(&(a + SpatialInertia::zero()).to_matrix(), &a.to_matrix()),
-                1e-14 * inorm(&a),
+                (a + SpatialInertia::zero()).to_matrix(),
+                a.to_matrix(),
+                1e-14 * inorm(&a)
             )
         },
     );
@@ -154,7 +153,11 @@ fn sum_of_massless_rotational_inertias() {
     let b = SpatialInertia::new(0.0, Vec3::new(-1.0, 0.0, 0.5), Mat3::identity() * 0.5);
     let s = a + b;
     assert_eq!(s.mass, 0.0);
-    assert!(mat_err(&s.to_matrix(), &(a.to_matrix() + b.to_matrix())) <= 1e-15);
+    approx::assert_abs_diff_eq!(
+        s.to_matrix(),
+        a.to_matrix() + b.to_matrix(),
+        epsilon = 1e-15
+    );
     assert_eq!(s.to_matrix()[(3, 3)], 1.5);
 }
 
@@ -190,26 +193,29 @@ fn inertia_of_point_masses_matches_direct_sums() {
             l += x.cross(&(vel * *m));
         }
         let scale = mat.norm();
-        ensure("matrix", mat_err(&body.to_matrix(), &mat), 1e-13 * scale)?;
+        ensure_abs!("matrix", body.to_matrix(), mat, 1e-13 * scale)?;
         let vn = v.to_vector().norm();
-        ensure(
+        ensure_abs!(
             "KE = Σ ½ m |v + ω × x|²",
-            (body.kinetic_energy(&v) - ke).abs(),
-            1e-13 * scale * vn * vn,
+            body.kinetic_energy(&v),
+            ke,
+            1e-13 * scale * vn * vn
         )?;
         let h: Vec6 = body.mul_motion(&v).to_vector();
-        ensure(
+        ensure_abs!(
             "linear momentum",
-            (h.fixed_rows::<3>(0) - p).norm(),
-            1e-13 * scale * vn,
+            h.fixed_rows::<3>(0).into_owned(),
+            p,
+            1e-13 * scale * vn
         )?;
-        ensure(
+        ensure_abs!(
             "angular momentum about origin",
-            (h.fixed_rows::<3>(3) - l).norm(),
-            1e-13 * scale * vn,
+            h.fixed_rows::<3>(3).into_owned(),
+            l,
+            1e-13 * scale * vn
         )?;
         let mtot: f64 = pts.iter().map(|(m, _)| m).sum();
-        ensure("total mass", (body.mass - mtot).abs(), 1e-14 * mtot)
+        ensure_abs!("total mass", body.mass, mtot, 1e-14 * mtot)
     });
 }
 
@@ -221,18 +227,20 @@ fn kinetic_energy_of_pure_translation_and_rotation_about_com() {
         |(i, v, w)| {
             // Pure translation: ½ m |v|²; pure rotation about the com: ½ ωᵀ I_c ω.
             let t = Motion::new(v, Vec3::zeros());
-            ensure(
+            ensure_abs!(
                 "translation",
-                (i.kinetic_energy(&t) - 0.5 * i.mass * v.norm_squared()).abs(),
-                1e-14 * i.mass * v.norm_squared(),
+                i.kinetic_energy(&t),
+                0.5 * i.mass * v.norm_squared(),
+                1e-14 * i.mass * v.norm_squared()
             )?;
             // Twist of a body spinning about its com: v at origin = −ω × c = c × ω.
             let r = Motion::new(i.com.cross(&w), w);
             let expect = 0.5 * w.dot(&(i.inertia_com * w));
-            ensure(
+            ensure_abs!(
                 "rotation about com",
-                (i.kinetic_energy(&r) - expect).abs(),
-                1e-13 * inorm(&i) * (1.0 + i.com.norm()).powi(2) * w.norm_squared(),
+                i.kinetic_energy(&r),
+                expect,
+                1e-13 * inorm(&i) * (1.0 + i.com.norm()).powi(2) * w.norm_squared()
             )
         },
     );
@@ -241,13 +249,11 @@ fn kinetic_energy_of_pure_translation_and_rotation_about_com() {
 #[test]
 fn transform_by_identity_and_finite_checks() {
     check("inertia_misc", inertia(), |i| {
-        ensure(
+        ensure_abs!(
             "identity",
-            mat_err(
-                &i.transformed(&Transform::identity()).to_matrix(),
-                &i.to_matrix(),
-            ),
-            0.0,
+            i.transformed(&Transform::identity()).to_matrix(),
+            i.to_matrix(),
+            0.0
         )?;
         if !i.is_finite() {
             return Err(TestCaseError::fail("finite inertia reported non-finite"));

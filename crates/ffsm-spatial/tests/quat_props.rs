@@ -4,7 +4,7 @@ mod common;
 
 use common::*;
 use ffsm_spatial::{SpatialError, quat, so3};
-use nalgebra::{Quaternion, UnitQuaternion};
+use nalgebra::{Quaternion, UnitQuaternion, Vector4};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
 use std::f64::consts::PI;
@@ -20,30 +20,24 @@ fn unit_quat() -> impl Strategy<Value = quat::Quat> {
         .prop_map(|(w, x, y, z)| UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)))
 }
 
-/// Distance between two quaternions as rotations (sign-insensitive).
-fn qdist(a: &quat::Quat, b: &quat::Quat) -> f64 {
-    let (a, b) = (quat::to_wxyz(a), quat::to_wxyz(b));
-    let d: f64 = (0..4).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt();
-    let s: f64 = (0..4).map(|i| (a[i] + b[i]).powi(2)).sum::<f64>().sqrt();
-    d.min(s)
-}
-
 #[test]
 fn matrix_conversions_roundtrip() {
     check("quat_matrix", unit_quat(), |q| {
         let r = quat::to_matrix(&q);
-        ensure(
+        ensure_abs!(
             "to_matrix = nalgebra",
-            mat_err(&r, &q.to_rotation_matrix().into_inner()),
-            8.0 * EPS,
+            r,
+            q.to_rotation_matrix().into_inner(),
+            8.0 * EPS
         )?;
         let back = quat::from_matrix(&r);
-        ensure("from_matrix has w ≥ 0", -back.w, 0.0)?;
-        ensure("from_matrix(to_matrix q) = ±q", qdist(&back, &q), 8.0 * EPS)?;
-        ensure(
+        ensure_le("from_matrix has w ≥ 0", -back.w, 0.0)?;
+        ensure_quat!("from_matrix(to_matrix q) = ±q", back, q, 8.0 * EPS)?;
+        ensure_quat!(
             "canonical(q) = from_matrix(R(q))",
-            qdist(&quat::canonical(&q), &back),
-            8.0 * EPS,
+            quat::canonical(&q),
+            back,
+            8.0 * EPS
         )
     });
     // Rotations at/near π (trace ≈ −1) and near identity, where naive formulas fail.
@@ -51,16 +45,18 @@ fn matrix_conversions_roundtrip() {
     check("quat_matrix_hard", hard, |phi| {
         let r = nalgebra::Rotation3::new(phi).into_inner();
         let q = quat::from_matrix(&r);
-        ensure("unit norm", (q.into_inner().norm() - 1.0).abs(), 4.0 * EPS)?;
-        ensure(
+        ensure_abs!("unit norm", q.into_inner().norm(), 1.0, 4.0 * EPS)?;
+        ensure_abs!(
             "to_matrix(from_matrix R) = R",
-            mat_err(&quat::to_matrix(&q), &r),
-            1e-15 * 8.0,
+            quat::to_matrix(&q),
+            r,
+            1e-15 * 8.0
         )?;
-        ensure(
+        ensure_quat!(
             "exp(φ) = ±from_matrix(exp φ)",
-            qdist(&quat::exp(&phi), &q),
-            1e-15 * 8.0,
+            quat::exp(&phi),
+            q,
+            1e-15 * 8.0
         )
     });
 }
@@ -72,32 +68,31 @@ fn exp_and_log_match_so3() {
         prop_oneof![rot_vec(PI - 1e-9), rot_vec_near_zero()],
         |phi| {
             let q = quat::exp(&phi);
-            ensure(
-                "|exp φ| = 1",
-                (q.into_inner().norm() - 1.0).abs(),
-                4.0 * EPS,
-            )?;
-            ensure(
+            ensure_abs!("|exp φ| = 1", q.into_inner().norm(), 1.0, 4.0 * EPS)?;
+            ensure_abs!(
                 "R(exp φ) = so3::exp(φ)",
-                mat_err(&quat::to_matrix(&q), &so3::exp(&phi)),
-                1e-14,
+                quat::to_matrix(&q),
+                so3::exp(&phi),
+                1e-14
             )?;
-            ensure(
+            ensure_abs!(
                 "log(exp φ) = φ",
-                (quat::log(&q) - phi).norm(),
-                1e-14 * phi.norm().max(f64::MIN_POSITIVE),
+                quat::log(&q),
+                phi,
+                1e-14 * phi.norm().max(f64::MIN_POSITIVE)
             )
         },
     );
     check("quat_log_any", unit_quat(), |q| {
         let phi = quat::log(&q);
-        ensure("|log q| ≤ π", phi.norm() - PI, 4.0 * EPS)?;
-        ensure(
+        ensure_le("|log q| ≤ π", phi.norm() - PI, 4.0 * EPS)?;
+        ensure_abs!(
             "log(−q) = log(q)",
-            (quat::log(&UnitQuaternion::new_unchecked(-q.into_inner())) - phi).norm(),
-            0.0,
+            quat::log(&UnitQuaternion::new_unchecked(-q.into_inner())),
+            phi,
+            0.0
         )?;
-        ensure("exp(log q) = ±q", qdist(&quat::exp(&phi), &q), 1e-15 * 8.0)
+        ensure_quat!("exp(log q) = ±q", quat::exp(&phi), q, 1e-15 * 8.0)
     });
 }
 
@@ -110,24 +105,26 @@ fn integration_step_is_the_exponential_map() {
             let r = quat::to_matrix(&q);
             let qw = quat::integrate_world(&q, &w, dt);
             let qb = quat::integrate_body(&q, &w, dt);
-            ensure(
+            ensure_abs!(
                 "R(integrate_world) = exp(ω dt) R",
-                mat_err(&quat::to_matrix(&qw), &(so3::exp(&(w * dt)) * r)),
-                1e-14,
+                quat::to_matrix(&qw),
+                (so3::exp(&(w * dt)) * r),
+                1e-14
             )?;
-            ensure(
+            ensure_abs!(
                 "R(integrate_body) = R exp(ω dt)",
-                mat_err(&quat::to_matrix(&qb), &(r * so3::exp(&(w * dt)))),
-                1e-14,
+                quat::to_matrix(&qb),
+                (r * so3::exp(&(w * dt))),
+                1e-14
             )?;
             // A world rate is the rotated body rate: ω_world = R ω_body.
             let qw2 = quat::integrate_world(&q, &(r * w), dt);
-            ensure("world(R ω) = body(ω)", qdist(&qw2, &qb), 1e-14)?;
+            ensure_quat!("world(R ω) = body(ω)", qw2, qb, 1e-14)?;
             // The step keeps the sign continuous (no jump to −q).
             let c = quat::to_wxyz(&q);
             let n = quat::to_wxyz(&qw);
             let dot: f64 = (0..4).map(|i| c[i] * n[i]).sum();
-            ensure("no sign flip", -dot, 0.0)
+            ensure_le("no sign flip", -dot, 0.0)
         },
     );
 }
@@ -142,27 +139,36 @@ fn ten_thousand_steps_keep_unit_norm_and_match_exp() {
             let r0 = quat::to_matrix(&q0);
             let mut qw = q0;
             let mut qb = q0;
-            let mut worst = 0.0f64;
             for _ in 0..STEPS {
                 qw = quat::integrate_world(&qw, &w, dt);
                 qb = quat::integrate_body(&qb, &w, dt);
-                worst = worst
-                    .max((qw.into_inner().norm() - 1.0).abs())
-                    .max((qb.into_inner().norm() - 1.0).abs());
+                ensure_abs!(
+                    "unit norm over 10⁴ steps (world)",
+                    qw.into_inner().norm(),
+                    1.0,
+                    4.0 * EPS
+                )?;
+                ensure_abs!(
+                    "unit norm over 10⁴ steps (body)",
+                    qb.into_inner().norm(),
+                    1.0,
+                    4.0 * EPS
+                )?;
             }
-            ensure("unit norm over 10⁴ steps", worst, 4.0 * EPS)?;
             // Constant ω: the exact solution is exp(ω t) R₀ (world), R₀ exp(ω t) (body).
             let e = so3::exp(&(w * (dt * STEPS as f64)));
             let tol = 1e-11;
-            ensure(
+            ensure_abs!(
                 "world 10⁴ steps = exp(ωt) R₀",
-                mat_err(&quat::to_matrix(&qw), &(e * r0)),
-                tol,
+                quat::to_matrix(&qw),
+                (e * r0),
+                tol
             )?;
-            ensure(
+            ensure_abs!(
                 "body 10⁴ steps = R₀ exp(ωt)",
-                mat_err(&quat::to_matrix(&qb), &(r0 * e)),
-                tol,
+                quat::to_matrix(&qb),
+                (r0 * e),
+                tol
             )
         },
     );
@@ -180,14 +186,16 @@ fn from_wxyz_normalises_valid_input() {
         let s = 10f64.powi(e);
         let raw = [w * s, x * s, y * s, z * s];
         let q = quat::from_wxyz(&raw).map_err(|e| TestCaseError::fail(e.to_string()))?;
-        ensure("unit norm", (q.into_inner().norm() - 1.0).abs(), 4.0 * EPS)?;
+        ensure_abs!("unit norm", q.into_inner().norm(), 1.0, 4.0 * EPS)?;
         let n = (w * w + x * x + y * y + z * z).sqrt();
         let expect = [w / n, x / n, y / n, z / n];
         let got = quat::to_wxyz(&q);
-        let err: f64 = (0..4)
-            .map(|i| (got[i] - expect[i]).abs())
-            .fold(0.0, f64::max);
-        ensure("same direction and sign", err, 8.0 * EPS)
+        ensure_abs!(
+            "same direction and sign",
+            Vector4::from(got),
+            Vector4::from(expect),
+            8.0 * EPS
+        )
     });
 }
 
@@ -236,11 +244,12 @@ fn from_wxyz_rejects_zero_and_non_finite() {
 fn canonical_picks_non_negative_w() {
     check("canonical", unit_quat(), |q| {
         let c = quat::canonical(&q);
-        ensure("w ≥ 0", -c.w, 0.0)?;
-        ensure(
+        ensure_le("w ≥ 0", -c.w, 0.0)?;
+        ensure_abs!(
             "same rotation",
-            mat_err(&quat::to_matrix(&c), &quat::to_matrix(&q)),
-            0.0,
+            quat::to_matrix(&c),
+            quat::to_matrix(&q),
+            0.0
         )
     });
     // w = 0 exactly: the first non-zero component is made positive.

@@ -9,22 +9,19 @@ use std::f64::consts::{FRAC_PI_2, PI};
 
 const EPS: f64 = f64::EPSILON;
 
-/// `‖RᵀR − 1‖` and `|det R − 1|`.
-fn rotation_defect(r: &Mat3) -> f64 {
-    (r.transpose() * r - Mat3::identity()).norm() + (r.determinant() - 1.0).abs()
-}
-
 #[test]
 fn exp_is_a_rotation_and_matches_matrix_exponential() {
     // Any angle, also beyond π; nalgebra's Padé matrix exponential is the oracle.
     check("exp_vs_expm", rot_vec(10.0), |phi| {
         let r = so3::exp(&phi);
-        ensure("RᵀR = 1, det R = 1", rotation_defect(&r), 20.0 * EPS)?;
+        ensure_abs!("RᵀR = 1", r.transpose() * r, Mat3::identity(), 20.0 * EPS)?;
+        ensure_abs!("det R = 1", r.determinant(), 1.0, 20.0 * EPS)?;
         let oracle = skew(&phi).exp();
-        ensure(
+        ensure_abs!(
             "exp(φ) vs expm([φ]×)",
-            mat_err(&r, &oracle),
-            1e-13 * (1.0 + phi.norm()),
+            r,
+            oracle,
+            1e-13 * (1.0 + phi.norm())
         )
     });
 }
@@ -33,8 +30,8 @@ fn exp_is_a_rotation_and_matches_matrix_exponential() {
 fn exp_of_log_is_identity_on_rotations() {
     check("exp_log_any", rotation(), |r| {
         let phi = so3::log(&r);
-        ensure("|log R| ≤ π", phi.norm() - PI, 4.0 * EPS)?;
-        ensure("exp(log R) = R", mat_err(&so3::exp(&phi), &r), 1e-14)
+        ensure_le("|log R| ≤ π", phi.norm() - PI, 4.0 * EPS)?;
+        ensure_abs!("exp(log R) = R", so3::exp(&phi), r, 1e-14)
     });
 }
 
@@ -43,9 +40,9 @@ fn exp_of_log_near_zero() {
     check("exp_log_zero", rot_vec_near_zero(), |phi| {
         let r = nalgebra::Rotation3::new(phi).into_inner();
         let l = so3::log(&r);
-        ensure("exp(log R) = R", mat_err(&so3::exp(&l), &r), 4.0 * EPS)?;
+        ensure_abs!("exp(log R) = R", so3::exp(&l), r, 4.0 * EPS)?;
         // Relative accuracy survives down to 1e-20 rad.
-        ensure("log R = φ", (l - phi).norm(), 1e-14 * phi.norm())
+        ensure_abs!("log R = φ", l, phi, 1e-14 * phi.norm())
     });
 }
 
@@ -54,48 +51,47 @@ fn exp_of_log_at_and_near_pi() {
     check("exp_log_pi", rot_vec_at_or_near_pi(), |phi| {
         let r = nalgebra::Rotation3::new(phi).into_inner();
         let l = so3::log(&r);
-        ensure("|log R| ≤ π", l.norm() - PI, 4.0 * EPS)?;
-        ensure("exp(log R) = R", mat_err(&so3::exp(&l), &r), 1e-14)?;
+        ensure_le("|log R| ≤ π", l.norm() - PI, 4.0 * EPS)?;
+        ensure_abs!("exp(log R) = R", so3::exp(&l), r, 1e-14)?;
         // Within ~1e-15 of π, ±φ are both logarithms up to rounding.
-        let e = (l - phi).norm().min((l + phi).norm());
-        ensure("log R = ±φ", e, 1e-13)
+        let sign = if l.dot(&phi) >= 0.0 { 1.0 } else { -1.0 };
+        ensure_abs!("log R = ±φ", l, phi * sign, 1e-13)
     });
 }
 
 #[test]
 fn log_of_exp_is_identity_below_pi() {
     check("log_exp_below_pi", rot_vec(PI - 1e-9), |phi| {
-        ensure(
+        ensure_abs!(
             "log(exp φ) = φ",
-            (so3::log(&so3::exp(&phi)) - phi).norm(),
-            1e-14 * (1.0 + phi.norm()),
+            so3::log(&so3::exp(&phi)),
+            phi,
+            1e-14 * (1.0 + phi.norm())
         )
     });
     check("log_exp_near_zero", rot_vec_near_zero(), |phi| {
-        ensure(
+        ensure_abs!(
             "log(exp φ) = φ",
-            (so3::log(&so3::exp(&phi)) - phi).norm(),
-            4.0 * EPS * phi.norm(),
+            so3::log(&so3::exp(&phi)),
+            phi,
+            4.0 * EPS * phi.norm()
         )
     });
     // π − δ with δ ∈ [1e-12, 1e-9]: sin θ ≥ 1e-12 still fixes the sign.
     check("log_exp_near_pi", rot_vec_near_pi(-12.0, -9.0), |phi| {
-        ensure(
-            "log(exp φ) = φ",
-            (so3::log(&so3::exp(&phi)) - phi).norm(),
-            1e-13,
-        )
+        ensure_abs!("log(exp φ) = φ", so3::log(&so3::exp(&phi)), phi, 1e-13)
     });
 }
 
 #[test]
 fn hat_vee_roundtrip() {
     check("hat_vee", vec3(10.0), |w| {
-        ensure("vee(hat ω) = ω", (so3::vee(&so3::hat(&w)) - w).norm(), 0.0)?;
-        ensure(
+        ensure_abs!("vee(hat ω) = ω", so3::vee(&so3::hat(&w)), w, 0.0)?;
+        ensure_abs!(
             "hat(ω) x = ω × x",
-            (so3::hat(&w) * Vec3::new(1.0, -2.0, 0.5) - w.cross(&Vec3::new(1.0, -2.0, 0.5))).norm(),
-            4.0 * EPS * w.norm(),
+            so3::hat(&w) * Vec3::new(1.0, -2.0, 0.5),
+            w.cross(&Vec3::new(1.0, -2.0, 0.5)),
+            4.0 * EPS * w.norm()
         )
     });
 }
@@ -129,16 +125,8 @@ fn jacobians_match_central_differences() {
             jl_fd.set_column(i, &cl);
         }
         // Truncation O(h²) ≈ 1e-10, rounding O(ε/h) ≈ 1e-11.
-        ensure(
-            "J_r vs FD",
-            mat_err(&so3::right_jacobian(&phi), &jr_fd),
-            1e-8,
-        )?;
-        ensure(
-            "J_l vs FD",
-            mat_err(&so3::left_jacobian(&phi), &jl_fd),
-            1e-8,
-        )
+        ensure_abs!("J_r vs FD", so3::right_jacobian(&phi), jr_fd, 1e-8)?;
+        ensure_abs!("J_l vs FD", so3::left_jacobian(&phi), jl_fd, 1e-8)
     });
 }
 
@@ -153,24 +141,17 @@ fn jacobian_identities() {
         let jri = so3::right_jacobian_inv(&phi);
         let i3 = Mat3::identity();
         let scale = 1.0 + jli.norm();
-        ensure("J_l J_l⁻¹ = 1", mat_err(&(jl * jli), &i3), 1e-14 * scale)?;
-        ensure("J_r J_r⁻¹ = 1", mat_err(&(jr * jri), &i3), 1e-14 * scale)?;
-        ensure("J_r = J_lᵀ", mat_err(&jr, &jl.transpose()), 4.0 * EPS)?;
-        ensure(
-            "J_r⁻¹ = J_l⁻ᵀ",
-            mat_err(&jri, &jli.transpose()),
-            4.0 * EPS * scale,
-        )?;
-        ensure(
+        ensure_abs!("J_l J_l⁻¹ = 1", (jl * jli), i3, 1e-14 * scale)?;
+        ensure_abs!("J_r J_r⁻¹ = 1", (jr * jri), i3, 1e-14 * scale)?;
+        ensure_abs!("J_r = J_lᵀ", jr, jl.transpose(), 4.0 * EPS)?;
+        ensure_abs!("J_r⁻¹ = J_l⁻ᵀ", jri, jli.transpose(), 4.0 * EPS * scale)?;
+        ensure_abs!(
             "J_l = exp(φ) J_r",
-            mat_err(&jl, &(so3::exp(&phi) * jr)),
-            1e-14 * (1.0 + phi.norm()),
+            jl,
+            (so3::exp(&phi) * jr),
+            1e-14 * (1.0 + phi.norm())
         )?;
-        ensure(
-            "J_l φ = φ",
-            (jl * phi - phi).norm(),
-            1e-14 * (1.0 + phi.norm()),
-        )
+        ensure_abs!("J_l φ = φ", jl * phi, phi, 1e-14 * (1.0 + phi.norm()))
     });
 }
 
@@ -178,21 +159,9 @@ fn jacobian_identities() {
 fn elementary_rotations_are_exponentials() {
     check("rot_xyz", -10.0..10.0f64, |a| {
         let tol = 1e-14 * (1.0 + a.abs());
-        ensure(
-            "rot_x",
-            mat_err(&so3::rot_x(a), &so3::exp(&(Vec3::x() * a))),
-            tol,
-        )?;
-        ensure(
-            "rot_y",
-            mat_err(&so3::rot_y(a), &so3::exp(&(Vec3::y() * a))),
-            tol,
-        )?;
-        ensure(
-            "rot_z",
-            mat_err(&so3::rot_z(a), &so3::exp(&(Vec3::z() * a))),
-            tol,
-        )
+        ensure_abs!("rot_x", so3::rot_x(a), so3::exp(&(Vec3::x() * a)), tol)?;
+        ensure_abs!("rot_y", so3::rot_y(a), so3::exp(&(Vec3::y() * a)), tol)?;
+        ensure_abs!("rot_z", so3::rot_z(a), so3::exp(&(Vec3::z() * a)), tol)
     });
 }
 
@@ -202,16 +171,12 @@ fn rpy_is_urdf_convention_and_roundtrips() {
     check("rpy_roundtrip", angles, |(r, p, y)| {
         let m = so3::from_rpy(r, p, y);
         let composed = so3::rot_z(y) * so3::rot_y(p) * so3::rot_x(r);
-        ensure("R = Rz Ry Rx", mat_err(&m, &composed), 8.0 * EPS)?;
+        ensure_abs!("R = Rz Ry Rx", m, composed, 8.0 * EPS)?;
         let nal = nalgebra::Rotation3::from_euler_angles(r, p, y).into_inner();
-        ensure("R = nalgebra euler", mat_err(&m, &nal), 8.0 * EPS)?;
+        ensure_abs!("R = nalgebra euler", m, nal, 8.0 * EPS)?;
         // Away from gimbal lock the angles come back (cos p ≥ sin 1e-3).
         let back = so3::to_rpy(&m);
-        ensure(
-            "to_rpy(from_rpy(a)) = a",
-            (back - Vec3::new(r, p, y)).norm(),
-            1e-11,
-        )
+        ensure_abs!("to_rpy(from_rpy(a)) = a", back, Vec3::new(r, p, y), 1e-11)
     });
 }
 
@@ -219,11 +184,12 @@ fn rpy_is_urdf_convention_and_roundtrips() {
 fn to_rpy_reconstructs_any_rotation_including_gimbal_lock() {
     check("rpy_any", rotation(), |m| {
         let a = so3::to_rpy(&m);
-        ensure("pitch range", a.y.abs() - FRAC_PI_2, 0.0)?;
-        ensure(
+        ensure_le("pitch range", a.y.abs() - FRAC_PI_2, 0.0)?;
+        ensure_abs!(
             "from_rpy(to_rpy R) = R",
-            mat_err(&so3::from_rpy(a.x, a.y, a.z), &m),
-            1e-14,
+            so3::from_rpy(a.x, a.y, a.z),
+            m,
+            1e-14
         )
     });
     // Pitch at or within 1e-9 of ±π/2.
@@ -237,10 +203,11 @@ fn to_rpy_reconstructs_any_rotation_including_gimbal_lock() {
         let p = if up { FRAC_PI_2 - d } else { -FRAC_PI_2 + d };
         let m = so3::from_rpy(r, p, y);
         let a = so3::to_rpy(&m);
-        ensure(
+        ensure_abs!(
             "from_rpy(to_rpy R) = R at gimbal lock",
-            mat_err(&so3::from_rpy(a.x, a.y, a.z), &m),
-            1e-14,
+            so3::from_rpy(a.x, a.y, a.z),
+            m,
+            1e-14
         )
     });
 }

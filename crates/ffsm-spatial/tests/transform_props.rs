@@ -8,16 +8,12 @@ use nalgebra::Matrix4;
 use proptest::prelude::*;
 use std::f64::consts::PI;
 
-fn tf_err(a: &Transform, b: &Transform) -> f64 {
-    mat_err(&a.rot, &b.rot) + (a.trans - b.trans).norm()
-}
-
-fn six_err(a: &Motion, b: &Motion) -> f64 {
-    (a.to_vector() - b.to_vector()).norm()
-}
-
-fn six_err_f(a: &Force, b: &Force) -> f64 {
-    (a.to_vector() - b.to_vector()).norm()
+/// `[R | p]` of a transform as one 3×4 matrix, for entry-wise comparison.
+fn tf_parts(a: &Transform) -> nalgebra::Matrix3x4<f64> {
+    let mut m = nalgebra::Matrix3x4::zeros();
+    m.fixed_view_mut::<3, 3>(0, 0).copy_from(&a.rot);
+    m.set_column(3, &a.trans);
+    m
 }
 
 #[test]
@@ -27,18 +23,30 @@ fn composition_is_associative_and_inverse_is_inverse() {
         (transform(), transform(), transform()),
         |(a, b, c)| {
             let scale = 1.0 + a.trans.norm() + b.trans.norm() + c.trans.norm();
-            ensure(
+            ensure_abs!(
                 "(AB)C = A(BC)",
-                tf_err(&((a * b) * c), &(a * (b * c))),
-                1e-14 * scale,
+                tf_parts(&((a * b) * c)),
+                tf_parts(&(a * (b * c))),
+                1e-14 * scale
             )?;
             let id = Transform::identity();
-            ensure("X X⁻¹ = 1", tf_err(&(a * a.inverse()), &id), 1e-14 * scale)?;
-            ensure("X⁻¹ X = 1", tf_err(&(a.inverse() * a), &id), 1e-14 * scale)?;
-            ensure(
+            ensure_abs!(
+                "X X⁻¹ = 1",
+                tf_parts(&(a * a.inverse())),
+                tf_parts(&id),
+                1e-14 * scale
+            )?;
+            ensure_abs!(
+                "X⁻¹ X = 1",
+                tf_parts(&(a.inverse() * a)),
+                tf_parts(&id),
+                1e-14 * scale
+            )?;
+            ensure_abs!(
                 "(AB)⁻¹ = B⁻¹A⁻¹",
-                tf_err(&(a * b).inverse(), &(b.inverse() * a.inverse())),
-                1e-14 * scale,
+                tf_parts(&(a * b).inverse()),
+                tf_parts(&(b.inverse() * a.inverse())),
+                1e-14 * scale
             )
         },
     );
@@ -52,35 +60,40 @@ fn act_and_inv_act_are_inverse() {
         |(x, p, m, f)| {
             let s = 1.0 + x.trans.norm();
             let tp = 1e-14 * s * (1.0 + p.norm());
-            ensure("point", (x.inv_act_point(&x.act_point(&p)) - p).norm(), tp)?;
-            ensure("point'", (x.act_point(&x.inv_act_point(&p)) - p).norm(), tp)?;
+            ensure_abs!("point", x.inv_act_point(&x.act_point(&p)), p, tp)?;
+            ensure_abs!("point'", x.act_point(&x.inv_act_point(&p)), p, tp)?;
             let tm = 1e-14 * s * (1.0 + m.to_vector().norm());
-            ensure(
+            ensure_abs!(
                 "motion",
-                six_err(&x.inv_act_motion(&x.act_motion(&m)), &m),
-                tm,
+                x.inv_act_motion(&x.act_motion(&m)).to_vector(),
+                m.to_vector(),
+                tm
             )?;
-            ensure(
+            ensure_abs!(
                 "motion'",
-                six_err(&x.act_motion(&x.inv_act_motion(&m)), &m),
-                tm,
+                x.act_motion(&x.inv_act_motion(&m)).to_vector(),
+                m.to_vector(),
+                tm
             )?;
             let tf = 1e-14 * s * (1.0 + f.to_vector().norm());
-            ensure(
+            ensure_abs!(
                 "force",
-                six_err_f(&x.inv_act_force(&x.act_force(&f)), &f),
-                tf,
+                x.inv_act_force(&x.act_force(&f)).to_vector(),
+                f.to_vector(),
+                tf
             )?;
-            ensure(
+            ensure_abs!(
                 "force'",
-                six_err_f(&x.act_force(&x.inv_act_force(&f)), &f),
-                tf,
+                x.act_force(&x.inv_act_force(&f)).to_vector(),
+                f.to_vector(),
+                tf
             )?;
             // inv_act is the action of the inverse transform.
-            ensure(
+            ensure_abs!(
                 "inv_act = act of X⁻¹",
-                six_err(&x.inv_act_motion(&m), &x.inverse().act_motion(&m)),
-                tm,
+                x.inv_act_motion(&m).to_vector(),
+                x.inverse().act_motion(&m).to_vector(),
+                tm
             )
         },
     );
@@ -97,29 +110,33 @@ fn matrix_forms_agree_with_actions_and_featherstone() {
             let xm = x.to_motion_matrix();
             let xf = x.to_force_matrix();
             let tm = 1e-14 * s * (1.0 + m.to_vector().norm());
-            ensure(
+            ensure_abs!(
                 "X m = act_motion(m)",
-                (xm * m.to_vector() - x.act_motion(&m).to_vector()).norm(),
-                tm,
+                xm * m.to_vector(),
+                x.act_motion(&m).to_vector(),
+                tm
             )?;
-            ensure(
+            ensure_abs!(
                 "X* f = act_force(f)",
-                (xf * f.to_vector() - x.act_force(&f).to_vector()).norm(),
-                1e-14 * s * (1.0 + f.to_vector().norm()),
+                xf * f.to_vector(),
+                x.act_force(&f).to_vector(),
+                1e-14 * s * (1.0 + f.to_vector().norm())
             )?;
             let xm_inv = xm.try_inverse().ok_or_else(|| {
                 proptest::test_runner::TestCaseError::fail("motion matrix singular")
             })?;
-            ensure("X* = X⁻ᵀ", mat_err(&xf, &xm_inv.transpose()), 1e-13 * s * s)?;
-            ensure(
+            ensure_abs!("X* = X⁻ᵀ", xf, xm_inv.transpose(), 1e-13 * s * s)?;
+            ensure_abs!(
                 "mat(X⁻¹) = mat(X)⁻¹",
-                mat_err(&x.inverse().to_motion_matrix(), &xm_inv),
-                1e-13 * s * s,
+                x.inverse().to_motion_matrix(),
+                xm_inv,
+                1e-13 * s * s
             )?;
-            ensure(
+            ensure_abs!(
                 "mat(XY) = mat(X) mat(Y)",
-                mat_err(&(x * y).to_motion_matrix(), &(xm * y.to_motion_matrix())),
-                1e-13 * s * (1.0 + y.trans.norm()),
+                (x * y).to_motion_matrix(),
+                (xm * y.to_motion_matrix()),
+                1e-13 * s * (1.0 + y.trans.norm())
             )?;
             // Featherstone (2008) §2.8, angular first: ᴮX_A = [[E, 0], [−E[r]×, E]]
             // with E = ᴮR_A and r the position of B's origin in A. Here A = a,
@@ -130,10 +147,11 @@ fn matrix_forms_agree_with_actions_and_featherstone() {
             bxa.fixed_view_mut::<3, 3>(3, 0)
                 .copy_from(&(-e * skew(&x.trans)));
             bxa.fixed_view_mut::<3, 3>(3, 3).copy_from(&e);
-            ensure(
+            ensure_abs!(
                 "Featherstone ᴮX_A",
-                mat_err(&(p * x.inverse().to_motion_matrix() * p), &bxa),
-                1e-14 * s,
+                (p * x.inverse().to_motion_matrix() * p),
+                bxa,
+                1e-14 * s
             )
         },
     );
@@ -143,21 +161,19 @@ fn matrix_forms_agree_with_actions_and_featherstone() {
 fn power_is_frame_invariant() {
     check("duality", (transform(), motion(), force()), |(x, m, f)| {
         let scale = (1.0 + x.trans.norm()) * m.to_vector().norm() * f.to_vector().norm();
-        ensure(
+        ensure_abs!(
             "⟨Xm, X*f⟩ = ⟨m, f⟩",
-            (x.act_motion(&m).dot(&x.act_force(&f)) - m.dot(&f)).abs(),
-            1e-14 * scale,
+            x.act_motion(&m).dot(&x.act_force(&f)),
+            m.dot(&f),
+            1e-14 * scale
         )?;
-        ensure(
+        ensure_abs!(
             "⟨X⁻¹m, X⁻*f⟩ = ⟨m, f⟩",
-            (x.inv_act_motion(&m).dot(&x.inv_act_force(&f)) - m.dot(&f)).abs(),
-            1e-14 * scale,
+            x.inv_act_motion(&m).dot(&x.inv_act_force(&f)),
+            m.dot(&f),
+            1e-14 * scale
         )?;
-        ensure(
-            "Force::dot = Motion::dot",
-            (f.dot(&m) - m.dot(&f)).abs(),
-            0.0,
-        )
+        ensure_abs!("Force::dot = Motion::dot", f.dot(&m), m.dot(&f), 0.0)
     });
 }
 
@@ -175,18 +191,15 @@ fn actions_match_rigid_body_geometry() {
             let lhs = x.rot * (m.lin + m.ang.cross(&pt));
             let rhs = ma.lin + ma.ang.cross(&xa);
             let s = (1.0 + x.trans.norm() + pt.norm()) * (1.0 + m.to_vector().norm());
-            ensure("point velocity", (lhs - rhs).norm(), 1e-14 * s)?;
+            ensure_abs!("point velocity", lhs, rhs, 1e-14 * s)?;
             let fb = Force::new(f, pt.cross(&f));
             let fa = x.act_force(&fb);
-            ensure(
-                "force direction",
-                (fa.lin - x.rot * f).norm(),
-                1e-14 * f.norm(),
-            )?;
-            ensure(
+            ensure_abs!("force direction", fa.lin, x.rot * f, 1e-14 * f.norm())?;
+            ensure_abs!(
                 "moment about a's origin",
-                (fa.ang - xa.cross(&(x.rot * f))).norm(),
-                1e-14 * s * f.norm(),
+                fa.ang,
+                xa.cross(&(x.rot * f)),
+                1e-14 * s * f.norm()
             )
         },
     );
@@ -202,57 +215,51 @@ fn cross_products_match_matrices_and_duality() {
             let n1 = m1.to_vector().norm();
             let n2 = m2.to_vector().norm();
             let nf = f.to_vector().norm();
-            ensure(
+            ensure_abs!(
                 "crm(m1) m2 = m1 ×ₘ m2",
-                (m1.crm() * m2.to_vector() - m1.cross_motion(&m2).to_vector()).norm(),
-                1e-14 * n1 * n2,
+                m1.crm() * m2.to_vector(),
+                m1.cross_motion(&m2).to_vector(),
+                1e-14 * n1 * n2
             )?;
-            ensure(
+            ensure_abs!(
                 "crf(m1) f = m1 ×* f",
-                (m1.crf() * f.to_vector() - m1.cross_force(&f).to_vector()).norm(),
-                1e-14 * n1 * nf,
+                m1.crf() * f.to_vector(),
+                m1.cross_force(&f).to_vector(),
+                1e-14 * n1 * nf
             )?;
-            ensure(
-                "crf = −crmᵀ",
-                mat_err(&m1.crf(), &(-m1.crm().transpose())),
-                0.0,
-            )?;
+            ensure_abs!("crf = −crmᵀ", m1.crf(), (-m1.crm().transpose()), 0.0)?;
             // Featherstone (2008) §2.9, angular first: crm([ω; v]) = [[ω×, 0], [v×, ω×]].
             let mut crm_f = Mat6::zeros();
             crm_f.fixed_view_mut::<3, 3>(0, 0).copy_from(&skew(&m1.ang));
             crm_f.fixed_view_mut::<3, 3>(3, 0).copy_from(&skew(&m1.lin));
             crm_f.fixed_view_mut::<3, 3>(3, 3).copy_from(&skew(&m1.ang));
-            ensure(
-                "Featherstone crm",
-                mat_err(&(p * m1.crm() * p), &crm_f),
-                0.0,
-            )?;
-            ensure(
+            ensure_abs!("Featherstone crm", (p * m1.crm() * p), crm_f, 0.0)?;
+            ensure_abs!(
                 "(m1 ×ₘ m2)·f = −m2·(m1 ×* f)",
-                (m1.cross_motion(&m2).dot(&f) + m2.dot(&m1.cross_force(&f))).abs(),
-                1e-13 * n1 * n2 * nf,
+                m1.cross_motion(&m2).dot(&f),
+                -m2.dot(&m1.cross_force(&f)),
+                1e-13 * n1 * n2 * nf
             )?;
-            ensure(
+            ensure_abs!(
                 "m ×ₘ m = 0",
-                m1.cross_motion(&m1).to_vector().norm(),
-                1e-14 * n1 * n1,
+                m1.cross_motion(&m1).to_vector(),
+                nalgebra::Vector6::zeros(),
+                1e-14 * n1 * n1
             )?;
             let s = 1.0 + x.trans.norm();
-            ensure(
+            ensure_abs!(
                 "X(m1 ×ₘ m2) = Xm1 ×ₘ Xm2",
-                six_err(
-                    &x.act_motion(&m1.cross_motion(&m2)),
-                    &x.act_motion(&m1).cross_motion(&x.act_motion(&m2)),
-                ),
-                1e-13 * s * s * n1 * n2,
+                x.act_motion(&m1.cross_motion(&m2)).to_vector(),
+                x.act_motion(&m1)
+                    .cross_motion(&x.act_motion(&m2))
+                    .to_vector(),
+                1e-13 * s * s * n1 * n2
             )?;
-            ensure(
+            ensure_abs!(
                 "X*(m ×* f) = Xm ×* X*f",
-                six_err_f(
-                    &x.act_force(&m1.cross_force(&f)),
-                    &x.act_motion(&m1).cross_force(&x.act_force(&f)),
-                ),
-                1e-13 * s * s * n1 * nf,
+                x.act_force(&m1.cross_force(&f)).to_vector(),
+                x.act_motion(&m1).cross_force(&x.act_force(&f)).to_vector(),
+                1e-13 * s * s * n1 * nf
             )
         },
     );
@@ -265,40 +272,39 @@ fn transform_constructors() {
         (unit_vec3(), -10.0..10.0f64, vec3(5.0), vec3(PI)),
         |(axis, angle, xyz, rpy)| {
             let t = Transform::from_axis_angle(&(axis * 3.0), angle);
-            ensure(
+            ensure_abs!(
                 "from_axis_angle = exp(θa)",
-                mat_err(&t.rot, &so3::exp(&(axis * angle))),
-                1e-14 * (1.0 + angle.abs()),
+                t.rot,
+                so3::exp(&(axis * angle)),
+                1e-14 * (1.0 + angle.abs())
             )?;
             let u = Transform::from_xyz_rpy(&xyz, &rpy);
-            ensure("xyz", (u.trans - xyz).norm(), 0.0)?;
-            ensure(
+            ensure_abs!("xyz", u.trans, xyz, 0.0)?;
+            ensure_abs!(
                 "rpy",
-                mat_err(&u.rot, &Transform::from_rpy(rpy.x, rpy.y, rpy.z).rot),
-                0.0,
+                u.rot,
+                Transform::from_rpy(rpy.x, rpy.y, rpy.z).rot,
+                0.0
             )?;
-            ensure(
+            ensure_abs!(
                 "from_rpy(to_rpy)",
-                mat_err(
-                    &Transform::from_rpy(u.to_rpy().x, u.to_rpy().y, u.to_rpy().z).rot,
-                    &u.rot,
-                ),
-                1e-14,
+                Transform::from_rpy(u.to_rpy().x, u.to_rpy().y, u.to_rpy().z).rot,
+                u.rot,
+                1e-14
             )?;
             let v = Transform::from_quat(&u.quat(), u.trans);
-            ensure("quat roundtrip", tf_err(&u, &v), 1e-14)?;
-            ensure(
+            ensure_abs!("quat roundtrip", tf_parts(&u), tf_parts(&v), 1e-14)?;
+            ensure_abs!(
                 "zero axis gives identity",
-                tf_err(
-                    &Transform::from_axis_angle(&Vec3::zeros(), angle),
-                    &Transform::identity(),
-                ),
-                0.0,
+                tf_parts(&Transform::from_axis_angle(&Vec3::zeros(), angle)),
+                tf_parts(&Transform::identity()),
+                0.0
             )?;
-            ensure(
+            ensure_abs!(
                 "quat::to_matrix consistent",
-                mat_err(&quat::to_matrix(&u.quat()), &u.rot),
-                1e-14,
+                quat::to_matrix(&u.quat()),
+                u.rot,
+                1e-14
             )
         },
     );
@@ -322,22 +328,29 @@ fn se3_exp_matches_matrix_exponential_and_log_inverts_it() {
         h.fixed_view_mut::<3, 1>(0, 3).copy_from(&xi.lin);
         let x = Transform::exp(&xi);
         let n = 1.0 + xi.to_vector().norm();
-        ensure(
-            "exp vs expm",
-            mat_err(&homogeneous(&x), &h.exp()),
-            1e-13 * n,
+        ensure_abs!("exp vs expm", homogeneous(&x), h.exp(), 1e-13 * n)?;
+        ensure_abs!(
+            "log(exp ξ) = ξ",
+            x.log().to_vector(),
+            xi.to_vector(),
+            1e-12 * n
         )?;
-        ensure("log(exp ξ) = ξ", six_err(&x.log(), &xi), 1e-12 * n)?;
         // One-parameter subgroup: exp(sξ) exp((1−s)ξ) = exp(ξ).
         let split = Transform::exp(&(xi * s)) * Transform::exp(&(xi * (1.0 - s)));
-        ensure("exp(sξ) exp((1−s)ξ) = exp ξ", tf_err(&split, &x), 1e-13 * n)
+        ensure_abs!(
+            "exp(sξ) exp((1−s)ξ) = exp ξ",
+            tf_parts(&split),
+            tf_parts(&x),
+            1e-13 * n
+        )
     });
     check("se3_exp_of_log", transform(), |x| {
         let s = 1.0 + x.trans.norm();
-        ensure(
+        ensure_abs!(
             "exp(log X) = X",
-            tf_err(&Transform::exp(&x.log()), &x),
-            1e-12 * s,
+            tf_parts(&Transform::exp(&x.log())),
+            tf_parts(&x),
+            1e-12 * s
         )
     });
 }
@@ -346,25 +359,29 @@ fn se3_exp_matches_matrix_exponential_and_log_inverts_it() {
 fn identity_and_pure_constructors() {
     check("pure", (rotation(), vec3(5.0), motion()), |(r, p, m)| {
         let t = Transform::from_translation(p) * Transform::from_rotation(r);
-        ensure(
+        ensure_abs!(
             "T(p) R(r) = (r, p)",
-            tf_err(&t, &Transform::new(r, p)),
-            1e-14 * (1.0 + p.norm()),
+            tf_parts(&t),
+            tf_parts(&Transform::new(r, p)),
+            1e-14 * (1.0 + p.norm())
         )?;
-        ensure(
+        ensure_abs!(
             "identity acts trivially",
-            six_err(&Transform::identity().act_motion(&m), &m),
-            0.0,
+            Transform::identity().act_motion(&m).to_vector(),
+            m.to_vector(),
+            0.0
         )?;
-        ensure(
+        ensure_abs!(
             "default is identity",
-            tf_err(&Transform::default(), &Transform::identity()),
-            0.0,
+            tf_parts(&Transform::default()),
+            tf_parts(&Transform::identity()),
+            0.0
         )?;
-        ensure(
+        ensure_abs!(
             "rotations stay rotations",
-            mat_err(&(r.transpose() * r), &Mat3::identity()),
-            1e-14,
+            (r.transpose() * r),
+            Mat3::identity(),
+            1e-14
         )
     });
 }

@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use ffsm_spatial::{Force, Mat3, Motion, SpatialInertia, Transform, Vec3};
-use nalgebra::{Quaternion, UnitQuaternion};
+use nalgebra::{Quaternion, UnitQuaternion, Vector4};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
 use std::cell::Cell;
@@ -66,15 +66,56 @@ pub fn check<S: Strategy>(
     );
 }
 
-/// Fails the case unless `err ≤ tol`, naming the quantity.
-pub fn ensure(what: &str, err: f64, tol: f64) -> Result<(), TestCaseError> {
-    if err <= tol {
+/// Fails the case unless `value ≤ bound` (an inequality the property asserts, such as a sign or a
+/// range; equalities go through [`ensure_abs!`]), naming the quantity.
+pub fn ensure_le(what: &str, value: f64, bound: f64) -> Result<(), TestCaseError> {
+    if value <= bound {
         Ok(())
     } else {
         Err(TestCaseError::fail(format!(
-            "{what}: error {err:e} exceeds tolerance {tol:e}"
+            "{what}: {value:e} exceeds {bound:e}"
         )))
     }
+}
+
+/// `Ok(())` if `a` and `b` agree entry by entry within the absolute tolerance `tol`
+/// (`approx::abs_diff_eq!`), otherwise a failed case naming the quantity and showing both sides.
+#[allow(unused_macros)]
+macro_rules! ensure_abs {
+    ($what:expr, $a:expr, $b:expr, $tol:expr $(,)?) => {{
+        let (a, b, tol) = (&$a, &$b, $tol);
+        if approx::abs_diff_eq!(*a, *b, epsilon = tol) {
+            Ok::<(), proptest::test_runner::TestCaseError>(())
+        } else {
+            Err(proptest::test_runner::TestCaseError::fail(format!(
+                "{}: {:?} and {:?} differ by more than {:e}",
+                $what, a, b, tol
+            )))
+        }
+    }};
+}
+#[allow(unused_imports)]
+pub(crate) use ensure_abs;
+
+/// [`ensure_abs!`] for two unit quaternions as rotations: `b` is compared with the sign that agrees
+/// with `a` (q and −q are the same rotation).
+#[allow(unused_macros)]
+macro_rules! ensure_quat {
+    ($what:expr, $a:expr, $b:expr, $tol:expr $(,)?) => {{
+        let (a, b) = $crate::common::aligned_wxyz(&$a, &$b);
+        $crate::common::ensure_abs!($what, a, b, $tol)
+    }};
+}
+#[allow(unused_imports)]
+pub(crate) use ensure_quat;
+
+/// The `[w, x, y, z]` components of `a` and of `b`, `b`'s sign chosen to agree with `a`'s.
+pub fn aligned_wxyz(
+    a: &UnitQuaternion<f64>,
+    b: &UnitQuaternion<f64>,
+) -> (Vector4<f64>, Vector4<f64>) {
+    let (a, b) = (a.into_inner().coords, b.into_inner().coords);
+    if a.dot(&b) >= 0.0 { (a, b) } else { (a, -b) }
 }
 
 /// A 3-vector with components in `[-r, r]`.
@@ -161,14 +202,6 @@ pub fn inertia() -> impl Strategy<Value = SpatialInertia> {
             let d = Mat3::from_diagonal(&Vec3::new(jy + jz, jx + jz, jx + jy)) * m;
             SpatialInertia::new(m, c, q * d * q.transpose())
         })
-}
-
-/// Frobenius norm of a matrix difference.
-pub fn mat_err<const R: usize, const C: usize>(
-    a: &nalgebra::SMatrix<f64, R, C>,
-    b: &nalgebra::SMatrix<f64, R, C>,
-) -> f64 {
-    (a - b).norm()
 }
 
 /// The 6×6 permutation that swaps the linear and angular 3-blocks
