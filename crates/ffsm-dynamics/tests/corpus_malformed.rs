@@ -105,7 +105,10 @@ fn off_diagonal_inertia_not_positive_definite() {
         panic!("{e:?}")
     };
     for (got, want) in moments.iter().zip([-1.0, 1.0, 3.0]) {
-        assert!((got - want).abs() < 1e-12, "{moments:?}");
+        assert!(
+            approx::abs_diff_eq!(*got, want, epsilon = 1e-12),
+            "{moments:?}"
+        );
     }
 }
 
@@ -257,7 +260,10 @@ fn valid_offset_payload_applies_and_conserves_mass() {
         Err(e) => panic!("{e}"),
     };
     let dm = loaded.total_mass() - model.total_mass();
-    assert!((dm - 120.0).abs() < 1e-9 * loaded.total_mass(), "{dm}");
+    assert!(
+        approx::abs_diff_eq!(dm, 120.0, epsilon = 1e-9 * loaded.total_mass()),
+        "{dm}"
+    );
     let applied = loaded.payload().map(|a| a.attached_to.clone());
     assert_eq!(applied.as_deref(), Some("link4"));
 }

@@ -58,8 +58,8 @@ fn masses_and_payload() {
         ]
     );
     // 75 000 + 30 + 30 + 70 + 75 + 30 + 30 + 40 (Table 2) + 25 000 (payload).
-    assert!((bare.total_mass() - 75_305.0).abs() < 1e-9);
-    assert!((loaded.total_mass() - 100_305.0).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(bare.total_mass(), 75_305.0, epsilon = 1e-9);
+    approx::assert_abs_diff_eq!(loaded.total_mass(), 100_305.0, epsilon = 1e-9);
     let base = bare.base_inertia();
     assert_eq!(base.mass, 75_000.0);
     assert_eq!(base.com, Vec3::zeros());
@@ -68,13 +68,12 @@ fn masses_and_payload() {
     let p = loaded.payload().unwrap();
     assert_eq!(p.attached_to, "ee");
     assert_eq!(loaded.bodies()[p.body].name, "link7");
-    assert!((p.com - Vec3::new(0.0, 0.0, 1.2)).norm() < 1e-15);
+    approx::assert_abs_diff_eq!(p.com, Vec3::new(0.0, 0.0, 1.2), epsilon = 1e-15);
     assert_eq!(p.mass, 2.5e4);
-    assert!(
-        (p.inertia - Mat3::from_diagonal(&Vec3::new(6.34e5, 6.36e4, 6.34e5)))
-            .abs()
-            .max()
-            < 1e-9
+    approx::assert_abs_diff_eq!(
+        p.inertia,
+        Mat3::from_diagonal(&Vec3::new(6.34e5, 6.36e4, 6.34e5)),
+        epsilon = 1e-9
     );
     // `ee` is a massless frame merged into link 7.
     assert_eq!(bare.bodies().len(), 8);
@@ -96,18 +95,18 @@ fn urdf_matches_the_standard_dh_table() {
         for (i, body) in bodies.iter().enumerate().skip(1) {
             // Body i's frame = DH frame i-1 turned by θ_i: same origin, z = joint axis.
             assert!(
-                (body.trans - dh[i - 1].trans).norm() < 1e-12,
+                approx::abs_diff_eq!(body.trans, dh[i - 1].trans, epsilon = 1e-12),
                 "joint {i} origin"
             );
             let axis = body.rot * bare.bodies()[i].joint.as_ref().unwrap().axis;
             assert!(
-                (axis - dh[i - 1].rot.column(2)).norm() < 1e-12,
+                approx::abs_diff_eq!(axis, dh[i - 1].rot.column(2).into_owned(), epsilon = 1e-12),
                 "joint {i} axis"
             );
         }
         let ee = bare.frame_placement(q, "ee").unwrap();
-        assert!((ee.trans - dh[7].trans).norm() < 1e-12);
-        assert!((ee.rot - dh[7].rot).abs().max() < 1e-12);
+        approx::assert_abs_diff_eq!(ee.trans, dh[7].trans, epsilon = 1e-12);
+        approx::assert_abs_diff_eq!(ee.rot, dh[7].rot, epsilon = 1e-12);
     }
 }
 
@@ -119,7 +118,10 @@ fn end_effector_at_q_ini_matches_the_reference_model() {
     eprintln!("EE at q_ini (base at origin, identity attitude): {ee:?}");
     // docs/robot-model.md, "Reference numbers": (-3.58, -3.18, 2.72) m, given to 1 cm.
     let reference = Vec3::new(-3.58, -3.18, 2.72);
-    assert!((ee - reference).norm() < 0.01, "EE {ee:?}");
+    assert!(
+        approx::abs_diff_eq!(ee, reference, epsilon = 0.01),
+        "EE {ee:?}"
+    );
     // The payload does not move frames.
     let ee2 = loaded.frame_placement(&q, "ee").unwrap().trans;
     assert_eq!(ee, ee2);
@@ -141,7 +143,7 @@ fn joint_layout_is_roll_yaw_pitch_pitch_pitch_yaw_roll() {
     let pitch = axis(4);
     let yaw = boom1.cross(&pitch);
     let classify = |a: Vec3| {
-        let c = |d: Vec3| (a.dot(&d).abs() - 1.0).abs() < 1e-12;
+        let c = |d: Vec3| approx::abs_diff_eq!(a.dot(&d).abs(), 1.0, epsilon = 1e-12);
         if c(boom1) {
             "roll"
         } else if c(pitch) {
@@ -158,8 +160,8 @@ fn joint_layout_is_roll_yaw_pitch_pitch_pitch_yaw_roll() {
         ["roll", "yaw", "pitch", "pitch", "pitch", "yaw", "roll"]
     );
     // In base terms: roll = base z, yaw = base y, pitch = base x.
-    assert!((boom1 - Vec3::z()).norm() < 1e-12);
-    assert!((pitch.abs() - Vec3::x()).norm() < 1e-12);
+    approx::assert_abs_diff_eq!(boom1, Vec3::z(), epsilon = 1e-12);
+    approx::assert_abs_diff_eq!(pitch.abs(), Vec3::x(), epsilon = 1e-12);
 
     // The two booms: the common normals between the parallel pitch axes 3-4 and
     // 4-5 are 5.8 m long (DH a3 = a4).
@@ -168,12 +170,12 @@ fn joint_layout_is_roll_yaw_pitch_pitch_pitch_yaw_roll() {
         let u = axis(i);
         (d - u * d.dot(&u)).norm()
     };
-    assert!((line_distance(3, 4) - 5.8).abs() < 1e-12);
-    assert!((line_distance(4, 5) - 5.8).abs() < 1e-12);
+    approx::assert_abs_diff_eq!(line_distance(3, 4), 5.8, epsilon = 1e-12);
+    approx::assert_abs_diff_eq!(line_distance(4, 5), 5.8, epsilon = 1e-12);
     // Link 3's and link 4's centres of mass lie near mid-boom (2.9 m and 2.7 m along it).
     for (i, along) in [(3, 2.9), (4, 2.7)] {
         let com = pl[i].act_point(&bare.bodies()[i].inertia.com);
-        assert!(((com - origin(i)).dot(&boom1) - along).abs() < 1e-12);
+        approx::assert_abs_diff_eq!((com - origin(i)).dot(&boom1), along, epsilon = 1e-12);
     }
 }
 
@@ -183,10 +185,10 @@ fn joint_limits_are_the_documented_assumptions() {
     for j in bare.joints() {
         assert_eq!(j.kind, JointKind::Revolute);
         let l = j.limits.unwrap();
-        assert!((l.lower + 270f64.to_radians()).abs() < 1e-14);
-        assert!((l.upper - 270f64.to_radians()).abs() < 1e-14);
+        approx::assert_abs_diff_eq!(l.lower, -270f64.to_radians(), epsilon = 1e-14);
+        approx::assert_abs_diff_eq!(l.upper, 270f64.to_radians(), epsilon = 1e-14);
         assert_eq!(l.effort, 400.0);
-        assert!((l.velocity - 5f64.to_radians()).abs() < 1e-16);
+        approx::assert_abs_diff_eq!(l.velocity, 5f64.to_radians(), epsilon = 1e-16);
     }
     // q_ini and the reproduction's goal q_ini + [40, 30, 30, 60, -40, -30, 30]° are inside.
     let goal: Vec<f64> = Q_INI_DEG

@@ -65,8 +65,16 @@ fn axis_with_huge_components_is_normalized() {
     };
     let joint = model.joints().next().expect("one joint");
     let want = 0.5f64.sqrt();
-    assert!((joint.axis.x - want).abs() < 1e-15, "{:?}", joint.axis);
-    assert!((joint.axis.y - want).abs() < 1e-15, "{:?}", joint.axis);
+    assert!(
+        approx::abs_diff_eq!(joint.axis.x, want, epsilon = 1e-15),
+        "{:?}",
+        joint.axis
+    );
+    assert!(
+        approx::abs_diff_eq!(joint.axis.y, want, epsilon = 1e-15),
+        "{:?}",
+        joint.axis
+    );
     assert_eq!(joint.axis.z, 0.0);
 }
 

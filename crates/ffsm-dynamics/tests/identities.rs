@@ -2,6 +2,7 @@
 
 mod common;
 
+use approx::abs_diff_eq;
 use common::{State, ffsm7, log, model_and_state, rotate, run, state};
 use ffsm_dynamics::*;
 use ffsm_spatial::{Force, Mat3, Motion, Transform, Vec3};
@@ -26,10 +27,6 @@ fn nu(s: &State) -> DVector<f64> {
     v
 }
 
-fn close(a: f64, b: f64, tol: f64) -> bool {
-    (a - b).abs() <= tol
-}
-
 const NS: std::ops::RangeInclusive<usize> = 1..=12;
 
 fn check_h_and_h_star_symmetric_positive_definite(
@@ -41,13 +38,19 @@ fn check_h_and_h_star_symmetric_positive_definite(
     let mut d = Data::new(&m);
     crba(&m, &mut d, &s.pose, &s.q).unwrap();
     let h = full_h(&d, n);
-    let asym = (&h - h.transpose()).amax();
-    prop_assert!(asym <= 1e-12 * h.amax(), "H asymmetric by {asym}");
+    prop_assert!(
+        abs_diff_eq!(h, h.transpose(), epsilon = 1e-12 * h.amax()),
+        "H asymmetric: {h}"
+    );
     let eig = SymmetricEigen::new(h.clone()).eigenvalues;
     prop_assert!(eig.min() > 0.0, "H not PD: min eig {}", eig.min());
     free_floating_terms(&m, &mut d, &s.pose, &s.q, &s.qd, m.frames().len() - 1).unwrap();
     let hs = &d.ff.h_star;
-    prop_assert!((hs - hs.transpose()).amax() <= 1e-12 * hs.amax());
+    prop_assert!(abs_diff_eq!(
+        *hs,
+        hs.transpose(),
+        epsilon = 1e-12 * hs.amax()
+    ));
     let es = SymmetricEigen::new(hs.clone()).eigenvalues;
     prop_assert!(es.min() > 0.0, "H* not PD: {}", es.min());
     Ok(())
@@ -94,7 +97,11 @@ fn check_crba_columns_equal_rnea_unit_accelerations_minus_bias(
     bias.rows_mut(6, n).copy_from(&d.tau);
     // nonlinear_effects must equal RNEA at zero acceleration.
     nonlinear_effects(&m, &mut d, &s.pose, &s.q, &s.twist, &s.qd).unwrap();
-    prop_assert!((d.ff.c_b - bias.rows(0, 6)).amax() <= 1e-12 * (1.0 + bias.amax()));
+    prop_assert!(abs_diff_eq!(
+        d.ff.c_b,
+        Vector6::from_iterator(bias.rows(0, 6).iter().copied()),
+        epsilon = 1e-12 * (1.0 + bias.amax())
+    ));
     let scale = 1e-10 * (1.0 + h.amax() + bias.amax());
     for k in 0..n + 6 {
         let mut acc = Vector6::zeros();
@@ -118,8 +125,10 @@ fn check_crba_columns_equal_rnea_unit_accelerations_minus_bias(
         let mut col = DVector::zeros(n + 6);
         col.rows_mut(0, 6).copy_from(&d.base_wrench.to_vector());
         col.rows_mut(6, n).copy_from(&d.tau);
-        let err = (col - &bias - h.column(k)).amax();
-        prop_assert!(err <= scale, "column {k}: error {err}");
+        prop_assert!(
+            abs_diff_eq!(col - &bias, h.column(k).into_owned(), epsilon = scale),
+            "column {k}"
+        );
     }
     Ok(())
 }
@@ -194,9 +203,20 @@ fn check_aba_inverts_rnea(m: &Model, s: &State) -> Result<(), TestCaseError> {
         + hmax * (acc.to_vector().amax() + qdd.amax())
         + d.ff.c_b.amax()
         + d.ff.c_m.amax();
-    prop_assert!(fb_out.to_vector().amax() <= 1e-11 * fscale, "F_b residual");
     prop_assert!(
-        (&tau_out - DVector::from_column_slice(&s.tau)).amax() <= 1e-11 * fscale,
+        abs_diff_eq!(
+            fb_out.to_vector(),
+            Vector6::zeros(),
+            epsilon = 1e-11 * fscale
+        ),
+        "F_b residual"
+    );
+    prop_assert!(
+        abs_diff_eq!(
+            tau_out,
+            DVector::from_column_slice(&s.tau),
+            epsilon = 1e-11 * fscale
+        ),
         "τ residual"
     );
     Ok(())
@@ -230,46 +250,79 @@ fn check_free_floating_terms_match_the_separate_algorithms(
     let mut d2 = Data::new(&m);
     crba(&m, &mut d2, &s.pose, &s.q).unwrap();
     let sc = 1e-11 * (1.0 + ff.h_b.amax());
-    prop_assert!((ff.h_b - d2.ff.h_b).amax() <= sc);
-    prop_assert!((&ff.h_bm - &d2.ff.h_bm).amax() <= sc);
-    prop_assert!((&ff.h_m - &d2.ff.h_m).amax() <= sc);
+    prop_assert!(abs_diff_eq!(ff.h_b, d2.ff.h_b, epsilon = sc));
+    prop_assert!(abs_diff_eq!(ff.h_bm, d2.ff.h_bm, epsilon = sc));
+    prop_assert!(abs_diff_eq!(ff.h_m, d2.ff.h_m, epsilon = sc));
     nonlinear_effects(&m, &mut d2, &s.pose, &s.q, &ff.base_twist, &s.qd).unwrap();
     let cs = 1e-10 * (1.0 + ff.c_b.amax() + ff.c_m.amax());
-    prop_assert!((ff.c_b - d2.ff.c_b).amax() <= cs);
-    prop_assert!((&ff.c_m - &d2.ff.c_m).amax() <= cs);
+    prop_assert!(abs_diff_eq!(ff.c_b, d2.ff.c_b, epsilon = cs));
+    prop_assert!(abs_diff_eq!(ff.c_m, d2.ff.c_m, epsilon = cs));
     // paper eq. 4-5 recomputed with a dense inverse
     let hb_inv = ff.h_b.try_inverse().unwrap();
     let hb_inv_d = DMatrix::from_iterator(6, 6, hb_inv.iter().cloned());
     let jbm = -&hb_inv_d * &ff.h_bm;
-    prop_assert!((&jbm - &ff.j_bm).amax() <= 1e-9 * (1.0 + jbm.amax()));
+    prop_assert!(abs_diff_eq!(
+        jbm,
+        ff.j_bm,
+        epsilon = 1e-9 * (1.0 + jbm.amax())
+    ));
     let hstar = &ff.h_m - ff.h_bm.transpose() * &hb_inv_d * &ff.h_bm;
-    prop_assert!((&hstar - &ff.h_star).amax() <= 1e-9 * (1.0 + hstar.amax()));
+    prop_assert!(abs_diff_eq!(
+        hstar,
+        ff.h_star,
+        epsilon = 1e-9 * (1.0 + hstar.amax())
+    ));
     let cb = DVector::from_column_slice(ff.c_b.as_slice());
     let cstar = &ff.c_m - ff.h_bm.transpose() * &hb_inv_d * cb;
-    prop_assert!((&cstar - &ff.c_star).amax() <= 1e-9 * (1.0 + cstar.amax()));
+    prop_assert!(abs_diff_eq!(
+        cstar,
+        ff.c_star,
+        epsilon = 1e-9 * (1.0 + cstar.amax())
+    ));
     let jb = DMatrix::from_iterator(6, 6, ff.j_b.iter().cloned());
     let jf = &ff.j_m + &jb * &ff.j_bm;
-    prop_assert!((&jf - &ff.j_float).amax() <= 1e-12 * (1.0 + jf.amax()));
+    prop_assert!(abs_diff_eq!(
+        jf,
+        ff.j_float,
+        epsilon = 1e-12 * (1.0 + jf.amax())
+    ));
     // base twist = J_bm q̇, end-effector twist = J_float q̇
     let qd = DVector::from_column_slice(&s.qd);
     let xb = &ff.j_bm * &qd;
-    prop_assert!((ff.base_twist.to_vector() - &xb).amax() <= 1e-12 * (1.0 + xb.amax()));
+    prop_assert!(abs_diff_eq!(
+        ff.base_twist.to_vector(),
+        Vector6::from_iterator(xb.iter().copied()),
+        epsilon = 1e-12 * (1.0 + xb.amax())
+    ));
     let xe = &ff.j_float * &qd;
-    prop_assert!((ff.ee_twist.to_vector() - &xe).amax() <= 1e-10 * (1.0 + xe.amax()));
+    prop_assert!(abs_diff_eq!(
+        ff.ee_twist.to_vector(),
+        Vector6::from_iterator(xe.iter().copied()),
+        epsilon = 1e-10 * (1.0 + xe.amax())
+    ));
     // Jacobians and pose against the standalone frame functions
     forward_kinematics(&m, &mut d2, &s.pose, &s.q).unwrap();
     let mut jb2 = Matrix6::zeros();
     let mut jm2 = DMatrix::zeros(6, n);
     frame_jacobian(&m, &d2, ee, &mut jb2, &mut jm2).unwrap();
-    prop_assert!((jb2 - ff.j_b).amax() <= 1e-12 && (&jm2 - &ff.j_m).amax() <= 1e-12);
+    prop_assert!(abs_diff_eq!(jb2, ff.j_b, epsilon = 1e-12));
+    prop_assert!(abs_diff_eq!(jm2, ff.j_m, epsilon = 1e-12));
     let pe = d2.frame_pose(ee).unwrap();
-    prop_assert!((pe.trans - ff.ee_pose.trans).amax() <= 1e-12);
-    prop_assert!((pe.rot - ff.ee_pose.rot).amax() <= 1e-12);
+    prop_assert!(abs_diff_eq!(pe.trans, ff.ee_pose.trans, epsilon = 1e-12));
+    prop_assert!(abs_diff_eq!(pe.rot, ff.ee_pose.rot, epsilon = 1e-12));
     // zero momentum
     let msc = ff.h_b.amax() * (1.0 + xb.amax());
-    prop_assert!(ff.momentum.to_vector().amax() <= 1e-12 * msc * (1.0 + s.pose.trans.norm()));
+    prop_assert!(abs_diff_eq!(
+        ff.momentum.to_vector(),
+        Vector6::zeros(),
+        epsilon = 1e-12 * msc * (1.0 + s.pose.trans.norm())
+    ));
     let com = center_of_mass(&m, &mut d2, &s.pose, &s.q).unwrap();
-    prop_assert!((com - ff.com).amax() <= 1e-12 * (1.0 + com.amax()));
+    prop_assert!(abs_diff_eq!(
+        com,
+        ff.com,
+        epsilon = 1e-12 * (1.0 + com.amax())
+    ));
     Ok(())
 }
 
@@ -296,16 +349,32 @@ fn check_invariance(m: &Model, s: &State, pose2: &Transform) -> Result<(), TestC
     let a = d.ff.clone();
     free_floating_terms(&m, &mut d, &pose2, &s.q, &s.qd, ee).unwrap();
     let b = &d.ff;
-    prop_assert!((&a.h_star - &b.h_star).amax() <= 1e-10 * (1.0 + a.h_star.amax()));
-    prop_assert!((&a.c_star - &b.c_star).amax() <= 1e-9 * (1.0 + a.c_star.amax()));
+    prop_assert!(abs_diff_eq!(
+        a.h_star,
+        b.h_star,
+        epsilon = 1e-10 * (1.0 + a.h_star.amax())
+    ));
+    prop_assert!(abs_diff_eq!(
+        a.c_star,
+        b.c_star,
+        epsilon = 1e-9 * (1.0 + a.c_star.amax())
+    ));
     // J_float is expressed in Σ_I: it rotates with the base, R̄₂ R̄₁ᵀ.
     let rel: Mat3 = pose2.rot * s.pose.rot.transpose();
     let mut rb = DMatrix::zeros(6, 6);
     rb.view_mut((0, 0), (3, 3)).copy_from(&rel);
     rb.view_mut((3, 3), (3, 3)).copy_from(&rel);
     let jf = &rb * &a.j_float;
-    prop_assert!((&jf - &b.j_float).amax() <= 1e-10 * (1.0 + jf.amax()));
-    prop_assert!((a.kinetic_energy - b.kinetic_energy).abs() <= 1e-10 * (1.0 + a.kinetic_energy));
+    prop_assert!(abs_diff_eq!(
+        jf,
+        b.j_float,
+        epsilon = 1e-10 * (1.0 + jf.amax())
+    ));
+    prop_assert!(abs_diff_eq!(
+        a.kinetic_energy,
+        b.kinetic_energy,
+        epsilon = 1e-10 * (1.0 + a.kinetic_energy)
+    ));
     Ok(())
 }
 
@@ -371,8 +440,10 @@ fn check_jacobians_match_finite_differences_of_forward_kinematics(
             Vector6::from_iterator(jm.column(k - 6).iter().cloned())
         };
         let fd = Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z);
-        let err = (fd - col).amax();
-        prop_assert!(err <= 1e-6 * (1.0 + col.amax()), "column {k}: {err}");
+        prop_assert!(
+            abs_diff_eq!(fd, col, epsilon = 1e-6 * (1.0 + col.amax())),
+            "column {k}: {fd} vs {col}"
+        );
     }
     // forward_velocity's frame twist equals J_b ẋ_b + J_m q̇ (paper eq. 3)
     forward_velocity(&m, &mut d, &s.pose, &s.q, &s.twist, &s.qd).unwrap();
@@ -380,14 +451,22 @@ fn check_jacobians_match_finite_differences_of_forward_kinematics(
     let qd = DVector::from_column_slice(&s.qd);
     let jq = &jm * &qd;
     let pred = jb * s.twist.to_vector() + Vector6::from_iterator(jq.iter().cloned());
-    prop_assert!((tw - pred).amax() <= 1e-11 * (1.0 + pred.amax()));
+    prop_assert!(abs_diff_eq!(
+        tw,
+        pred,
+        epsilon = 1e-11 * (1.0 + pred.amax())
+    ));
     // body Jacobian of the frame's body vs its twist
     let b = m.frames()[ee].body;
     body_jacobian(&m, &d, b, &mut jb, &mut jm).unwrap();
     let jq = &jm * &qd;
     let pred = jb * s.twist.to_vector() + Vector6::from_iterator(jq.iter().cloned());
     let tb = d.body_twist(b).unwrap().to_vector();
-    prop_assert!((tb - pred).amax() <= 1e-11 * (1.0 + pred.amax()));
+    prop_assert!(abs_diff_eq!(
+        tb,
+        pred,
+        epsilon = 1e-11 * (1.0 + pred.amax())
+    ));
     Ok(())
 }
 
@@ -421,7 +500,7 @@ fn check_coriolis_matrix_reproduces_the_bias_and_hdot_minus_2c_is_skew(
     bias.rows_mut(6, n).copy_from(&d.ff.c_m);
     let cv = &c * nu(&s);
     prop_assert!(
-        (&cv - &bias).amax() <= 1e-10 * (1.0 + bias.amax() + c.amax()),
+        abs_diff_eq!(cv, bias, epsilon = 1e-10 * (1.0 + bias.amax() + c.amax())),
         "C ν ≠ c"
     );
     // Ḣ by central differences along the motion (H depends on R_b and q).
@@ -435,10 +514,13 @@ fn check_coriolis_matrix_reproduces_the_bias_and_hdot_minus_2c_is_skew(
     let h0 = full_h(&d, n);
     let hdot = (h1 - h0) / (2.0 * h);
     let sk = &hdot - &c * 2.0;
-    let sym = (&sk + sk.transpose()).amax();
     prop_assert!(
-        sym <= 1e-6 * (1.0 + hdot.amax() + c.amax()),
-        "Ḣ − 2C not skew: {sym}"
+        abs_diff_eq!(
+            sk,
+            -sk.transpose(),
+            epsilon = 1e-6 * (1.0 + hdot.amax() + c.amax())
+        ),
+        "Ḣ − 2C not skew"
     );
     Ok(())
 }
@@ -470,7 +552,11 @@ fn check_reduced_coriolis_matrix_gives_c_star_and_skew_property(
     let cq = &cs * &qd;
     let c_star = d.ff.c_star.clone();
     prop_assert!(
-        (&cq - &c_star).amax() <= 1e-9 * (1.0 + c_star.amax() + cs.amax()),
+        abs_diff_eq!(
+            cq,
+            c_star,
+            epsilon = 1e-9 * (1.0 + c_star.amax() + cs.amax())
+        ),
         "C* q̇ ≠ c*"
     );
     let h = 1e-5;
@@ -482,15 +568,22 @@ fn check_reduced_coriolis_matrix_gives_c_star_and_skew_property(
     let hm = d.ff.h_star.clone();
     let hdot = (hp - hm) / (2.0 * h);
     let sk = &hdot - &cs * 2.0;
-    let sym = (&sk + sk.transpose()).amax();
     prop_assert!(
-        sym <= 1e-6 * (1.0 + hdot.amax() + cs.amax()),
-        "Ḣ* − 2C* not skew: {sym}"
+        abs_diff_eq!(
+            sk,
+            -sk.transpose(),
+            epsilon = 1e-6 * (1.0 + hdot.amax() + cs.amax())
+        ),
+        "Ḣ* − 2C* not skew"
     );
     // hence q̇ᵀ c* = ½ q̇ᵀ Ḣ* q̇ (the energy identity of the reduced model)
     let lhs = qd.dot(&c_star);
     let rhs = 0.5 * qd.dot(&(&hdot * &qd));
-    prop_assert!(close(lhs, rhs, 1e-6 * (1.0 + lhs.abs() + rhs.abs())));
+    prop_assert!(abs_diff_eq!(
+        lhs,
+        rhs,
+        epsilon = 1e-6 * (1.0 + lhs.abs() + rhs.abs())
+    ));
     Ok(())
 }
 
@@ -524,20 +617,12 @@ fn ffsm7_matches_the_reference_model_at_q_ini() {
     free_floating_terms(&m, &mut d, &Transform::identity(), &q, &[0.0; 7], ee).unwrap();
     let p = d.ff.ee_pose.trans;
     assert!(
-        (p - Vec3::new(-3.58, -3.18, 2.72)).amax() < 0.005,
+        abs_diff_eq!(p, Vec3::new(-3.58, -3.18, 2.72), epsilon = 0.005),
         "EE at {p:?}"
     );
     let e = SymmetricEigen::new(d.ff.h_star.clone()).eigenvalues;
-    assert!(
-        (e.min() / 6.7e2 - 1.0).abs() < 0.01,
-        "min eig(H*) {}",
-        e.min()
-    );
-    assert!(
-        (e.max() / 1.15e6 - 1.0).abs() < 0.005,
-        "max eig(H*) {}",
-        e.max()
-    );
+    approx::assert_relative_eq!(e.min(), 6.7e2, max_relative = 0.01);
+    approx::assert_relative_eq!(e.max(), 1.15e6, max_relative = 0.005);
     let sv = d.ff.j_float.clone().svd(false, false).singular_values;
     eprintln!(
         "q_ini: EE {p:?}; eig(H*) {:.4e} .. {:.4e} (condition {:.4e}); sigma_min(J_float) {:.4}",
@@ -547,7 +632,7 @@ fn ffsm7_matches_the_reference_model_at_q_ini() {
         sv.min()
     );
     assert!(
-        (sv.min() - 0.07).abs() < 0.005,
+        abs_diff_eq!(sv.min(), 0.07, epsilon = 0.005),
         "sigma_min(J_float) {}",
         sv.min()
     );

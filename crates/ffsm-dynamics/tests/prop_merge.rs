@@ -1,5 +1,6 @@
 //! Property test on random kinematic trees: merging fixed joints changes neither frame placements nor the system's spatial inertia (compared with the same tree where those joints are revolute and held at 0).
 
+use approx::abs_diff_eq;
 use ffsm_dynamics::Model;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
@@ -134,15 +135,19 @@ fn fixed_merging_preserves_kinematics_and_inertia() {
                     .map(|n| names.iter().position(|m| m == n).map_or(0.0, |i| qm[i]))
                     .collect();
                 prop_assert_eq!(merged.frames().len(), links.len() + 1);
-                prop_assert!((merged.total_mass() - full.total_mass()).abs() < 1e-12);
+                prop_assert!(abs_diff_eq!(
+                    merged.total_mass(),
+                    full.total_mass(),
+                    epsilon = 1e-12
+                ));
                 let sm = merged.system_inertia(&qm).unwrap().to_matrix();
                 let sf = full.system_inertia(&qf).unwrap().to_matrix();
-                prop_assert!((sm - sf).abs().max() < 1e-9 * sf.abs().max());
+                prop_assert!(abs_diff_eq!(sm, sf, epsilon = 1e-9 * sf.abs().max()));
                 for f in merged.frames() {
                     let a = merged.frame_placement(&qm, &f.name).unwrap();
                     let b = full.frame_placement(&qf, &f.name).unwrap();
-                    prop_assert!((a.rot - b.rot).abs().max() < 1e-12);
-                    prop_assert!((a.trans - b.trans).abs().max() < 1e-12);
+                    prop_assert!(abs_diff_eq!(a.rot, b.rot, epsilon = 1e-12));
+                    prop_assert!(abs_diff_eq!(a.trans, b.trans, epsilon = 1e-12));
                 }
                 Ok(())
             },

@@ -2,6 +2,7 @@
 
 mod common;
 
+use approx::abs_diff_eq;
 use common::{Torques, ffsm7, log, model, momentum_scale, run, torques};
 use ffsm_dynamics::*;
 use ffsm_spatial::{Transform, Vec3};
@@ -157,10 +158,29 @@ fn check_reduced(
     let dq = (&red.q - &full.q).amax().max((&red.qd - &full.qd).amax());
     let dpos = (red.base_position - full.base_position).amax();
     let drot = log(&(red.base_pose().rot * full.base_pose().rot.transpose())).norm();
-    prop_assert!(re <= 1e-7, "reduced energy balance residual {re:e}");
     prop_assert!(
-        dq <= tol_state && dpos <= tol_state && drot <= tol_state,
-        "full vs reduced: {dq:e} {dpos:e} {drot:e}"
+        abs_diff_eq!(e1 - e0, work, epsilon = 1e-7 * (1e-12 + emax)),
+        "reduced energy balance residual {re:e}"
+    );
+    prop_assert!(
+        abs_diff_eq!(red.q, full.q, epsilon = tol_state),
+        "q: {dq:e}"
+    );
+    prop_assert!(
+        abs_diff_eq!(red.qd, full.qd, epsilon = tol_state),
+        "qd: {dq:e}"
+    );
+    prop_assert!(
+        abs_diff_eq!(red.base_position, full.base_position, epsilon = tol_state),
+        "base position: {dpos:e}"
+    );
+    prop_assert!(
+        abs_diff_eq!(
+            red.base_pose().rot,
+            full.base_pose().rot,
+            epsilon = tol_state
+        ),
+        "base attitude: {drot:e}"
     );
     Ok((re, dq.max(dpos).max(drot)))
 }
@@ -264,14 +284,17 @@ fn j_float_qdot_equals_the_simulated_end_effector_twist() {
         let v = (x2.trans - x0.trans) / (2.0 * h);
         let w = log(&(x2.rot * x0.rot.transpose())) / (2.0 * h);
         let fd = Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z);
-        let err = (fd - Vector6::from_iterator(pred.iter().cloned())).amax();
+        let pred6 = Vector6::from_iterator(pred.iter().cloned());
         prop_assert!(
-            err <= 1e-6 * (1.0 + pred.amax()),
-            "J_float q̇ vs FD: {err:e}"
+            abs_diff_eq!(fd, pred6, epsilon = 1e-6 * (1.0 + pred.amax())),
+            "J_float q̇ vs FD: {fd} vs {pred6}"
         );
         // the simulator's base twist stays the zero-momentum one
-        let xb = (s1.base_twist.to_vector() - d.ff.base_twist.to_vector()).amax();
-        prop_assert!(xb <= 1e-9 * (1.0 + d.ff.base_twist.to_vector().amax()));
+        prop_assert!(abs_diff_eq!(
+            s1.base_twist.to_vector(),
+            d.ff.base_twist.to_vector(),
+            epsilon = 1e-9 * (1.0 + d.ff.base_twist.to_vector().amax())
+        ));
         Ok(())
     });
 }

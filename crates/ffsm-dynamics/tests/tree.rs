@@ -13,8 +13,10 @@ fn rpy(r: f64, p: f64, y: f64) -> Mat3 {
     rz * ry * rx
 }
 
+/// Rotation and translation agree entry by entry within `tol` (`approx::abs_diff_eq!`).
 fn close(a: &Transform, b: &Transform, tol: f64) -> bool {
-    (a.rot - b.rot).abs().max() <= tol && (a.trans - b.trans).abs().max() <= tol
+    approx::abs_diff_eq!(a.rot, b.rot, epsilon = tol)
+        && approx::abs_diff_eq!(a.trans, b.trans, epsilon = tol)
 }
 
 #[test]
@@ -65,8 +67,8 @@ fn branched_tree_is_numbered_depth_first_in_file_order() {
         (-1.0, 2.0, 5.0, 3.0)
     );
     // Axes are normalized.
-    assert!((joints[0].axis - Vec3::new(0.0, 0.0, 1.0)).norm() < 1e-15);
-    assert!((joints[1].axis - Vec3::new(0.0, 0.6, 0.8)).norm() < 1e-15);
+    approx::assert_abs_diff_eq!(joints[0].axis, Vec3::new(0.0, 0.0, 1.0), epsilon = 1e-15);
+    approx::assert_abs_diff_eq!(joints[1].axis, Vec3::new(0.0, 0.6, 0.8), epsilon = 1e-15);
     // Every link is a frame on its own body at the identity.
     assert_eq!(m.frames().len(), 6);
     for f in m.frames() {
@@ -165,8 +167,13 @@ fn fixed_joints_merge_into_the_parent_body() {
     ]);
     let arm = &merged.bodies()[1].inertia;
     assert_eq!(arm.mass, m);
-    assert!((arm.com - c).norm() < 1e-15, "{} vs {}", arm.com, c);
-    assert!((arm.inertia_com - i).abs().max() < 1e-14);
+    assert!(
+        approx::abs_diff_eq!(arm.com, c, epsilon = 1e-15),
+        "{} vs {}",
+        arm.com,
+        c
+    );
+    approx::assert_abs_diff_eq!(arm.inertia_com, i, epsilon = 1e-14);
 
     // Frames of merged links sit on the arm body.
     let tip = merged.frame("tip").unwrap();
@@ -185,14 +192,14 @@ fn fixed_joints_merge_into_the_parent_body() {
     assert_eq!(unmerged.joint_names(), ["j1", "jf", "j2"]);
     let ub = unmerged.bodies();
     let composite = ub[1].inertia + ub[2].inertia.transformed(&ub[2].placement);
-    assert!((composite.to_matrix() - arm.to_matrix()).abs().max() < 1e-13);
+    approx::assert_abs_diff_eq!(composite.to_matrix(), arm.to_matrix(), epsilon = 1e-13);
     assert_eq!(unmerged.total_mass(), merged.total_mass());
     for (q1, q2) in [(0.0, 0.0), (0.7, -1.2), (-2.0, 2.5)] {
         let qm = [q1, q2];
         let qu = [q1, 0.0, q2];
         let sm = merged.system_inertia(&qm).unwrap();
         let su = unmerged.system_inertia(&qu).unwrap();
-        assert!((sm.to_matrix() - su.to_matrix()).abs().max() < 1e-12);
+        approx::assert_abs_diff_eq!(sm.to_matrix(), su.to_matrix(), epsilon = 1e-12);
         for name in ["base", "arm", "tool", "tip", "hand"] {
             let a = merged.frame_placement(&qm, name).unwrap();
             let b = unmerged.frame_placement(&qu, name).unwrap();
@@ -216,7 +223,11 @@ fn payload_merge_equals_a_fixed_payload_link() {
     let xml = merge_urdf("fixed").replace("</robot>", link);
     let as_link = Model::from_urdf_str(&xml, "as-link").unwrap();
     for (a, b) in with.bodies().iter().zip(as_link.bodies()) {
-        assert!((a.inertia.to_matrix() - b.inertia.to_matrix()).abs().max() < 1e-13);
+        approx::assert_abs_diff_eq!(
+            a.inertia.to_matrix(),
+            b.inertia.to_matrix(),
+            epsilon = 1e-13
+        );
     }
     assert_eq!(with.total_mass(), model.total_mass() + 7.0);
     // The link's own inertia is kept: body inertia = before + payload.
@@ -225,15 +236,18 @@ fn payload_merge_equals_a_fixed_payload_link() {
     assert_eq!(applied.body, 1);
     let p = SpatialInertia::new(applied.mass, applied.com, applied.inertia);
     let sum = model.bodies()[1].inertia + p;
-    assert!(
-        (sum.to_matrix() - with.bodies()[1].inertia.to_matrix())
-            .abs()
-            .max()
-            < 1e-13
+    approx::assert_abs_diff_eq!(
+        sum.to_matrix(),
+        with.bodies()[1].inertia.to_matrix(),
+        epsilon = 1e-13
     );
     // Applied com: tip frame ∘ (0.1, -0.2, 0.3), in the arm body frame.
     let tip = model.frame("tip").unwrap();
-    assert!((applied.com - tip.placement.act_point(&Vec3::new(0.1, -0.2, 0.3))).norm() < 1e-15);
+    approx::assert_abs_diff_eq!(
+        applied.com,
+        tip.placement.act_point(&Vec3::new(0.1, -0.2, 0.3)),
+        epsilon = 1e-15
+    );
     // The original model is untouched.
     assert!(model.payload().is_none());
 }
