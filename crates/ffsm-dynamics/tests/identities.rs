@@ -165,9 +165,14 @@ fn check_aba_inverts_rnea(m: &Model, s: &State) -> Result<(), TestCaseError> {
         &fb,
     )
     .unwrap();
-    let e1 = (d.base_acc - s.acc).to_vector().amax();
-    let e2 = (&d.qdd - DVector::from_column_slice(&s.qdd)).amax();
-    prop_assert!(e1 <= 1e-8 && e2 <= 1e-8, "ABA∘RNEA error {e1} {e2}");
+    prop_assert!(
+        abs_diff_eq!(d.base_acc.to_vector(), s.acc.to_vector(), epsilon = 1e-8),
+        "ABA∘RNEA base acceleration"
+    );
+    prop_assert!(
+        abs_diff_eq!(d.qdd, DVector::from_column_slice(&s.qdd), epsilon = 1e-8),
+        "ABA∘RNEA joint acceleration"
+    );
     // and RNEA∘ABA on random torques with zero base wrench
     aba(
         &m,
