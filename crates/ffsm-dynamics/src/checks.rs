@@ -205,10 +205,10 @@ mod tests {
     fn rpy_is_rz_ry_rx() {
         let (r, p, y) = (0.3, -1.1, 2.4);
         let want = rz(y) * ry(p) * rx(r);
-        assert!((rpy_to_matrix([r, p, y]) - want).abs().max() < 1e-15);
+        approx::assert_abs_diff_eq!(rpy_to_matrix([r, p, y]), want, epsilon = 1e-15);
         let rot = rpy_to_matrix([r, p, y]);
-        assert!((rot.transpose() * rot - Mat3::identity()).abs().max() < 1e-15);
-        assert!((rot.determinant() - 1.0).abs() < 1e-15);
+        approx::assert_abs_diff_eq!(rot.transpose() * rot, Mat3::identity(), epsilon = 1e-15);
+        approx::assert_abs_diff_eq!(rot.determinant(), 1.0, epsilon = 1e-15);
     }
 
     #[test]

@@ -15,6 +15,7 @@
 //! zero total momentum at the base twist J_bm q̇):
 //!
 //! ```
+//! use approx::assert_abs_diff_eq;
 //! use ffsm_dynamics::{Data, Model, free_floating_terms, momentum};
 //! use ffsm_spatial::Transform;
 //!
@@ -39,10 +40,10 @@
 //! free_floating_terms(&model, &mut data, &pose, &q, &qd, ee)?;
 //! let ff = data.ff.clone();
 //! assert_eq!(model.nq(), 2);
-//! assert!((&ff.h_star - ff.h_star.transpose()).norm() < 1e-9);
-//! assert!((&ff.h_star - (&ff.h_m + ff.h_bm.transpose() * &ff.j_bm)).norm() < 1e-9);
+//! assert_abs_diff_eq!(ff.h_star, ff.h_star.transpose(), epsilon = 1e-9);
+//! assert_abs_diff_eq!(ff.h_star, &ff.h_m + ff.h_bm.transpose() * &ff.j_bm, epsilon = 1e-9);
 //! let p = momentum(&model, &mut data, &pose, &q, &ff.base_twist, &qd)?;
-//! assert!(p.lin.norm() < 1e-9 && p.ang.norm() < 1e-9);
+//! assert_abs_diff_eq!(p.to_vector(), nalgebra::Vector6::zeros(), epsilon = 1e-9);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 

@@ -20,6 +20,7 @@
 //! frame a, turned by 90° about z:
 //!
 //! ```
+//! use approx::assert_abs_diff_eq;
 //! use ffsm_spatial::{Motion, SpatialInertia, Transform, Mat3, Vec3};
 //! use std::f64::consts::FRAC_PI_2;
 //!
@@ -29,16 +30,16 @@
 //! let v_a = a_m_b.act_motion(&v_b);
 //! // ω_a = R ω_b; the body point at a's origin moves with R v_b + p × ω_a
 //! // = (0, 1, 0) + (0, −1, 0) = 0.
-//! assert!((v_a.ang - Vec3::new(0.0, 0.0, 0.5)).norm() < 1e-15);
-//! assert!(v_a.lin.norm() < 1e-15);
+//! assert_abs_diff_eq!(v_a.ang, Vec3::new(0.0, 0.0, 0.5), epsilon = 1e-15);
+//! assert_abs_diff_eq!(v_a.lin, Vec3::zeros(), epsilon = 1e-15);
 //!
 //! // A 3 kg body whose centre of mass is b's origin, I_c = diag(0.1, 0.2, 0.3).
 //! let i_b = SpatialInertia::new(3.0, Vec3::zeros(), Mat3::from_diagonal(&Vec3::new(0.1, 0.2, 0.3)));
 //! let ke_b = i_b.kinetic_energy(&v_b);
-//! assert!((ke_b - (0.5 * 3.0 * 1.0 + 0.5 * 0.3 * 0.25)).abs() < 1e-15);
+//! assert_abs_diff_eq!(ke_b, 0.5 * 3.0 * 1.0 + 0.5 * 0.3 * 0.25, epsilon = 1e-15);
 //! // Kinetic energy does not depend on the frame it is computed in.
 //! let ke_a = i_b.transformed(&a_m_b).kinetic_energy(&v_a);
-//! assert!((ke_a - ke_b).abs() < 1e-14);
+//! assert_abs_diff_eq!(ke_a, ke_b, epsilon = 1e-14);
 //! ```
 
 mod error;
