@@ -9,6 +9,7 @@
 mod chain;
 mod ours;
 mod peers;
+mod planner;
 mod report;
 mod svg;
 mod timing;
@@ -315,6 +316,8 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
     let lyap = ours::lyap14(plan, &c14)?;
     say("SDRE steps");
     let sdre = ours::sdre_steps(plan, &model)?;
+    say("planner controller in closed loop (paper scenario, exact and Taylor)");
+    let planner_steps = planner::controller_steps(&root, if o.quick { 1 } else { 3 })?;
     say("reproduce (subprocess)");
     let (repro_wall, repro_interim) = reproduce_wall()?;
 
@@ -432,6 +435,8 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
         ("sdre_taylor_step_ns", sdre.taylor),
         ("sdre_taylor_separable_step_ns", sdre.taylor_separable),
         ("sdre_exact_step_ns", sdre.exact),
+        ("planner_exact_step_ns", planner_steps.exact),
+        ("planner_taylor_step_ns", planner_steps.taylor),
     ]);
     let mut meta = meta;
     meta["loadavg_end"] = json!(loadavg());

@@ -8,7 +8,7 @@ use ffsm_dynamics::{Data, FloatingState, Model, free_floating_terms};
 use ffsm_sdre::{
     ArmFactorization, CostateSweep, DesiredSample, Expansion, FreeFloatingArm, PointwiseOptions,
     PointwiseSdre, RecenterPolicy, SdcSystem, SdreGain, TaylorOptions, TaylorSdre, TorquePenalty,
-    Weights,
+    TrackingLaw, Weights,
 };
 use ffsm_spatial::Transform;
 use nalgebra::{DMatrix, DVector};
@@ -176,25 +176,24 @@ impl Gain {
     }
 }
 
-/// The SDRE tracking controller on the reduced model: u = u_ref + R⁻¹B(X)ᵀ(K(X) e + λ_ff),
-/// e = X_des − X (paper eq. 8, 12, 14), K from the exact pointwise SDRE (eq. 15) or the Taylor
-/// series (eq. 16-24), λ_ff from a backward costate sweep along the desired path when
-/// `feedforward` (ffsm_sdre::CostateSweep), u_ref = τ_des for the deviation penalty and 0 for
-/// the paper's total-torque penalty uᵀRu (eq. 9). The gain is updated every
-/// `gain_update_period` steps and held in between (the law itself runs every step).
+/// The SDRE tracking controller on the reduced model, a thin adapter over ffsm-sdre's
+/// [`TrackingLaw`] with gain hold: u = u_ref + R⁻¹B(X)ᵀ(K(X) e + λ_ff), e = X_des − X (paper
+/// eq. 8, 12, 14), K from the exact pointwise SDRE (eq. 15) or the Taylor series (eq. 16-24),
+/// λ_ff from a backward costate sweep along the desired path when `feedforward`
+/// (ffsm_sdre::CostateSweep), u_ref = τ_des for the deviation penalty and 0 for the paper's
+/// total-torque penalty uᵀRu (eq. 9). The gain is updated every `gain_update_period` steps and
+/// held in between (the law itself runs every step); with period 1 and the Taylor gain of order
+/// 1, each step takes the fast Schur-coordinate path that never forms K.
 pub struct SdreController {
     gain_spec: SdreGainSpec,
     feedforward: bool,
-    penalty: TorquePenalty,
-    period: usize,
     sys: FreeFloatingArm,
     gain: Option<Gain>,
     sweep: Option<CostateSweep>,
+    law: TrackingLaw,
     x: DVector<f64>,
-    e: DVector<f64>,
-    w: DVector<f64>,
+    x_des: DVector<f64>,
     lam: DVector<f64>,
-    rbt: DMatrix<f64>,
 }
 
 impl SdreController {
@@ -219,22 +218,22 @@ impl SdreController {
             ArmFactorization::Coriolis,
         )
         .map_err(PlannerError::sdre("building the SDC form of the arm", None))?;
+        let penalty = match penalty {
+            PenaltySpec::Deviation => TorquePenalty::Deviation,
+            PenaltySpec::Total => TorquePenalty::Total,
+        };
+        let law = TrackingLaw::with_gain_hold(2 * n, n, penalty, gain_update_period)
+            .map_err(PlannerError::sdre("building the tracking law", None))?;
         Ok(SdreController {
             gain_spec: gain,
             feedforward,
-            penalty: match penalty {
-                PenaltySpec::Deviation => TorquePenalty::Deviation,
-                PenaltySpec::Total => TorquePenalty::Total,
-            },
-            period: gain_update_period.max(1),
             sys,
             gain: None,
             sweep: None,
+            law,
             x: DVector::zeros(2 * n),
-            e: DVector::zeros(2 * n),
-            w: DVector::zeros(2 * n),
+            x_des: DVector::zeros(2 * n),
             lam: DVector::zeros(2 * n),
-            rbt: DMatrix::zeros(2 * n, n),
         })
     }
 }
@@ -255,9 +254,9 @@ impl Controller for SdreController {
                     Some(n) => format!("Taylor series, order {n}"),
                     None => "exact pointwise CARE".into(),
                 },
-                self.penalty,
+                self.law.penalty(),
                 if self.feedforward { "on" } else { "off" },
-                self.period
+                self.law.gain_update_period()
             ),
         }
     }
@@ -304,7 +303,7 @@ impl Controller for SdreController {
         self.sweep = if self.feedforward {
             // The sweep runs on a subsampled grid (every `period` samples) to match the gain hold.
             let samples: Vec<DesiredSample> = (0..desired.len())
-                .step_by(self.period)
+                .step_by(self.law.gain_update_period())
                 .map(|k| DesiredSample {
                     t: desired.t[k],
                     x: desired.state(k),
@@ -313,8 +312,13 @@ impl Controller for SdreController {
                 .collect();
             let sweep = if samples.len() >= 2 {
                 Some(
-                    CostateSweep::compute(&mut self.sys, gain.as_dyn(), &samples, self.penalty)
-                        .map_err(PlannerError::sdre("the costate sweep", None))?,
+                    CostateSweep::compute(
+                        &mut self.sys,
+                        gain.as_dyn(),
+                        &samples,
+                        self.law.penalty(),
+                    )
+                    .map_err(PlannerError::sdre("the costate sweep", None))?,
                 )
             } else {
                 None
@@ -348,34 +352,37 @@ impl Controller for SdreController {
         for i in 0..n {
             self.x[i] = state.q[i];
             self.x[n + i] = state.qd[i];
-            self.e[i] = desired.q[k][i] - state.q[i];
-            self.e[n + i] = desired.qd[k][i] - state.qd[i];
+            self.x_des[i] = desired.q[k][i];
+            self.x_des[n + i] = desired.qd[k][i];
         }
-        if k.is_multiple_of(self.period) {
-            g.update(&mut self.sys, &self.x)
-                .map_err(|source| PlannerError::SdreAtState {
-                    context: "updating the SDRE gain",
-                    step: k,
-                    time: t,
-                    state: self.x.as_slice().to_vec(),
-                    source: Box::new(source),
-                })?;
-            // (R⁻¹ B(X)ᵀ)ᵀ = B(X) R⁻¹ (R symmetric), held with the gain.
-            self.rbt.gemm(1.0, &g.sdc().b, g.weights().r_inv(), 0.0);
-        }
-        self.w.gemv(1.0, g.riccati(), &self.e, 0.0);
-        if let Some(s) = &self.sweep {
-            s.at(t, &mut self.lam).map_err(PlannerError::sdre(
-                "reading the costate feed-forward",
-                Some(t),
-            ))?;
-            self.w += &self.lam;
-        }
-        match self.penalty {
-            TorquePenalty::Deviation => tau.copy_from(&desired.tau[k]),
-            TorquePenalty::Total => tau.fill(0.0),
-        }
-        tau.gemv_tr(1.0, &self.rbt, &self.w, 1.0);
+        let lam = match &self.sweep {
+            Some(s) => {
+                s.at(t, &mut self.lam).map_err(PlannerError::sdre(
+                    "reading the costate feed-forward",
+                    Some(t),
+                ))?;
+                Some(&self.lam)
+            }
+            None => None,
+        };
+        self.law
+            .control_held(
+                k,
+                g,
+                &mut self.sys,
+                &self.x,
+                &self.x_des,
+                &desired.tau[k],
+                lam,
+                tau,
+            )
+            .map_err(|source| PlannerError::SdreAtState {
+                context: "updating the SDRE gain",
+                step: k,
+                time: t,
+                state: self.x.as_slice().to_vec(),
+                source: Box::new(source),
+            })?;
         Ok(())
     }
 }

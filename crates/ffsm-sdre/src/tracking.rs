@@ -165,12 +165,21 @@ impl CostateSweep {
 ///
 /// Regulation (X_des = 0, u_des = 0, λ_ff = 0) gives u = −R⁻¹BᵀK X: paper eq. 12 with λ = K X
 /// (eq. 14), and with a Taylor gain K = L₀ + L₁ paper eq. 24.
+///
+/// With a gain hold ([`TrackingLaw::with_gain_hold`], period p > 1) the gain K and B are updated
+/// at steps 0, p, 2p, … and held in between, while the law itself runs every step
+/// ([`TrackingLaw::control_held`]); with p = 1 every step takes [`TrackingLaw::control`], which
+/// for a Taylor gain of order 1 never forms K (the fast Schur-coordinate path).
 #[derive(Clone, Debug)]
 pub struct TrackingLaw {
     penalty: TorquePenalty,
     e: DVector<f64>,
     w: DVector<f64>,
     bw: DVector<f64>,
+    period: usize,
+    k_held: DMatrix<f64>,
+    b_held: DMatrix<f64>,
+    info_held: Option<GainInfo>,
 }
 
 impl TrackingLaw {
@@ -181,7 +190,103 @@ impl TrackingLaw {
             e: DVector::zeros(n),
             w: DVector::zeros(n),
             bw: DVector::zeros(m),
+            period: 1,
+            k_held: DMatrix::zeros(0, 0),
+            b_held: DMatrix::zeros(0, 0),
+            info_held: None,
         }
+    }
+
+    /// A law whose gain is updated every `period` (≥ 1) steps of [`TrackingLaw::control_held`]
+    /// and held in between (zero-order hold of K(x) and B(x) at the update state).
+    pub fn with_gain_hold(
+        n: usize,
+        m: usize,
+        penalty: TorquePenalty,
+        period: usize,
+    ) -> Result<Self, SdreError> {
+        if period == 0 {
+            return Err(SdreError::InvalidParameter {
+                name: "gain update period",
+                reason: "must be ≥ 1 step".into(),
+            });
+        }
+        let (kn, bn, bm) = if period > 1 { (n, n, m) } else { (0, 0, 0) };
+        Ok(Self {
+            period,
+            k_held: DMatrix::zeros(kn, kn),
+            b_held: DMatrix::zeros(bn, bm),
+            ..Self::new(n, m, penalty)
+        })
+    }
+
+    /// The gain update period (1: every step).
+    pub fn gain_update_period(&self) -> usize {
+        self.period
+    }
+
+    /// The torque penalty of the law.
+    pub fn penalty(&self) -> TorquePenalty {
+        self.penalty
+    }
+
+    /// The law at step `step` of a run with the gain hold: the gain is updated at `x` when
+    /// `step` is a multiple of the period (always for period 1, through the fast
+    /// [`TrackingLaw::control`]) and the held K and B are used otherwise:
+    /// u = u_ref + R⁻¹B_holdᵀ(K_hold (x_des − x) + λ_ff). Returns the diagnostics of the last
+    /// update. A held step before any update is an error.
+    #[allow(clippy::too_many_arguments)]
+    pub fn control_held(
+        &mut self,
+        step: usize,
+        gain: &mut dyn SdreGain,
+        sys: &mut dyn SdcSystem,
+        x: &DVector<f64>,
+        x_des: &DVector<f64>,
+        u_des: &DVector<f64>,
+        lambda_ff: Option<&DVector<f64>>,
+        u: &mut DVector<f64>,
+    ) -> Result<GainInfo, SdreError> {
+        if self.period == 1 {
+            return self.control(gain, sys, x, x_des, u_des, lambda_ff, u);
+        }
+        let n = sys.state_dim();
+        let m = sys.input_dim();
+        check_len("x_des", x_des, n)?;
+        check_len("u_des", u_des, m)?;
+        check_len("u", u, m)?;
+        check_len("state x", x, n)?;
+        check_shape_vec(&self.e, n)?;
+        check_len("tracking-law workspace (built for another m)", &self.bw, m)?;
+        if let Some(l) = lambda_ff {
+            check_len("λ_ff", l, n)?;
+        }
+        if step.is_multiple_of(self.period) {
+            let info = gain.update(sys, x)?;
+            self.k_held.copy_from(gain.riccati());
+            self.b_held.copy_from(&gain.sdc().b);
+            self.info_held = Some(info);
+        }
+        let info = self.info_held.ok_or(SdreError::InvalidParameter {
+            name: "step",
+            reason: format!(
+                "step {step} holds a gain that was never updated (the first step must be a multiple of the period {})",
+                self.period
+            ),
+        })?;
+        self.e.copy_from(x_des);
+        self.e -= x;
+        self.w.gemv(1.0, &self.k_held, &self.e, 0.0);
+        if let Some(l) = lambda_ff {
+            self.w += l;
+        }
+        self.bw.gemv_tr(1.0, &self.b_held, &self.w, 0.0);
+        match self.penalty {
+            TorquePenalty::Deviation => u.copy_from(u_des),
+            TorquePenalty::Total => u.fill(0.0),
+        }
+        u.gemv(1.0, gain.weights().r_inv(), &self.bw, 1.0);
+        Ok(info)
     }
 
     /// The error e = X_des − X of the last call (paper eq. 8).

@@ -527,6 +527,10 @@ pub fn markdown(j: &Value, table: &str) -> String {
          - `sdre_taylor_step_ns` (order 1, general expansion), `sdre_taylor_separable_step_ns` (eq. 22) and \
          `sdre_exact_step_ns` (`PointwiseSdre`, warm-started): one `SdreGain::regulate` call on the ffsm7 arm, \
          dynamics evaluation included, walking a path of states near q_ini (as crates/ffsm-sdre/benches/step.rs).\n\
+         - `planner_exact_step_ns`, `planner_taylor_step_ns`: the controller `ffsm plan` runs (`SdreController`, \
+         exact pointwise and Taylor order 1 with the planner's re-centring), timed inside closed-loop runs of the \
+         paper scenario (desired path, one iteration, 13 001 steps): its `Controller::control` wall time per step, \
+         gain update, feed-forward lookup and law; statistics over 3 runs.\n\
          - `reproduce_wall_s`: wall time of `xtask reproduce` run as a subprocess.\n\n",
     );
     s.push_str("## Output of the run\n\n```text\n");
