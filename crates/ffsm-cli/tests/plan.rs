@@ -82,11 +82,12 @@ fn plan_writes_the_report_and_summary_keys() {
     let s: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["max_torque_actual"], v["max_torque_actual"]);
-    assert!(
-        std::fs::read_to_string(out.join("report.md"))
-            .unwrap()
-            .contains("sat6-short")
-    );
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("sat6-short"));
+    // A user's own scenario gets a plan report, not the paper comparison of the reproduction.
+    assert!(md.starts_with("# Plan report: `sat6-short`"), "{md}");
+    assert!(!md.contains("Paper vs this run") && !md.contains("413.26"));
+    assert!(!md.contains("## Trade-off"), "no study without --study");
     // Trajectory: ffsm simulate's traj.csv layout for 6 joints, rows of finite numbers.
     let traj = std::fs::read_to_string(out.join(v["trajectory_csv"].as_str().unwrap())).unwrap();
     let mut lines = traj.lines();
@@ -124,6 +125,25 @@ fn plan_writes_the_report_and_summary_keys() {
         let name = e.unwrap().file_name().to_string_lossy().into_owned();
         assert!(!name.starts_with('.'), "left over: {name}");
     }
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn plan_with_study_writes_the_tradeoff_and_ablation_tables() {
+    let out = tmp("study");
+    let (o, v) = plan_json(&out, &["--study"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(v.is_some());
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("## Trade-off"), "{md}");
+    assert!(md.contains("| scenario as given |"));
+    // sat6-short does not re-plan: no tolerance-fraction rows; R scaled and the ablations are run.
+    assert!(md.contains("| R × 10 (re-planned path) |"));
+    assert!(!md.contains("re-planning within 0.3"));
+    assert!(md.contains("## Ablations"));
+    assert!(md.contains("| costate feed-forward off |"));
+    assert!(md.contains("| baseline computed-torque PD on the desired path |"));
+    assert!(out.join("tradeoff.svg").exists());
     std::fs::remove_dir_all(&out).unwrap();
 }
 
