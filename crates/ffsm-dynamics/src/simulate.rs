@@ -129,11 +129,121 @@ fn add_time(e: DynamicsError, t: f64) -> DynamicsError {
     }
 }
 
-/// Fixed-step RK4 (RKMK on SO(3)) for the full free-floating dynamics: every
-/// stage solves paper eq. 1 with `F_b = 0`, `F_e = 0` by the floating-base
-/// ABA ([`aba`](crate::aba)); the joint torque is held constant over a step.
+/// The part of a model's state integrated by plain RK4 beyond `(p, R, q, q̇)`: the base twist
+/// for the full model, nothing for the reduced one (whose base twist follows from eq. 4).
+trait ExtraState: Copy {
+    /// The value held before a stage's derivative is stored (never read).
+    fn zero() -> Self;
+    /// `self + k h`: the stage value from the previous stage's derivative `k`.
+    fn stage(&self, k: &Self, h: f64) -> Self;
+    /// `self + (k₀ + 2k₁ + 2k₂ + k₃) w`: the classical RK4 update with `w = dt / 6`.
+    fn combine(&self, k: &[Self; 4], w: f64) -> Self;
+    /// Fails (naming `what`, at time `t`) if a component is not finite.
+    fn check(&self, what: &'static str, t: f64) -> Result<(), DynamicsError>;
+}
+
+impl ExtraState for Motion {
+    #[inline]
+    fn zero() -> Motion {
+        Motion::zero()
+    }
+    #[inline]
+    fn stage(&self, k: &Motion, h: f64) -> Motion {
+        *self + *k * h
+    }
+    #[inline]
+    fn combine(&self, k: &[Motion; 4], w: f64) -> Motion {
+        *self + (k[0] + k[1] * 2.0 + k[2] * 2.0 + k[3]) * w
+    }
+    fn check(&self, what: &'static str, t: f64) -> Result<(), DynamicsError> {
+        check_finite6(what, &self.lin, &self.ang).map_err(|e| add_time(e, t))
+    }
+}
+
+impl ExtraState for () {
+    #[inline]
+    fn zero() {}
+    #[inline]
+    fn stage(&self, _: &(), _: f64) {}
+    #[inline]
+    fn combine(&self, _: &[(); 4], _: f64) {}
+    fn check(&self, _: &'static str, _: f64) -> Result<(), DynamicsError> {
+        Ok(())
+    }
+}
+
+/// The model an RKMK4 step integrates: its stage derivative at a stage state.
+trait StageDynamics {
+    /// The state beyond `(p, R, q, q̇)` and its derivative.
+    type Extra: ExtraState;
+    /// Evaluates the derivative at base pose `pose`, joint state `(q, q̇)` and extra state
+    /// `extra` under `tau`: returns the base twist `ẋ_b = [ṗ; ω]` (Σ_I axes) and the extra
+    /// state's derivative, with `q̈` left in `data.qdd`.
+    fn derivative(
+        data: &mut Data,
+        pose: &Transform,
+        q: &[f64],
+        qd: &[f64],
+        extra: &Self::Extra,
+        tau: &[f64],
+    ) -> Result<(Motion, Self::Extra), DynamicsError>;
+}
+
+/// The full free-floating dynamics (paper eq. 1 with `F_b = 0`, `F_e = 0`) by the
+/// floating-base ABA; the extra state is the base twist, its derivative the base acceleration.
+struct FullDynamics;
+
+impl StageDynamics for FullDynamics {
+    type Extra = Motion;
+    #[inline]
+    fn derivative(
+        data: &mut Data,
+        pose: &Transform,
+        q: &[f64],
+        qd: &[f64],
+        x: &Motion,
+        tau: &[f64],
+    ) -> Result<(Motion, Motion), DynamicsError> {
+        aba_unchecked(data, pose, q, x, qd, tau, &Force::zero())?;
+        Ok((*x, data.base_acc))
+    }
+}
+
+/// The reduced zero-momentum model of paper eq. 5-6 (`q̈ = H*⁻¹ (τ − c*)`), the base twist
+/// from eq. 4 (`ẋ_b = J_bm q̇`); no extra state.
+struct ReducedDynamics;
+
+impl StageDynamics for ReducedDynamics {
+    type Extra = ();
+    #[inline]
+    fn derivative(
+        data: &mut Data,
+        pose: &Transform,
+        q: &[f64],
+        qd: &[f64],
+        _: &(),
+        tau: &[f64],
+    ) -> Result<(Motion, ()), DynamicsError> {
+        reduced_unchecked(data, pose, q, qd, tau)?;
+        Ok((data.ff.base_twist, ()))
+    }
+}
+
+/// The state an RKMK4 step advances in place, borrowed from a [`FloatingState`] or a
+/// [`ReducedState`].
+struct StepState<'a, E> {
+    p: &'a mut Vector3<f64>,
+    r: &'a mut UnitQuaternion<f64>,
+    extra: &'a mut E,
+    q: &'a mut DVector<f64>,
+    qd: &'a mut DVector<f64>,
+}
+
+/// The RKMK4 stepper shared by [`Simulator`] and [`ReducedSimulator`]: the workspace (`Data`,
+/// the stage joint state and the four stage slopes of `q` and `q̇`, allocated once) and the
+/// simulated time.
 #[derive(Debug, Clone)]
-pub struct Simulator {
+struct Rkmk4 {
     data: Data,
     time: f64,
     q: DVector<f64>,
@@ -142,12 +252,11 @@ pub struct Simulator {
     kqd: [DVector<f64>; 4],
 }
 
-impl Simulator {
-    /// A simulator for `model` (allocates its workspace once).
-    pub fn new(model: &Model) -> Simulator {
+impl Rkmk4 {
+    fn new(model: &Model) -> Rkmk4 {
         let n = model.nq();
         let z = DVector::zeros(n);
-        Simulator {
+        Rkmk4 {
             data: Data::new(model),
             time: 0.0,
             q: z.clone(),
@@ -157,14 +266,106 @@ impl Simulator {
         }
     }
 
+    /// One step of `dt` under `tau` held constant: the classical RK4 tableau (nodes
+    /// `c = [0, ½, ½, 1]`, weights `[1, 2, 2, 1] / 6`) for `p`, the extra state, `q`, `q̇`, and
+    /// RKMK for the attitude (`R = exp([Θ]×) R₀`, `Θ̇ = dexp⁻¹_Θ(ω)`). The state is checked
+    /// finite before the step, at every later stage (before the model sees it) and after.
+    fn step<D: StageDynamics>(
+        &mut self,
+        model: &Model,
+        state: StepState<'_, D::Extra>,
+        tau: &[f64],
+        dt: f64,
+    ) -> Result<(), DynamicsError> {
+        check_data(model, &self.data)?;
+        if dt.is_nan() || dt <= 0.0 || !dt.is_finite() {
+            return Err(DynamicsError::BadTimeStep { dt });
+        }
+        let n = model.nq();
+        let t = self.time;
+        check_state(n, state.p, state.r, state.q, state.qd, t)?;
+        state.extra.check("state.base_twist", t)?;
+        check_vec("tau", tau, n).map_err(|e| add_time(e, t))?;
+
+        let p0 = *state.p;
+        let r0 = *state.r;
+        let x0 = *state.extra;
+        let c = [0.0, 0.5, 0.5, 1.0];
+        let mut dp = [Vec3::zeros(); 4];
+        let mut dth = [Vec3::zeros(); 4];
+        let mut dx = [D::Extra::zero(); 4];
+        for s in 0..4 {
+            let h = c[s] * dt;
+            self.q.copy_from(state.q);
+            self.qd.copy_from(state.qd);
+            let (theta, p, x) = if s == 0 {
+                (Vec3::zeros(), p0, x0)
+            } else {
+                self.q.axpy(h, &self.kq[s - 1], 1.0);
+                self.qd.axpy(h, &self.kqd[s - 1], 1.0);
+                (dth[s - 1] * h, p0 + dp[s - 1] * h, x0.stage(&dx[s - 1], h))
+            };
+            if s > 0 {
+                // An overflow inside the step shows up here, named, before the model would see it.
+                check_stage(n, &self.q, &self.qd, &p, &theta, t + h)?;
+                x.check("state.base_twist (RK4 stage)", t + h)?;
+            }
+            let rq = rotate_left(&theta, &r0);
+            let pose = Transform::new(quat::to_matrix(&rq), p);
+            let (twist, xdot) = D::derivative(
+                &mut self.data,
+                &pose,
+                self.q.as_slice(),
+                self.qd.as_slice(),
+                &x,
+                tau,
+            )
+            .map_err(|e| add_time(e, t))?;
+            dp[s] = twist.lin;
+            dth[s] = dexp_inv(&theta, &twist.ang);
+            dx[s] = xdot;
+            self.kq[s].copy_from(&self.qd);
+            self.kqd[s].copy_from(&self.data.qdd);
+        }
+        let w = dt / 6.0;
+        let comb3 = |k: &[Vec3; 4]| (k[0] + k[1] * 2.0 + k[2] * 2.0 + k[3]) * w;
+        *state.p = p0 + comb3(&dp);
+        *state.r = rotate_left(&comb3(&dth), &r0);
+        *state.extra = x0.combine(&dx, w);
+        for (k, a) in [(0usize, w), (1, 2.0 * w), (2, 2.0 * w), (3, w)] {
+            state.q.axpy(a, &self.kq[k], 1.0);
+            state.qd.axpy(a, &self.kqd[k], 1.0);
+        }
+        self.time = t + dt;
+        check_state(n, state.p, state.r, state.q, state.qd, self.time)?;
+        state.extra.check("state.base_twist", self.time)
+    }
+}
+
+/// Fixed-step RK4 (RKMK on SO(3)) for the full free-floating dynamics: every
+/// stage solves paper eq. 1 with `F_b = 0`, `F_e = 0` by the floating-base
+/// ABA ([`aba`](crate::aba)); the joint torque is held constant over a step.
+#[derive(Debug, Clone)]
+pub struct Simulator {
+    rk: Rkmk4,
+}
+
+impl Simulator {
+    /// A simulator for `model` (allocates its workspace once).
+    pub fn new(model: &Model) -> Simulator {
+        Simulator {
+            rk: Rkmk4::new(model),
+        }
+    }
+
     /// Simulated time so far (the sum of the steps taken; used in error messages).
     pub fn time(&self) -> f64 {
-        self.time
+        self.rk.time
     }
 
     /// Sets the simulated time (e.g. when restarting from a saved state).
     pub fn set_time(&mut self, t: f64) {
-        self.time = t;
+        self.rk.time = t;
     }
 
     /// Advances `state` by `dt` under joint torques `tau` (constant over the
@@ -176,97 +377,14 @@ impl Simulator {
         tau: &[f64],
         dt: f64,
     ) -> Result<(), DynamicsError> {
-        check_data(model, &self.data)?;
-        if dt.is_nan() || dt <= 0.0 || !dt.is_finite() {
-            return Err(DynamicsError::BadTimeStep { dt });
-        }
-        let n = model.nq();
-        let t = self.time;
-        check_state(
-            n,
-            &state.base_position,
-            &state.base_orientation,
-            &state.q,
-            &state.qd,
-            t,
-        )?;
-        check_finite6(
-            "state.base_twist",
-            &state.base_twist.lin,
-            &state.base_twist.ang,
-        )
-        .map_err(|e| add_time(e, t))?;
-        check_vec("tau", tau, n).map_err(|e| add_time(e, t))?;
-
-        let p0 = state.base_position;
-        let r0 = state.base_orientation;
-        let x0 = state.base_twist;
-        let c = [0.0, 0.5, 0.5, 1.0];
-        let mut dp = [Vec3::zeros(); 4];
-        let mut dth = [Vec3::zeros(); 4];
-        let mut dx = [Motion::zero(); 4];
-        for s in 0..4 {
-            let h = c[s] * dt;
-            let (theta, p, x) = if s == 0 {
-                self.q.copy_from(&state.q);
-                self.qd.copy_from(&state.qd);
-                (Vec3::zeros(), p0, x0)
-            } else {
-                self.q.copy_from(&state.q);
-                self.q.axpy(h, &self.kq[s - 1], 1.0);
-                self.qd.copy_from(&state.qd);
-                self.qd.axpy(h, &self.kqd[s - 1], 1.0);
-                (dth[s - 1] * h, p0 + dp[s - 1] * h, x0 + dx[s - 1] * h)
-            };
-            if s > 0 {
-                // An overflow inside the step shows up here, named, before the ABA would see it.
-                check_stage(n, &self.q, &self.qd, &p, &theta, t + h)?;
-                check_finite6("state.base_twist (RK4 stage)", &x.lin, &x.ang)
-                    .map_err(|e| add_time(e, t + h))?;
-            }
-            let rq = rotate_left(&theta, &r0);
-            let pose = Transform::new(quat::to_matrix(&rq), p);
-            aba_unchecked(
-                &mut self.data,
-                &pose,
-                self.q.as_slice(),
-                &x,
-                self.qd.as_slice(),
-                tau,
-                &Force::zero(),
-            )
-            .map_err(|e| add_time(e, t))?;
-            dp[s] = x.lin;
-            dth[s] = dexp_inv(&theta, &x.ang);
-            dx[s] = self.data.base_acc;
-            self.kq[s].copy_from(&self.qd);
-            self.kqd[s].copy_from(&self.data.qdd);
-        }
-        let w = dt / 6.0;
-        let comb3 = |k: &[Vec3; 4]| (k[0] + k[1] * 2.0 + k[2] * 2.0 + k[3]) * w;
-        state.base_position = p0 + comb3(&dp);
-        state.base_orientation = rotate_left(&comb3(&dth), &r0);
-        state.base_twist = x0 + (dx[0] + dx[1] * 2.0 + dx[2] * 2.0 + dx[3]) * w;
-        for (k, a) in [(0usize, w), (1, 2.0 * w), (2, 2.0 * w), (3, w)] {
-            state.q.axpy(a, &self.kq[k], 1.0);
-            state.qd.axpy(a, &self.kqd[k], 1.0);
-        }
-        self.time = t + dt;
-        check_state(
-            n,
-            &state.base_position,
-            &state.base_orientation,
-            &state.q,
-            &state.qd,
-            self.time,
-        )?;
-        check_finite6(
-            "state.base_twist",
-            &state.base_twist.lin,
-            &state.base_twist.ang,
-        )
-        .map_err(|e| add_time(e, self.time))?;
-        Ok(())
+        let s = StepState {
+            p: &mut state.base_position,
+            r: &mut state.base_orientation,
+            extra: &mut state.base_twist,
+            q: &mut state.q,
+            qd: &mut state.qd,
+        };
+        self.rk.step::<FullDynamics>(model, s, tau, dt)
     }
 
     /// Momentum `[p; L]` of a state about the Σ_I origin (Σ_I axes).
@@ -277,7 +395,7 @@ impl Simulator {
     ) -> Result<Force, DynamicsError> {
         momentum(
             model,
-            &mut self.data,
+            &mut self.rk.data,
             &state.base_pose(),
             state.q.as_slice(),
             &state.base_twist,
@@ -287,7 +405,7 @@ impl Simulator {
 
     /// The simulator's workspace (e.g. to evaluate other quantities at a state).
     pub fn data_mut(&mut self) -> &mut Data {
-        &mut self.data
+        &mut self.rk.data
     }
 }
 
@@ -316,32 +434,20 @@ impl ReducedState {
 /// eq. 5-6: `q̈ = H*⁻¹ (τ − c*)`, base pose integrated from `ẋ_b = J_bm q̇` (eq. 4).
 #[derive(Debug, Clone)]
 pub struct ReducedSimulator {
-    data: Data,
-    time: f64,
-    q: DVector<f64>,
-    qd: DVector<f64>,
-    kq: [DVector<f64>; 4],
-    kqd: [DVector<f64>; 4],
+    rk: Rkmk4,
 }
 
 impl ReducedSimulator {
     /// A reduced-model simulator for `model` (allocates its workspace once).
     pub fn new(model: &Model) -> ReducedSimulator {
-        let n = model.nq();
-        let z = DVector::zeros(n);
         ReducedSimulator {
-            data: Data::new(model),
-            time: 0.0,
-            q: z.clone(),
-            qd: z.clone(),
-            kq: [z.clone(), z.clone(), z.clone(), z.clone()],
-            kqd: [z.clone(), z.clone(), z.clone(), z],
+            rk: Rkmk4::new(model),
         }
     }
 
     /// Simulated time so far.
     pub fn time(&self) -> f64 {
-        self.time
+        self.rk.time
     }
 
     /// Advances `state` by `dt` under joint torques `tau` held constant over the step.
@@ -352,77 +458,18 @@ impl ReducedSimulator {
         tau: &[f64],
         dt: f64,
     ) -> Result<(), DynamicsError> {
-        check_data(model, &self.data)?;
-        if dt.is_nan() || dt <= 0.0 || !dt.is_finite() {
-            return Err(DynamicsError::BadTimeStep { dt });
-        }
-        let n = model.nq();
-        let t = self.time;
-        check_state(
-            n,
-            &state.base_position,
-            &state.base_orientation,
-            &state.q,
-            &state.qd,
-            t,
-        )?;
-        check_vec("tau", tau, n).map_err(|e| add_time(e, t))?;
-        let p0 = state.base_position;
-        let r0 = state.base_orientation;
-        let c = [0.0, 0.5, 0.5, 1.0];
-        let mut dp = [Vec3::zeros(); 4];
-        let mut dth = [Vec3::zeros(); 4];
-        for s in 0..4 {
-            let h = c[s] * dt;
-            self.q.copy_from(&state.q);
-            self.qd.copy_from(&state.qd);
-            let (theta, p) = if s == 0 {
-                (Vec3::zeros(), p0)
-            } else {
-                self.q.axpy(h, &self.kq[s - 1], 1.0);
-                self.qd.axpy(h, &self.kqd[s - 1], 1.0);
-                (dth[s - 1] * h, p0 + dp[s - 1] * h)
-            };
-            if s > 0 {
-                check_stage(n, &self.q, &self.qd, &p, &theta, t + h)?;
-            }
-            let rq = rotate_left(&theta, &r0);
-            let pose = Transform::new(quat::to_matrix(&rq), p);
-            reduced_unchecked(
-                &mut self.data,
-                &pose,
-                self.q.as_slice(),
-                self.qd.as_slice(),
-                tau,
-            )
-            .map_err(|e| add_time(e, t))?;
-            let x = self.data.ff.base_twist;
-            dp[s] = x.lin;
-            dth[s] = dexp_inv(&theta, &x.ang);
-            self.kq[s].copy_from(&self.qd);
-            self.kqd[s].copy_from(&self.data.qdd);
-        }
-        let w = dt / 6.0;
-        let comb3 = |k: &[Vec3; 4]| (k[0] + k[1] * 2.0 + k[2] * 2.0 + k[3]) * w;
-        state.base_position = p0 + comb3(&dp);
-        state.base_orientation = rotate_left(&comb3(&dth), &r0);
-        for (k, a) in [(0usize, w), (1, 2.0 * w), (2, 2.0 * w), (3, w)] {
-            state.q.axpy(a, &self.kq[k], 1.0);
-            state.qd.axpy(a, &self.kqd[k], 1.0);
-        }
-        self.time = t + dt;
-        check_state(
-            n,
-            &state.base_position,
-            &state.base_orientation,
-            &state.q,
-            &state.qd,
-            self.time,
-        )
+        let s = StepState {
+            p: &mut state.base_position,
+            r: &mut state.base_orientation,
+            extra: &mut (),
+            q: &mut state.q,
+            qd: &mut state.qd,
+        };
+        self.rk.step::<ReducedDynamics>(model, s, tau, dt)
     }
 
     /// The simulator's workspace.
     pub fn data_mut(&mut self) -> &mut Data {
-        &mut self.data
+        &mut self.rk.data
     }
 }
