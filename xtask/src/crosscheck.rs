@@ -21,6 +21,7 @@
 //! and measures ffsm's error and its observed order in `dt`. See docs/crosscheck.md.
 
 use crate::proc::join;
+use ffsm_report::csv::{Precision, TorqueSchedule, TorquesLayout, TrajLayout};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -567,30 +568,16 @@ fn whole_steps(t: f64, step: f64) -> Option<usize> {
     ((k * step - t).abs() <= 1e-9 * t.max(step) && (0.0..1e9).contains(&k)).then_some(k as usize)
 }
 
-/// The torque in force at `t` (torques.csv semantics, ffsm-cli `TorqueSchedule::at`).
-fn torque_at<'a>(times: &[f64], taus: &'a [Vec<f64>], t: f64) -> &'a [f64] {
-    let tol = 1e-9 * t.abs().max(1.0);
-    let k = times.partition_point(|&tk| tk <= t + tol);
-    &taus[k.saturating_sub(1)]
-}
-
-/// Reads a `traj.csv` written by `ffsm simulate` (header, then rows of numbers).
-fn read_traj(path: &Path, width: usize) -> Result<Vec<Vec<f64>>, CrosscheckError> {
+/// Reads a `traj.csv` for `n` joints written by `ffsm simulate`
+/// (`ffsm_report::csv::TrajLayout`): its rows.
+fn read_traj(path: &Path, n: usize) -> Result<Vec<Vec<f64>>, CrosscheckError> {
     let text = std::fs::read_to_string(path).map_err(|e| CrosscheckError::Io(path.into(), e))?;
-    let bad = |line: usize, detail: String| CrosscheckError::Output {
-        what: format!("{} line {line}", path.display()),
-        detail,
-    };
-    let mut rows = Vec::new();
-    for (i, l) in text.lines().enumerate().skip(1) {
-        let r: Result<Vec<f64>, _> = l.split(',').map(|x| x.trim().parse::<f64>()).collect();
-        let r = r.map_err(|e| bad(i + 1, e.to_string()))?;
-        if r.len() != width {
-            return Err(bad(i + 1, format!("{} columns, expected {width}", r.len())));
-        }
-        rows.push(r);
-    }
-    Ok(rows)
+    TrajLayout::new(n)
+        .parse(&text)
+        .map_err(|e| CrosscheckError::Output {
+            what: format!("{} line {}", path.display(), e.line),
+            detail: format!("{}: {}", e.field, e.message),
+        })
 }
 
 /// ffsm's accelerations `[ẍ_b; q̈]` at every trajectory row, at the row's own state
@@ -601,8 +588,7 @@ fn read_traj(path: &Path, width: usize) -> Result<Vec<Vec<f64>>, CrosscheckError
 fn ffsm_accelerations(
     model: &ffsm_dynamics::Model,
     rows: &[Vec<f64>],
-    times: &[f64],
-    taus: &[Vec<f64>],
+    schedule: &TorqueSchedule,
     dt: f64,
 ) -> Result<Value, CrosscheckError> {
     use ffsm_spatial::{Force, Motion, Transform, quat};
@@ -614,14 +600,16 @@ fn ffsm_accelerations(
         detail: e.to_string(),
     };
     let (mut aba, mut hc) = (Vec::new(), Vec::new());
+    let l = TrajLayout::new(n);
     for (k, r) in rows.iter().enumerate() {
         let v3 = |i: usize| Vector3::new(r[i], r[i + 1], r[i + 2]);
-        let rq = UnitQuaternion::new_normalize(Quaternion::new(r[4], r[5], r[6], r[7]));
-        let pose = Transform::new(quat::to_matrix(&rq), v3(1));
-        let q = &r[8..8 + n];
-        let x = Motion::new(v3(8 + n), v3(11 + n));
-        let qd = &r[14 + n..14 + 2 * n];
-        let tau = torque_at(times, taus, k as f64 * dt);
+        let w = l.base_quaternion().start;
+        let rq = UnitQuaternion::new_normalize(Quaternion::new(r[w], r[w + 1], r[w + 2], r[w + 3]));
+        let pose = Transform::new(quat::to_matrix(&rq), v3(l.base_position().start));
+        let q = &r[l.q()];
+        let x = Motion::new(v3(l.base_twist().start), v3(l.base_twist().start + 3));
+        let qd = &r[l.qd()];
+        let tau = schedule.at(k as f64 * dt);
         ffsm_dynamics::aba(model, &mut data, &pose, q, &x, qd, tau, &Force::zero())
             .map_err(|e| err(k, &e))?;
         let mut a: Vec<f64> = data.base_acc.to_vector().iter().copied().collect();
@@ -714,15 +702,17 @@ fn simulate_part(
         })
         .collect();
     let torques_path = dir.join("torques.csv");
-    let mut csv = String::from("t");
-    (1..=n).for_each(|i| csv.push_str(&format!(",tau{i}")));
-    csv.push('\n');
+    let layout = TorquesLayout::new(n);
+    let mut csv = layout.header() + "\n";
     for (t, tau) in times.iter().zip(&taus) {
-        csv.push_str(&format!("{t:e},{}\n", join(tau)));
+        layout.push_row(&mut csv, *t, tau, Precision::Shortest);
     }
     std::fs::write(&torques_path, csv).map_err(|e| CrosscheckError::Io(torques_path.clone(), e))?;
+    let schedule = TorqueSchedule {
+        times: times.clone(),
+        taus: taus.clone(),
+    };
 
-    let width = 20 + 2 * n;
     let mut runs = Vec::new();
     for &dt in &o.dts {
         let traj = dir.join(format!("traj_dt{dt}.csv"));
@@ -744,8 +734,8 @@ fn simulate_part(
             .arg("--out")
             .arg(&traj);
         run_cmd(&mut c, "ffsm simulate")?;
-        let rows = read_traj(&traj, width)?;
-        let acc = ffsm_accelerations(model, &rows, &times, &taus, dt)?;
+        let rows = read_traj(&traj, n)?;
+        let acc = ffsm_accelerations(model, &rows, &schedule, dt)?;
         let acc_path = dir.join(format!("ffsm_acc_dt{dt}.json"));
         std::fs::write(&acc_path, acc.to_string())
             .map_err(|e| CrosscheckError::Io(acc_path.clone(), e))?;

@@ -8,6 +8,7 @@
 
 use crate::crosscheck::python;
 use crate::proc::join;
+use ffsm_report::csv::{CsvError, TorqueSchedule, TorquesLayout, TrajLayout};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -100,97 +101,37 @@ fn parse_opts(root: &Path, args: &[String]) -> Result<Opts, ReplayError> {
     Ok(o)
 }
 
-/// A CSV of numbers with a fixed header, as `ffsm simulate` and `cargo xtask reproduce` write it.
-struct Csv {
-    header: Vec<String>,
-    rows: Vec<Vec<f64>>,
-}
-
-/// Reads a CSV: a header line, then rows of numbers all as wide as the header.
-fn read_csv(path: &Path) -> Result<Csv, ReplayError> {
-    let text = std::fs::read_to_string(path).map_err(|e| ReplayError::Io(path.into(), e))?;
-    let bad = |line: usize, detail: String| ReplayError::Malformed {
+/// `ReplayError::Malformed` for a CSV error of `path`.
+fn malformed(path: &Path) -> impl Fn(CsvError) -> ReplayError + '_ {
+    move |e| ReplayError::Malformed {
         file: path.into(),
-        line,
-        detail,
-    };
-    let mut lines = text.lines();
-    let header: Vec<String> = lines
-        .next()
-        .ok_or_else(|| bad(1, "empty file, expected a header line".into()))?
-        .split(',')
-        .map(|s| s.trim().to_owned())
-        .collect();
-    let mut rows = Vec::new();
-    for (i, l) in lines.enumerate() {
-        let line = i + 2;
-        if l.trim().is_empty() {
-            continue;
-        }
-        let r = l
-            .split(',')
-            .enumerate()
-            .map(|(c, x)| {
-                x.trim()
-                    .parse::<f64>()
-                    .ok()
-                    .filter(|v| v.is_finite())
-                    .ok_or_else(|| {
-                        bad(
-                            line,
-                            format!(
-                                "column {} ({}): {x:?} is not a finite number",
-                                c + 1,
-                                header.get(c).map_or("?", String::as_str)
-                            ),
-                        )
-                    })
-            })
-            .collect::<Result<Vec<f64>, _>>()?;
-        if r.len() != header.len() {
-            return Err(bad(
-                line,
-                format!("{} columns, the header has {}", r.len(), header.len()),
-            ));
-        }
-        rows.push(r);
+        line: e.line,
+        detail: format!("{}: {}", e.field, e.message),
     }
-    if rows.is_empty() {
-        return Err(bad(2, "no data rows".into()));
-    }
-    Ok(Csv { header, rows })
 }
 
-/// The `traj.csv` header of conventions.md for `n` joints.
-fn traj_header(n: usize) -> Vec<String> {
-    let mut h: Vec<String> = ["t", "px", "py", "pz", "qw", "qx", "qy", "qz"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    h.extend((1..=n).map(|i| format!("q{i}")));
-    h.extend(
-        ["vx", "vy", "vz", "wx", "wy", "wz"]
-            .iter()
-            .map(|s| s.to_string()),
-    );
-    h.extend((1..=n).map(|i| format!("qd{i}")));
-    h.extend(
-        ["p_x", "p_y", "p_z", "L_x", "L_y", "L_z"]
-            .iter()
-            .map(|s| s.to_string()),
-    );
-    h
+/// Reads a `traj.csv` for `n` joints (`ffsm_report::csv::TrajLayout`): its rows.
+fn read_traj(path: &Path, n: usize) -> Result<Vec<Vec<f64>>, ReplayError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ReplayError::Io(path.into(), e))?;
+    TrajLayout::new(n).parse(&text).map_err(malformed(path))
+}
+
+/// Reads a `torques.csv` for `n` joints (`ffsm_report::csv::TorquesLayout`).
+fn read_torques(path: &Path, n: usize) -> Result<TorqueSchedule, ReplayError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ReplayError::Io(path.into(), e))?;
+    TorquesLayout::new(n).parse(&text).map_err(malformed(path))
 }
 
 /// The column groups of a `traj.csv` row (ranges of columns), in printing order.
 fn groups(n: usize) -> [(&'static str, std::ops::Range<usize>); 6] {
+    let l = TrajLayout::new(n);
     [
-        ("base position", 1..4),
-        ("base quaternion", 4..8),
-        ("q", 8..8 + n),
-        ("base twist", 8 + n..14 + n),
-        ("qd", 14 + n..14 + 2 * n),
-        ("momentum", 14 + 2 * n..20 + 2 * n),
+        ("base position", l.base_position()),
+        ("base quaternion", l.base_quaternion()),
+        ("q", l.q()),
+        ("base twist", l.base_twist()),
+        ("qd", l.qd()),
+        ("momentum", l.momentum()),
     ]
 }
 
@@ -299,52 +240,34 @@ pub fn run(args: &[String]) -> Result<(), ReplayError> {
         })?;
     let n = sc.n();
 
-    let traj = read_csv(&traj_path)?;
-    if traj.header != traj_header(n) {
-        return Err(ReplayError::Malformed {
-            file: traj_path,
-            line: 1,
-            detail: format!(
-                "header is not the traj.csv layout for n = {n} (scenario {scenario_name})"
-            ),
-        });
-    }
-    let tq = read_csv(&torques_path)?;
-    let mut tq_header = vec!["t".to_string()];
-    tq_header.extend((1..=n).map(|i| format!("tau{i}")));
-    if tq.header != tq_header {
-        return Err(ReplayError::Malformed {
-            file: torques_path,
-            line: 1,
-            detail: format!("header is not t,tau1..tau{n}"),
-        });
-    }
+    let traj = read_traj(&traj_path, n)?;
+    let tq = read_torques(&torques_path, n)?;
     // Row k of trajectory.csv at t = k dt; the torque rows on the same grid, one per step.
     let time_err = |file: &Path, line: usize, got: f64, want: f64| ReplayError::Malformed {
         file: file.into(),
         line,
         detail: format!("t = {got}, expected {want} (row index × dt = {dt})"),
     };
-    for (k, r) in traj.rows.iter().enumerate() {
+    for (k, r) in traj.iter().enumerate() {
         let want = k as f64 * dt;
         if (r[0] - want).abs() > 1e-9 * want.max(1.0) {
             return Err(time_err(&traj_path, k + 2, r[0], want));
         }
     }
-    for (k, r) in tq.rows.iter().enumerate() {
+    for (k, &t) in tq.times.iter().enumerate() {
         let want = k as f64 * dt;
-        if (r[0] - want).abs() > 1e-9 * want.max(1.0) {
-            return Err(time_err(&torques_path, k + 2, r[0], want));
+        if (t - want).abs() > 1e-9 * want.max(1.0) {
+            return Err(time_err(&torques_path, k + 2, t, want));
         }
     }
-    let steps = traj.rows.len() - 1;
-    if tq.rows.len() != steps {
+    let steps = traj.len() - 1;
+    if tq.times.len() != steps {
         return Err(ReplayError::Malformed {
             file: torques_path,
             line: 0,
             detail: format!(
                 "{} torque rows for {} trajectory steps ({})",
-                tq.rows.len(),
+                tq.times.len(),
                 steps,
                 traj_path.display()
             ),
@@ -354,7 +277,7 @@ pub fn run(args: &[String]) -> Result<(), ReplayError> {
     // The initial state: the scenario's at full precision when trajectory.csv's row 0 is it
     // (up to the CSV's 13 significant digits: the open loop amplifies that rounding of q0,
     // ~2e-13 rad, to ~3e-9 rad over the paper's 130 s), else row 0 as written.
-    let r0 = &traj.rows[0];
+    let r0 = &traj[0];
     let sc_pose: Vec<f64> = sc
         .spec
         .initial
@@ -417,19 +340,19 @@ pub fn run(args: &[String]) -> Result<(), ReplayError> {
         .arg(&a_path);
     eprintln!("replay: A: ffsm simulate, {steps} steps of {dt} s");
     run_cmd(&mut c, "ffsm simulate")?;
-    let a = read_csv(&a_path)?;
-    if a.rows.len() != traj.rows.len() || a.header != traj.header {
+    let a = read_traj(&a_path, n)?;
+    if a.len() != traj.len() {
         return Err(ReplayError::Process {
             what: "ffsm simulate".into(),
             detail: format!(
                 "{} rows in {}, expected {} in the traj.csv layout",
-                a.rows.len(),
+                a.len(),
                 a_path.display(),
-                traj.rows.len()
+                traj.len()
             ),
         });
     }
-    let diff_a = group_diffs(n, &a.rows, &traj.rows);
+    let diff_a = group_diffs(n, &a, &traj);
 
     // --- replay B: Pinocchio -------------------------------------------------------------
     let probe_out = {
@@ -484,7 +407,7 @@ pub fn run(args: &[String]) -> Result<(), ReplayError> {
     println!(
         "replay of {} (scenario {scenario_name}, n = {n}): {} rows, dt = {dt} s, {duration} s",
         o.dir.display(),
-        traj.rows.len()
+        traj.len()
     );
     println!(
         "initial state: {} (row 0 vs scenario {scenario_name}: max rel deviation {dev0:.1e} over base pose, q, qd; row 0 max|base twist| {twist0:.1e});",

@@ -68,26 +68,7 @@ pub fn parse_base_pose(flag: &str, text: &str) -> Result<Transform, CliError> {
     ))
 }
 
-/// A torque schedule read from `torques.csv`: `times[k]` (strictly increasing, the first 0) and
-/// `taus[k]` (n values) held constant from `times[k]` to `times[k+1]`, the last row to the end.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TorqueSchedule {
-    /// Row times (s), strictly increasing, the first equal to 0.
-    pub times: Vec<f64>,
-    /// Row torques, `n` values each (N·m or N).
-    pub taus: Vec<Vec<f64>>,
-}
-
-impl TorqueSchedule {
-    /// The torque in force at time `t`: the last row with `times[k] ≤ t` (with a relative tolerance
-    /// of 1e-9 on `t`, so that a row at `k·dt` is in force for the step that starts at `k·dt`).
-    pub fn at(&self, t: f64) -> &[f64] {
-        let tol = 1e-9 * t.abs().max(1.0);
-        let k = self.times.partition_point(|&tk| tk <= t + tol);
-        // times[0] == 0 and t >= 0, so k >= 1: proven by `read_torques` and the caller (t = k·dt).
-        &self.taus[k.saturating_sub(1)]
-    }
-}
+pub use ffsm_report::csv::TorqueSchedule;
 
 /// Reads `torques.csv` with header `t,tau1,...,taun` for a robot with `n` joints.
 ///
@@ -100,80 +81,17 @@ pub fn read_torques(path: &Path, n: usize) -> Result<TorqueSchedule, CliError> {
     parse_torques(path, &text, n)
 }
 
-/// Parses the text of a `torques.csv` (see [`read_torques`]).
+/// Parses the text of a `torques.csv` (see [`read_torques`]; the layout and its checks are
+/// `ffsm_report::csv::TorquesLayout`'s).
 pub fn parse_torques(path: &Path, text: &str, n: usize) -> Result<TorqueSchedule, CliError> {
-    let err = |line: usize, field: &str, message: String| CliError::Csv {
-        path: path.to_path_buf(),
-        line,
-        field: field.to_string(),
-        message,
-    };
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty());
-    let expected: Vec<String> = std::iter::once("t".to_string())
-        .chain((1..=n).map(|i| format!("tau{i}")))
-        .collect();
-    let Some((hline, header)) = lines.next() else {
-        return Err(err(1, "header", "empty file".into()));
-    };
-    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
-    if cols != expected {
-        return Err(err(
-            hline,
-            "header",
-            format!(
-                "expected `{}` for a robot with {n} joints, found `{header}`",
-                expected.join(",")
-            ),
-        ));
-    }
-    let mut times: Vec<f64> = Vec::new();
-    let mut taus = Vec::new();
-    for (ln, l) in lines {
-        let cells: Vec<&str> = l.split(',').map(str::trim).collect();
-        if cells.len() != n + 1 {
-            return Err(err(
-                ln,
-                "row",
-                format!("expected {} values, found {}", n + 1, cells.len()),
-            ));
-        }
-        let mut vals = Vec::with_capacity(n + 1);
-        for (c, name) in cells.iter().zip(&expected) {
-            let x: f64 = c
-                .parse()
-                .map_err(|_| err(ln, name, format!("{c:?} is not a number")))?;
-            if !x.is_finite() {
-                return Err(err(ln, name, format!("{c:?} is not finite")));
-            }
-            vals.push(x);
-        }
-        let t = vals[0];
-        if let Some(&prev) = times.last() {
-            if t <= prev {
-                return Err(err(
-                    ln,
-                    "t",
-                    format!("times must increase strictly ({t} after {prev})"),
-                ));
-            }
-        } else if t != 0.0 {
-            return Err(err(
-                ln,
-                "t",
-                format!("the first row must be at t = 0 (found {t})"),
-            ));
-        }
-        times.push(t);
-        taus.push(vals[1..].to_vec());
-    }
-    if times.is_empty() {
-        return Err(err(hline, "header", "no data rows".into()));
-    }
-    Ok(TorqueSchedule { times, taus })
+    ffsm_report::csv::TorquesLayout::new(n)
+        .parse(text)
+        .map_err(|e| CliError::Csv {
+            path: path.to_path_buf(),
+            line: e.line,
+            field: e.field,
+            message: e.message,
+        })
 }
 
 #[cfg(test)]

@@ -30,6 +30,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod csv;
 pub mod svg;
 
 use ffsm_planner::{ConstraintKind, PlanResult, Scenario};
@@ -153,65 +154,40 @@ fn join(v: &[f64], prec: usize) -> String {
         .join(", ")
 }
 
-/// The actual trajectory in `ffsm simulate`'s traj.csv layout.
+/// The actual trajectory in the `traj.csv` layout ([`csv::TrajLayout`], 13 significant digits).
 pub fn trajectory_csv(plan: &PlanResult) -> String {
     let rec = &plan.best_run;
-    let n = rec.states.first().map_or(0, |s| s.q.len());
-    let mut o = String::from("t,px,py,pz,qw,qx,qy,qz");
-    for i in 1..=n {
-        let _ = write!(o, ",q{i}");
-    }
-    o.push_str(",vx,vy,vz,wx,wy,wz");
-    for i in 1..=n {
-        let _ = write!(o, ",qd{i}");
-    }
-    o.push_str(",p_x,p_y,p_z,L_x,L_y,L_z\n");
+    let layout = csv::TrajLayout::new(rec.states.first().map_or(0, |s| s.q.len()));
+    let mut o = layout.header() + "\n";
     for (k, s) in rec.states.iter().enumerate() {
-        let q = s.base_orientation;
-        let mut row = vec![
-            rec.t[k],
-            s.base_position.x,
-            s.base_position.y,
-            s.base_position.z,
-            q.w,
-            q.i,
-            q.j,
-            q.k,
-        ];
-        row.extend(s.q.iter());
-        row.extend(s.base_twist.lin.iter());
-        row.extend(s.base_twist.ang.iter());
-        row.extend(s.qd.iter());
-        row.extend(rec.momentum[k].lin.iter());
-        row.extend(rec.momentum[k].ang.iter());
-        o.push_str(
-            &row.iter()
-                .map(|x| format!("{x:.12e}"))
-                .collect::<Vec<_>>()
-                .join(","),
-        );
-        o.push('\n');
+        let row = csv::TrajRow {
+            t: rec.t[k],
+            base_position: &s.base_position,
+            base_orientation: &s.base_orientation,
+            q: s.q.as_slice(),
+            base_twist: &s.base_twist,
+            qd: s.qd.as_slice(),
+            momentum: &rec.momentum[k],
+        };
+        layout.push_row(&mut o, &row, csv::Precision::Digits(12));
     }
     o
 }
 
-/// The applied torques in the `torques.csv` layout (`t,tau1..taun`, held from each row's t to
-/// the next): one row per applied step.
+/// The applied torques in the `torques.csv` layout ([`csv::TorquesLayout`], 13 significant
+/// digits): one row per applied step, each held from its t to the next.
 pub fn torques_csv(plan: &PlanResult) -> String {
     let rec = &plan.best_run;
-    let n = rec.tau.first().map_or(0, |v| v.len());
-    let mut o = String::from("t");
-    for i in 1..=n {
-        let _ = write!(o, ",tau{i}");
-    }
-    o.push('\n');
+    let layout = csv::TorquesLayout::new(rec.tau.first().map_or(0, |v| v.len()));
+    let mut o = layout.header() + "\n";
     let applied = rec.tau.len().saturating_sub(1);
     for k in 0..applied {
-        let _ = write!(o, "{:.12e}", rec.t[k]);
-        for x in rec.tau[k].iter() {
-            let _ = write!(o, ",{x:.12e}");
-        }
-        o.push('\n');
+        layout.push_row(
+            &mut o,
+            rec.t[k],
+            rec.tau[k].as_slice(),
+            csv::Precision::Digits(12),
+        );
     }
     o
 }
