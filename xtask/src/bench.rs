@@ -10,7 +10,6 @@ mod chain;
 mod ours;
 mod peers;
 mod report;
-mod svg;
 mod timing;
 
 use ours::{CareProblem, State};

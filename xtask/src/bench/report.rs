@@ -1,8 +1,8 @@
 //! Output of `cargo xtask bench`: the text table printed on stdout, the scaling rows, the
 //! fitted exponents, the SVG plots and the generated `performance.md`.
 
-use super::svg::{Series, loglog};
 use super::timing::{Stats, loglog_slope};
+use ffsm_report::svg::{LinePlot, Series, Style};
 use serde_json::{Value, json};
 use std::fmt::Write;
 
@@ -120,6 +120,28 @@ pub fn scaling_json(chains: &[ChainRow], cares: &[CareRow], fits: &[Fit]) -> Val
     })
 }
 
+/// One line of a bench plot: legend, (x, y) points, dashed (the peers).
+type Line<'a> = (&'a str, Vec<(f64, f64)>, bool);
+
+/// A log-log plot with point markers ([`Style::log_log`]) of `series`.
+fn loglog(title: &str, x_label: &str, y_label: &str, series: Vec<Line<'_>>) -> String {
+    LinePlot {
+        title: title.into(),
+        x_label: x_label.into(),
+        y_label: y_label.into(),
+        series: series
+            .into_iter()
+            .map(|(name, points, dashed)| Series {
+                name: name.into(),
+                x: points.iter().map(|p| p.0).collect(),
+                y: points.iter().map(|p| p.1).collect(),
+                dashed,
+            })
+            .collect(),
+    }
+    .to_svg_styled(&Style::log_log())
+}
+
 /// The two plots: time against joints (chains) and CARE time against state size.
 pub fn plots(chains: &[ChainRow], cares: &[CareRow]) -> (String, String) {
     let pick = |f: &dyn Fn(&ChainRow) -> Option<Stats>| -> Vec<(f64, f64)> {
@@ -129,58 +151,42 @@ pub fn plots(chains: &[ChainRow], cares: &[CareRow]) -> (String, String) {
             .collect()
     };
     let mut cs = vec![
-        Series {
-            label: "ffsm bundle".into(),
-            points: pick(&|r| Some(r.bundle)),
-            dashed: false,
-        },
-        Series {
-            label: "ffsm ABA".into(),
-            points: pick(&|r| Some(r.aba)),
-            dashed: false,
-        },
+        ("ffsm bundle", pick(&|r| Some(r.bundle)), false),
+        ("ffsm ABA", pick(&|r| Some(r.aba)), false),
     ];
     if chains.iter().any(|r| r.pin_bundle.is_some()) {
-        cs.push(Series {
-            label: "Pinocchio bundle".into(),
-            points: pick(&|r| r.pin_bundle),
-            dashed: true,
-        });
-        cs.push(Series {
-            label: "Pinocchio ABA".into(),
-            points: pick(&|r| r.pin_aba),
-            dashed: true,
-        });
+        cs.push(("Pinocchio bundle", pick(&|r| r.pin_bundle), true));
+        cs.push(("Pinocchio ABA", pick(&|r| r.pin_aba), true));
     }
     let a = loglog(
         "Free-floating dynamics vs joints (random chains)",
         "joints n",
         "time per call (ns)",
-        &cs,
+        cs,
     );
-    let mut ks = vec![Series {
-        label: "ffsm care".into(),
-        points: cares
+    let mut ks = vec![(
+        "ffsm care",
+        cares
             .iter()
             .map(|r| (r.n as f64, r.ours.median_ns))
             .collect(),
-        dashed: false,
-    }];
+        false,
+    )];
     if cares.iter().any(|r| r.scipy.is_some()) {
-        ks.push(Series {
-            label: "SciPy CARE".into(),
-            points: cares
+        ks.push((
+            "SciPy CARE",
+            cares
                 .iter()
                 .filter_map(|r| r.scipy.map(|s| (r.n as f64, s.median_ns)))
                 .collect(),
-            dashed: true,
-        });
+            true,
+        ));
     }
     let b = loglog(
         "CARE vs state size (random, m = n/2)",
         "state size n",
         "time per solve (ns)",
-        &ks,
+        ks,
     );
     (a, b)
 }
@@ -545,4 +551,78 @@ pub fn markdown(j: &Value, table: &str) -> String {
         );
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn stats(ns: f64) -> Stats {
+        Stats {
+            median_ns: ns,
+            p10_ns: ns,
+            p90_ns: ns,
+            mad_ns: 0.0,
+            batch: 1,
+            batches: 1,
+        }
+    }
+
+    /// Chain and CARE rows shaped like a `--peers` run: two joint counts, three state sizes.
+    fn rows() -> (Vec<ChainRow>, Vec<CareRow>) {
+        let chains = [
+            (2, 536.0, 525.0, 2046.0, 1447.0),
+            (30, 11_600.0, 3437.0, 24_600.0, 16_100.0),
+        ]
+        .map(|(n, b, a, pb, pa)| ChainRow {
+            n,
+            bundle: stats(b),
+            aba: stats(a),
+            pin_bundle: Some(stats(pb)),
+            pin_aba: Some(stats(pa)),
+        });
+        let cares = [
+            (4, 5172.0, 642_500.0),
+            (14, 37_500.0, 1_436_300.0),
+            (100, 8.9e6, 6.643e7),
+        ]
+        .map(|(n, ours, scipy)| CareRow {
+            n,
+            m: n / 2,
+            ours: stats(ours),
+            residual: 1e-15,
+            scipy: Some(stats(scipy)),
+            scipy_residual: Some(1e-15),
+            scipy_error: None,
+        });
+        (chains.into(), cares.into())
+    }
+
+    #[test]
+    fn plots_are_log_log_with_a_line_and_markers_per_series() {
+        let (chains, cares) = rows();
+        let (a, b) = plots(&chains, &cares);
+        // chains: four series of two points; ns from 525 to 24 600 (under three decades), so
+        // the y axis runs 500 .. 50 000 labelled at 1-2-5
+        assert_eq!(a.matches("<polyline").count(), 4);
+        assert_eq!(a.matches("<circle").count(), 8);
+        assert_eq!(a.matches("stroke-dasharray").count(), 2 * 2);
+        for l in ["500", "1000", "2000", "5000", "10000", "20000", "50000"] {
+            assert!(
+                a.contains(&format!(r#"text-anchor="end">{l}</text>"#)),
+                "{l}"
+            );
+        }
+        // CARE: 5172 ns .. 66 ms, over four decades: labels at decades 1e3 .. 1e8 only
+        assert_eq!(b.matches("<polyline").count(), 2);
+        assert_eq!(b.matches("<circle").count(), 6);
+        for l in ["1000", "10000", "1e5", "1e6", "1e7", "1e8"] {
+            assert!(
+                b.contains(&format!(r#"text-anchor="end">{l}</text>"#)),
+                "{l}"
+            );
+        }
+        assert!(!b.contains(r#"text-anchor="end">5e5</text>"#));
+        assert!(b.contains(">SciPy CARE<") && b.contains(">state size n<"));
+    }
 }
