@@ -11,6 +11,10 @@ pub const EXIT_INPUT: i32 = 3;
 pub const EXIT_NUMERIC: i32 = 4;
 /// Exit code for a failure writing an output file.
 pub const EXIT_OUTPUT: i32 = 5;
+/// Exit code when standard output is closed by its reader before the command has printed
+/// everything (e.g. `ffsm inspect ... | head -c 200`): the reader chose to stop, so this is
+/// success; files written before stay in place.
+pub const EXIT_STDOUT_CLOSED: i32 = 0;
 /// Exit code of `ffsm plan` when planning finished (outputs written) but the returned plan
 /// violates a constraint.
 pub const EXIT_INFEASIBLE: i32 = 6;
@@ -102,11 +106,15 @@ pub enum CliError {
         /// The OS error.
         source: std::io::Error,
     },
+    /// Standard output was closed by its reader (`EPIPE`, e.g. `ffsm ... | head`): not a
+    /// failure; the command stops and `ffsm` exits quietly with [`EXIT_STDOUT_CLOSED`].
+    #[error("standard output closed by its reader")]
+    StdoutClosed,
 }
 
 impl CliError {
     /// The documented process exit code: 2 usage, 3 input file, 4 numerical, 5 output,
-    /// 6 infeasible plan.
+    /// 6 infeasible plan, 0 for a standard output closed by its reader.
     pub fn exit_code(&self) -> i32 {
         use ffsm_planner::PlannerError as P;
         match self {
@@ -122,6 +130,7 @@ impl CliError {
             CliError::Read { .. } | CliError::Model { .. } | CliError::Csv { .. } => EXIT_INPUT,
             CliError::Numeric { .. } => EXIT_NUMERIC,
             CliError::Write { .. } => EXIT_OUTPUT,
+            CliError::StdoutClosed => EXIT_STDOUT_CLOSED,
         }
     }
 }

@@ -1,7 +1,9 @@
 //! `ffsm inspect`: the free-floating quantities of paper eq. 1-5 at one state, as JSON or as aligned tables.
 
 use crate::error::CliError;
-use crate::output::{json_f64, json_matrix, json_vector, text_matrix, text_vector};
+use crate::output::{
+    json_f64, json_matrix, json_vector, outln, print_stdout, text_matrix, text_vector,
+};
 use crate::parse::{parse_base_pose, parse_list};
 use crate::{InspectArgs, model_io};
 use ffsm_dynamics::{Data, FreeFloatingTerms, JointKind, Model, free_floating_terms};
@@ -34,11 +36,10 @@ pub fn run(a: &InspectArgs) -> Result<(), CliError> {
     if a.json {
         let v = to_json(&model, &base, ff);
         // serde_json cannot fail on a Value with string keys.
-        println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+        outln!("{}", serde_json::to_string_pretty(&v).unwrap_or_default())
     } else {
-        print!("{}", to_text(&model, &a.ee, &q, &qd, &base, ff));
+        print_stdout(&to_text(&model, &a.ee, &q, &qd, &base, ff))
     }
-    Ok(())
 }
 
 /// Position and `[w, x, y, z]` quaternion (sign chosen with w ≥ 0) of a placement.

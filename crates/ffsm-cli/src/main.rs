@@ -2,7 +2,8 @@
 //!
 //! Exit codes: 0 success, 2 usage error (bad flag or flag value), 3 input file error
 //! (robot, payload, torques, scenario), 4 numerical failure, 5 output file error, 6 plan
-//! infeasible (`ffsm plan`: outputs written, a constraint violated).
+//! infeasible (`ffsm plan`: outputs written, a constraint violated). Standard output closed by
+//! its reader (`ffsm ... | head`) ends the command quietly with 0.
 
 mod capacity;
 mod error;
@@ -21,7 +22,8 @@ use std::path::PathBuf;
 const EXIT_CODES: &str = "\
 Exit codes: 0 success, 2 usage error (bad flag or flag value), 3 input file error
 (robot, payload, torques, scenario), 4 numerical failure, 5 output file error,
-6 plan infeasible (ffsm plan: outputs written, a constraint violated).";
+6 plan infeasible (ffsm plan: outputs written, a constraint violated).
+Standard output closed by its reader (ffsm ... | head) ends the command quietly with 0.";
 
 /// Free-floating space manipulator tools.
 #[derive(Debug, Parser)]
@@ -196,7 +198,34 @@ pub struct SimulateArgs {
     pub out: PathBuf,
 }
 
+/// Makes a `println!` that fails on a closed standard output end the process quietly with
+/// [`error::EXIT_STDOUT_CLOSED`] instead of a panic message and backtrace. The commands print
+/// through `output::print_stdout`, which reports a closed pipe as an error; this hook is the
+/// net for any `println!` still reached, here or in a dependency (std's `print` panics with
+/// "failed printing to stdout: …"). Every other panic goes to the default hook.
+fn quiet_exit_on_closed_stdout() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        // The OS error of a write to a closed pipe: EPIPE (32) on Unix, ERROR_NO_DATA (232) on
+        // Windows; std formats it as "… (os error N)".
+        let payload = info.payload();
+        let message = payload
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| payload.downcast_ref::<&str>().copied());
+        let closed = message.is_some_and(|m| {
+            m.starts_with("failed printing to stdout")
+                && (m.ends_with("(os error 32)") || m.ends_with("(os error 232)"))
+        });
+        if closed {
+            std::process::exit(error::EXIT_STDOUT_CLOSED);
+        }
+        default(info);
+    }));
+}
+
 fn main() {
+    quiet_exit_on_closed_stdout();
     // `exit()` prints help/version with code 0 and usage errors with code 2.
     let cli = Cli::try_parse().unwrap_or_else(|e| e.exit());
     let result = match cli.command {
@@ -205,8 +234,12 @@ fn main() {
         Command::Plan(a) => plan::run(&a),
         Command::Capacity(a) => capacity::run(&a),
     };
-    if let Err(e) = result {
-        eprintln!("ffsm: error: {e}");
-        std::process::exit(e.exit_code());
+    match result {
+        Ok(()) => {}
+        Err(error::CliError::StdoutClosed) => std::process::exit(error::EXIT_STDOUT_CLOSED),
+        Err(e) => {
+            eprintln!("ffsm: error: {e}");
+            std::process::exit(e.exit_code());
+        }
     }
 }

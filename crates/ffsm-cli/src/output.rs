@@ -1,10 +1,40 @@
-//! Output helpers: atomic file writes (temporary file, then rename), JSON conversion of nalgebra values, aligned text tables.
+//! Output helpers: standard output that reports a closed reader instead of panicking, atomic file writes (temporary file, then rename), JSON conversion of nalgebra values, aligned text tables.
 
 use crate::error::CliError;
 use nalgebra::{Dim, Matrix, RawStorage};
 use serde_json::Value;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+
+/// Writes `text` to standard output and flushes it. A reader that closed the pipe (`EPIPE`,
+/// e.g. `ffsm inspect ... | head -c 200`) gives [`CliError::StdoutClosed`], which `main` turns
+/// into a quiet exit; any other failure (e.g. a full disk behind a redirection) is
+/// [`CliError::Write`]. Every command prints through this (or [`outln!`]), never `println!`,
+/// which panics on a closed pipe.
+pub fn print_stdout(text: &str) -> Result<(), CliError> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .map_err(|source| {
+            if source.kind() == std::io::ErrorKind::BrokenPipe {
+                CliError::StdoutClosed
+            } else {
+                CliError::Write {
+                    path: PathBuf::from("standard output"),
+                    source,
+                }
+            }
+        })
+}
+
+/// `println!` through [`print_stdout`]: formats a line and returns `Result<(), CliError>`
+/// instead of panicking when standard output is closed.
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        $crate::output::print_stdout(&format!("{}\n", format_args!($($arg)*)))
+    };
+}
+pub(crate) use outln;
 
 /// Writes a file atomically: the content goes to a temporary file beside `path`, which is flushed,
 /// synced and renamed onto `path`, so a reader never sees a half-written file. `fill` writes the
