@@ -1,8 +1,8 @@
-//! Weight adaptation between planning iterations (paper eq. 29 for S, eq. 30 for R, Q raised where tracking fails), done on whole-run worst cases with step limits so that it neither chatters nor overshoots the way a per-step eq. 30 does (findings.md).
+//! Weight adaptation between planning iterations (paper eq. 29 for S, eq. 30 for R, Q raised where tracking fails), done on whole-run worst cases with step limits so that it neither chatters nor overshoots the way a per-step eq. 30 does (docs/reproduction.md, "Design decisions").
 //!
 //! Why not per step: eq. 30 evaluated with the previous step's torque makes R jump whenever the
 //! torque nears a limit, the gain collapses, the torque swings back, and R drops again: the
-//! torque chatters and overshoots the limit (measured 2× in findings.md). Here eq. 29 and eq. 30
+//! torque chatters and overshoots the limit (docs/reproduction.md, "Design decisions"). Here eq. 29 and eq. 30
 //! are evaluated once per iteration on the run's worst margins, the margin is floored at a
 //! fraction of the admissible range (so a violated limit gives a large but finite weight instead
 //! of a negative or infinite one), and each weight may change by at most a factor `r_max_step`
@@ -10,26 +10,9 @@
 
 use crate::closed_loop::RunRecord;
 use crate::constraints::{ConstraintKind, ConstraintReport};
-use crate::scenario::{AdaptationSpec, Limits};
-
-/// Diagonal weights of one planning iteration (paper eq. 9): Q over [q; q̇] (2n), R over τ (n),
-/// S over the base twist `[v; ω]` in base axes (6).
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlanWeights {
-    /// diag Q.
-    pub q: Vec<f64>,
-    /// diag R.
-    pub r: Vec<f64>,
-    /// diag S.
-    pub s: Vec<f64>,
-}
-
-impl PlanWeights {
-    /// Constant diagonal weights.
-    pub fn constant(q: Vec<f64>, r: Vec<f64>, s: Vec<f64>) -> PlanWeights {
-        PlanWeights { q, r, s }
-    }
-}
+use crate::file::AdaptationSpec;
+use crate::problem::Limits;
+use crate::weights::PlanWeights;
 
 /// What one adaptation step changed, for the report.
 #[derive(Debug, Clone, PartialEq, Default)]
