@@ -2,7 +2,7 @@
 
 use crate::CapacityArgs;
 use crate::error::CliError;
-use crate::output::write_atomic;
+use crate::output::{outln, write_atomic};
 use crate::scenario_io;
 use ffsm_planner::Problem;
 use ffsm_planner::study::{CAPACITY_FAMILY as FAMILY, CapacityOptions, CapacitySearch, capacity};
@@ -158,47 +158,52 @@ pub fn run(a: &CapacityArgs) -> Result<(), CliError> {
         write_outputs(dir, &doc, &results, &problem)?;
     }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&doc).unwrap_or_default());
+        outln!("{}", serde_json::to_string_pretty(&doc).unwrap_or_default())?;
     } else {
-        println!("== ffsm capacity: {} ==", problem.name());
-        println!("family: {FAMILY}");
-        println!(
+        outln!("== ffsm capacity: {} ==", problem.name())?;
+        outln!("family: {FAMILY}")?;
+        outln!(
             "range {:.3}..{:.3} kg, tolerance {tol} kg, {k} points per round",
-            range.0, range.1
-        );
-        println!(
+            range.0,
+            range.1
+        )?;
+        outln!(
             "{:>18}  {:>14}  {:>16}  {:>20}  {:>5}",
-            "torque limit N·m", "capacity kg", "infeasible at kg", "status", "runs"
-        );
+            "torque limit N·m",
+            "capacity kg",
+            "infeasible at kg",
+            "status",
+            "runs"
+        )?;
         for s in &results {
-            println!(
+            outln!(
                 "{:>18}  {:>14}  {:>16}  {:>20}  {:>5}",
                 s.torque_limit.map_or("scenario".into(), |v| format!("{v}")),
                 fmt_opt(s.capacity),
                 fmt_opt(s.infeasible_at),
                 s.status.label(),
                 s.evaluations
-            );
+            )?;
             if !s.limiting.is_empty() {
-                println!(
+                outln!(
                     "  {:>16}  limited by (violated at the infeasible mass): {}",
                     "",
                     s.limiting.join(", ")
-                );
+                )?;
             }
             if s.non_monotone_rounds > 0 {
-                println!(
+                outln!(
                     "  note: {} round(s) found a feasible mass above an infeasible one",
                     s.non_monotone_rounds
-                );
+                )?;
             }
             for (m, w) in &s.failures {
-                println!("  note: planning at {m:.3} kg failed (counted infeasible): {w}");
+                outln!("  note: planning at {m:.3} kg failed (counted infeasible): {w}")?;
             }
         }
-        println!("wall time {wall:.2} s");
+        outln!("wall time {wall:.2} s")?;
         if let Some(dir) = &a.out {
-            println!(
+            outln!(
                 "wrote capacity.json, capacity.csv{} to {}",
                 if results.len() >= 2 {
                     ", capacity.svg"
@@ -206,7 +211,7 @@ pub fn run(a: &CapacityArgs) -> Result<(), CliError> {
                     ""
                 },
                 dir.display()
-            );
+            )?;
         }
     }
     Ok(())

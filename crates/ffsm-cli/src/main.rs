@@ -5,6 +5,10 @@
 //! infeasible (`ffsm plan`: outputs written, a constraint violated). Standard output closed by
 //! its reader (`ffsm ... | head`) ends the command quietly with 0.
 
+// Standard output goes through `output::print_stdout` / `outln!`, which report a reader that
+// closed the pipe instead of panicking as `print!` / `println!` do (`ffsm ... | head`).
+#![deny(clippy::print_stdout)]
+
 mod capacity;
 mod error;
 mod inspect;
@@ -202,34 +206,7 @@ pub struct SimulateArgs {
     pub out: PathBuf,
 }
 
-/// Makes a `println!` that fails on a closed standard output end the process quietly with
-/// [`error::EXIT_STDOUT_CLOSED`] instead of a panic message and backtrace. The commands print
-/// through `output::print_stdout`, which reports a closed pipe as an error; this hook is the
-/// net for any `println!` still reached, here or in a dependency (std's `print` panics with
-/// "failed printing to stdout: …"). Every other panic goes to the default hook.
-fn quiet_exit_on_closed_stdout() {
-    let default = std::panic::take_hook();
-    std::panic::set_hook(Box::new(move |info| {
-        // The OS error of a write to a closed pipe: EPIPE (32) on Unix, ERROR_NO_DATA (232) on
-        // Windows; std formats it as "… (os error N)".
-        let payload = info.payload();
-        let message = payload
-            .downcast_ref::<String>()
-            .map(String::as_str)
-            .or_else(|| payload.downcast_ref::<&str>().copied());
-        let closed = message.is_some_and(|m| {
-            m.starts_with("failed printing to stdout")
-                && (m.ends_with("(os error 32)") || m.ends_with("(os error 232)"))
-        });
-        if closed {
-            std::process::exit(error::EXIT_STDOUT_CLOSED);
-        }
-        default(info);
-    }));
-}
-
 fn main() {
-    quiet_exit_on_closed_stdout();
     // `exit()` prints help/version with code 0 and usage errors with code 2.
     let cli = Cli::try_parse().unwrap_or_else(|e| e.exit());
     let result = match cli.command {

@@ -2,6 +2,7 @@
 
 use crate::PlanArgs;
 use crate::error::CliError;
+use crate::output::outln;
 use crate::scenario_io;
 use ffsm_planner::study::{run_study, tradeoff_and_ablations};
 use ffsm_planner::{
@@ -147,44 +148,46 @@ pub fn run(a: &PlanArgs) -> Result<(), CliError> {
             );
             o.insert("u_max".into(), json!(sc.limits().u_max));
         }
-        println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+        outln!("{}", serde_json::to_string_pretty(&v).unwrap_or_default())?;
     } else {
-        println!("== ffsm plan: {} ==", sc.name());
-        println!("controller               : {}", res.controller.description);
-        println!(
+        outln!("== ffsm plan: {} ==", sc.name())?;
+        outln!("controller               : {}", res.controller.description)?;
+        outln!(
             "iterations               : {} (returned: {}), constraints satisfied: {}",
             res.iterations.len(),
             res.best + 1,
             res.feasible
-        );
-        println!(
+        )?;
+        outln!(
             "peak torque desired/actual: {:.3} / {:.3} N·m",
-            m.max_torque_desired, m.max_torque_actual
-        );
-        println!(
+            m.max_torque_desired,
+            m.max_torque_actual
+        )?;
+        outln!(
             "energy E_actual/E_desired: {:.2} %",
             100.0 * m.energy_actual / m.energy_desired
-        );
-        println!(
+        )?;
+        outln!(
             "max EE error             : {:.5} m / {:.4} deg",
-            m.max_ee_position_error, m.max_ee_orientation_error_deg
-        );
-        println!(
+            m.max_ee_position_error,
+            m.max_ee_orientation_error_deg
+        )?;
+        outln!(
             "max base angular rate    : {:.4} deg/s",
             m.max_base_angular_rate_deg_s
-        );
+        )?;
         for c in res.best_iteration().report.violations() {
-            println!(
+            outln!(
                 "violated                 : {} [{}, 1-based]: worst {:.4} vs limit {:.4} at t = {:.2} s",
                 c.kind.label(),
                 c.index + 1,
                 c.worst_value,
                 c.limit,
                 c.worst_time
-            );
+            )?;
         }
-        println!("wall time                : {wall:.2} s");
-        println!("wrote {} files to {}", files.len(), a.out.display());
+        outln!("wall time                : {wall:.2} s")?;
+        outln!("wrote {} files to {}", files.len(), a.out.display())?;
     }
     if res.feasible {
         Ok(())
