@@ -288,10 +288,12 @@ pub fn run(args: &[String]) -> Result<(), ReplayError> {
         .chain([quat.w, quat.i, quat.j, quat.k])
         .collect();
     let (sc_q0, sc_qd0) = (sc.q0().to_vec(), sc.qd0().to_vec());
-    let row0: Vec<f64> = r0[1..8]
+    let l = TrajLayout::new(n);
+    let pose_cols = l.base_position().start..l.base_quaternion().end;
+    let row0: Vec<f64> = r0[pose_cols.clone()]
         .iter()
-        .chain(&r0[8..8 + n])
-        .chain(&r0[14 + n..14 + 2 * n])
+        .chain(&r0[l.q()])
+        .chain(&r0[l.qd()])
         .copied()
         .collect();
     let sc0: Vec<f64> = sc_pose
@@ -305,7 +307,7 @@ pub fn run(args: &[String]) -> Result<(), ReplayError> {
         .zip(&sc0)
         .map(|(a, b)| (a - b).abs() / b.abs().max(1.0))
         .fold(0.0, f64::max);
-    let twist0 = r0[8 + n..14 + n]
+    let twist0 = r0[l.base_twist()]
         .iter()
         .fold(0.0_f64, |m, x| m.max(x.abs()));
     let from_scenario = dev0 <= 1e-12;
@@ -313,9 +315,9 @@ pub fn run(args: &[String]) -> Result<(), ReplayError> {
         (sc_pose.clone(), sc_q0, sc_qd0)
     } else {
         (
-            r0[1..8].to_vec(),
-            r0[8..8 + n].to_vec(),
-            r0[14 + n..14 + 2 * n].to_vec(),
+            r0[pose_cols].to_vec(),
+            r0[l.q()].to_vec(),
+            r0[l.qd()].to_vec(),
         )
     };
     let (q0, qd0) = (q0.as_slice(), qd0.as_slice());
