@@ -11,7 +11,6 @@ mod ours;
 mod peers;
 mod planner;
 mod report;
-mod svg;
 mod timing;
 
 use ours::{CareProblem, State};

@@ -2,7 +2,12 @@
 //!
 //! Exit codes: 0 success, 2 usage error (bad flag or flag value), 3 input file error
 //! (robot, payload, torques, scenario), 4 numerical failure, 5 output file error, 6 plan
-//! infeasible (`ffsm plan`: outputs written, a constraint violated).
+//! infeasible (`ffsm plan`: outputs written, a constraint violated). Standard output closed by
+//! its reader (`ffsm ... | head`) ends the command quietly with 0.
+
+// Standard output goes through `output::print_stdout` / `outln!`, which report a reader that
+// closed the pipe instead of panicking as `print!` / `println!` do (`ffsm ... | head`).
+#![deny(clippy::print_stdout)]
 
 mod capacity;
 mod error;
@@ -21,7 +26,8 @@ use std::path::PathBuf;
 const EXIT_CODES: &str = "\
 Exit codes: 0 success, 2 usage error (bad flag or flag value), 3 input file error
 (robot, payload, torques, scenario), 4 numerical failure, 5 output file error,
-6 plan infeasible (ffsm plan: outputs written, a constraint violated).";
+6 plan infeasible (ffsm plan: outputs written, a constraint violated).
+Standard output closed by its reader (ffsm ... | head) ends the command quietly with 0.";
 
 /// Free-floating space manipulator tools.
 #[derive(Debug, Parser)]
@@ -209,8 +215,12 @@ fn main() {
         Command::Plan(a) => plan::run(&a),
         Command::Capacity(a) => capacity::run(&a),
     };
-    if let Err(e) = result {
-        eprintln!("ffsm: error: {e}");
-        std::process::exit(e.exit_code());
+    match result {
+        Ok(()) => {}
+        Err(error::CliError::StdoutClosed) => std::process::exit(error::EXIT_STDOUT_CLOSED),
+        Err(e) => {
+            eprintln!("ffsm: error: {e}");
+            std::process::exit(e.exit_code());
+        }
     }
 }
