@@ -412,48 +412,55 @@ impl Problem {
         let moving = qd0.iter().any(|&x| x != 0.0);
 
         // Motion.
-        let motion = match &spec.motion {
+        let joint_goal = match &spec.motion {
             MotionSpec::JointPolynomial {
                 profile,
                 q_goal_deg,
                 t_start,
                 duration,
-            } => {
-                exact_len(f, "motion.q_goal_deg", q_goal_deg, n)?;
-                finite(f, "motion.q_goal_deg", q_goal_deg)?;
-                nonneg(f, "motion.t_start", &[*t_start])?;
-                positive(f, "motion.duration", *duration)?;
-                Motion::Joint(PolynomialMove {
-                    q0: q0.clone(),
-                    q1: si(q_goal_deg),
-                    t0: *t_start,
-                    duration: *duration,
-                    profile: *profile,
-                })
-            }
+            } => Some((
+                *profile,
+                "motion.q_goal_deg",
+                q_goal_deg,
+                false,
+                *t_start,
+                *duration,
+            )),
             MotionSpec::JointPolynomialDelta {
                 profile,
                 dq_deg,
                 t_start,
                 duration,
-            } => {
-                exact_len(f, "motion.dq_deg", dq_deg, n)?;
-                finite(f, "motion.dq_deg", dq_deg)?;
-                nonneg(f, "motion.t_start", &[*t_start])?;
-                positive(f, "motion.duration", *duration)?;
+            } => Some((*profile, "motion.dq_deg", dq_deg, true, *t_start, *duration)),
+            MotionSpec::TaskSpace { .. } => None,
+        };
+        let motion = match (&spec.motion, joint_goal) {
+            (_, Some((profile, field, values, delta, t_start, duration))) => {
+                exact_len(f, field, values, n)?;
+                finite(f, field, values)?;
+                nonneg(f, "motion.t_start", &[t_start])?;
+                positive(f, "motion.duration", duration)?;
+                let goal = si(values);
                 Motion::Joint(PolynomialMove {
                     q0: q0.clone(),
-                    q1: q0.iter().zip(si(dq_deg)).map(|(q, d)| q + d).collect(),
-                    t0: *t_start,
-                    duration: *duration,
-                    profile: *profile,
+                    q1: if delta {
+                        q0.iter().zip(goal).map(|(q, d)| q + d).collect()
+                    } else {
+                        goal
+                    },
+                    t0: t_start,
+                    duration,
+                    profile,
                 })
             }
-            MotionSpec::TaskSpace {
-                waypoints,
-                scaling,
-                ik,
-            } => {
+            (
+                MotionSpec::TaskSpace {
+                    waypoints,
+                    scaling,
+                    ik,
+                },
+                None,
+            ) => {
                 if waypoints.is_empty() {
                     return Err(field_err(f, "motion.waypoints", "is empty"));
                 }
@@ -499,6 +506,13 @@ impl Problem {
                     scaling: *scaling,
                     ik: ik.clone(),
                 }
+            }
+            (_, None) => {
+                return Err(field_err(
+                    f,
+                    "motion",
+                    "is neither a joint polynomial nor a task-space path",
+                ));
             }
         };
         if let Motion::Joint(mv) = &motion {

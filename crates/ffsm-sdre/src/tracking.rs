@@ -250,17 +250,7 @@ impl TrackingLaw {
         if self.period == 1 {
             return self.control(gain, sys, x, x_des, u_des, lambda_ff, u);
         }
-        let n = sys.state_dim();
-        let m = sys.input_dim();
-        check_len("x_des", x_des, n)?;
-        check_len("u_des", u_des, m)?;
-        check_len("u", u, m)?;
-        check_len("state x", x, n)?;
-        check_shape_vec(&self.e, n)?;
-        check_len("tracking-law workspace (built for another m)", &self.bw, m)?;
-        if let Some(l) = lambda_ff {
-            check_len("λ_ff", l, n)?;
-        }
+        self.check_args(sys, x, x_des, u_des, lambda_ff, u)?;
         if step.is_multiple_of(self.period) {
             let info = gain.update(sys, x)?;
             self.k_held.copy_from(gain.riccati());
@@ -277,15 +267,16 @@ impl TrackingLaw {
         self.e.copy_from(x_des);
         self.e -= x;
         self.w.gemv(1.0, &self.k_held, &self.e, 0.0);
-        if let Some(l) = lambda_ff {
-            self.w += l;
-        }
-        self.bw.gemv_tr(1.0, &self.b_held, &self.w, 0.0);
-        match self.penalty {
-            TorquePenalty::Deviation => u.copy_from(u_des),
-            TorquePenalty::Total => u.fill(0.0),
-        }
-        u.gemv(1.0, gain.weights().r_inv(), &self.bw, 1.0);
+        finish(
+            self.penalty,
+            &mut self.w,
+            &mut self.bw,
+            &self.b_held,
+            gain.weights().r_inv(),
+            u_des,
+            lambda_ff,
+            u,
+        );
         Ok(info)
     }
 
@@ -308,6 +299,35 @@ impl TrackingLaw {
         lambda_ff: Option<&DVector<f64>>,
         u: &mut DVector<f64>,
     ) -> Result<GainInfo, SdreError> {
+        self.check_args(sys, x, x_des, u_des, lambda_ff, u)?;
+        self.e.copy_from(x_des);
+        self.e -= x;
+        // w = K e + λ_ff (K e through update_apply: the Taylor order-1 step never forms K);
+        // u = u_ref + R⁻¹ (Bᵀ w)
+        let info = gain.update_apply(sys, x, &self.e, &mut self.w)?;
+        finish(
+            self.penalty,
+            &mut self.w,
+            &mut self.bw,
+            &gain.sdc().b,
+            gain.weights().r_inv(),
+            u_des,
+            lambda_ff,
+            u,
+        );
+        Ok(info)
+    }
+
+    /// The lengths of the law's arguments and workspace against the system's n and m.
+    fn check_args(
+        &self,
+        sys: &dyn SdcSystem,
+        x: &DVector<f64>,
+        x_des: &DVector<f64>,
+        u_des: &DVector<f64>,
+        lambda_ff: Option<&DVector<f64>>,
+        u: &DVector<f64>,
+    ) -> Result<(), SdreError> {
         let n = sys.state_dim();
         let m = sys.input_dim();
         check_len("x_des", x_des, n)?;
@@ -319,22 +339,32 @@ impl TrackingLaw {
         if let Some(l) = lambda_ff {
             check_len("λ_ff", l, n)?;
         }
-        self.e.copy_from(x_des);
-        self.e -= x;
-        // w = K e + λ_ff (K e through update_apply: the Taylor order-1 step never forms K);
-        // u = u_ref + R⁻¹ (Bᵀ w)
-        let info = gain.update_apply(sys, x, &self.e, &mut self.w)?;
-        if let Some(l) = lambda_ff {
-            self.w += l;
-        }
-        self.bw.gemv_tr(1.0, &gain.sdc().b, &self.w, 0.0);
-        match self.penalty {
-            TorquePenalty::Deviation => u.copy_from(u_des),
-            TorquePenalty::Total => u.fill(0.0),
-        }
-        u.gemv(1.0, gain.weights().r_inv(), &self.bw, 1.0);
-        Ok(info)
+        Ok(())
     }
+}
+
+/// The end of the law once w = K e is known: w += λ_ff, then u = u_ref + R⁻¹ (Bᵀ w) with
+/// u_ref = u_des for [`TorquePenalty::Deviation`] and 0 for [`TorquePenalty::Total`].
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    penalty: TorquePenalty,
+    w: &mut DVector<f64>,
+    bw: &mut DVector<f64>,
+    b: &DMatrix<f64>,
+    r_inv: &DMatrix<f64>,
+    u_des: &DVector<f64>,
+    lambda_ff: Option<&DVector<f64>>,
+    u: &mut DVector<f64>,
+) {
+    if let Some(l) = lambda_ff {
+        *w += l;
+    }
+    bw.gemv_tr(1.0, b, w, 0.0);
+    match penalty {
+        TorquePenalty::Deviation => u.copy_from(u_des),
+        TorquePenalty::Total => u.fill(0.0),
+    }
+    u.gemv(1.0, r_inv, bw, 1.0);
 }
 
 fn check_shape_vec(v: &DVector<f64>, n: usize) -> Result<(), SdreError> {
