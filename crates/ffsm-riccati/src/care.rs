@@ -4,15 +4,13 @@
 //! balancing, and Newton–Kleinman iteration (Kleinman 1968) with the exact line search of
 //! Benner & Byers (1998).
 
-use std::cell::RefCell;
-
-use faer::{Mat, MatRef};
+use faer::{Mat, MatMut, MatRef};
 
 use crate::RiccatiError;
 use crate::check::{check_finite, check_finite_dm, check_shape, check_square, check_symmetric_dm};
 use crate::dense::{Dm, gemm};
 use crate::schur::{eigenvalues, hessenberg, hqr, reorder};
-use crate::sda::sda;
+use crate::sda::{SdaBuffers, sda};
 use crate::smith::{SmithWork, smith};
 
 /// Relative increment at which the squared Smith iteration of a Newton step stops: it converges
@@ -157,6 +155,51 @@ pub struct CareSolution {
     pub refinement_steps: usize,
     /// Which method produced `x`.
     pub method: CareMethod,
+}
+
+/// Diagnostics of a CARE solve: what [`care_in_place`] and [`care_warm_in_place`] return beside
+/// the solution they write into the caller's matrix (the fields of [`CareSolution`] but `x`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CareInfo {
+    /// See [`CareSolution::relative_residual`].
+    pub relative_residual: f64,
+    /// See [`CareSolution::closed_loop_max_real`].
+    pub closed_loop_max_real: f64,
+    /// See [`CareSolution::condition_estimate`].
+    pub condition_estimate: f64,
+    /// See [`CareSolution::sep_estimate`].
+    pub sep_estimate: f64,
+    /// See [`CareSolution::refinement_steps`].
+    pub refinement_steps: usize,
+    /// See [`CareSolution::method`].
+    pub method: CareMethod,
+}
+
+impl CareSolution {
+    /// The solution `x` with the diagnostics of `info`.
+    fn from_parts(x: Mat<f64>, info: CareInfo) -> Self {
+        Self {
+            x,
+            relative_residual: info.relative_residual,
+            closed_loop_max_real: info.closed_loop_max_real,
+            condition_estimate: info.condition_estimate,
+            sep_estimate: info.sep_estimate,
+            refinement_steps: info.refinement_steps,
+            method: info.method,
+        }
+    }
+
+    /// The diagnostics alone.
+    pub fn info(&self) -> CareInfo {
+        CareInfo {
+            relative_residual: self.relative_residual,
+            closed_loop_max_real: self.closed_loop_max_real,
+            condition_estimate: self.condition_estimate,
+            sep_estimate: self.sep_estimate,
+            refinement_steps: self.refinement_steps,
+            method: self.method,
+        }
+    }
 }
 
 /// The validated problem: `A`, symmetric `Q`, the factor `W = B·L⁻ᵀ` (`R = L·Lᵀ`) and
@@ -309,6 +352,7 @@ impl Problem {
 
 /// The residual `R(X)` of a CARE, its parts `AᵀX + XA` and `XGX`, and the relative residual
 /// `‖R‖₁ / (‖Q‖₁ + ‖AᵀX + XA‖₁ + ‖XGX‖₁)`.
+#[derive(Clone, Debug)]
 struct Resid {
     r: Dm,
     lin: Dm,
@@ -328,16 +372,17 @@ impl Resid {
 }
 
 /// Scratch matrices reused by the Newton iteration.
+#[derive(Clone, Debug)]
 struct Scratch {
     xw: Dm,
     t2: Dm,
 }
 
 impl Scratch {
-    fn new(p: &Problem) -> Self {
+    fn new(n: usize, m: usize) -> Self {
         Self {
-            xw: Dm::zeros(p.n, p.w.c),
-            t2: Dm::zeros(p.n, p.n),
+            xw: Dm::zeros(n, m),
+            t2: Dm::zeros(n, n),
         }
     }
 }
@@ -442,18 +487,19 @@ fn newton(
     tol: f64,
     gamma: Option<f64>,
     refine: bool,
+    work: &mut NewtonWork,
 ) -> Result<NewtonOut, RiccatiError> {
     let smith_tol = if refine { SMITH_TOL_REFINE } else { SMITH_TOL };
     let n = p.n;
     let mut res = Resid::new(n);
     let NewtonWork {
-        mut s,
-        mut sw,
-        mut trial,
-        mut nk,
-        mut v,
-        mut xn,
-    } = NewtonWork::take(p);
+        s,
+        sw,
+        trial,
+        nk,
+        v,
+        xn,
+    } = work;
     p.residual_into(x, &mut s.xw, &mut res);
     let mut steps = 0;
     while res.rel > tol && steps < max_steps {
@@ -464,17 +510,7 @@ fn newton(
         } else {
             0.0
         };
-        if smith(
-            &ac,
-            &mut nk,
-            &mut sw,
-            smith_tol,
-            tail_abs,
-            SMITH_MAX_ITER,
-            gamma,
-        )
-        .is_none()
-        {
+        if smith(&ac, nk, sw, smith_tol, tail_abs, SMITH_MAX_ITER, gamma).is_none() {
             // The squared Smith iteration did not converge: the Schur form decides whether the
             // closed loop is stable and, if so, solves the Lyapunov equation by Bartels–Stewart.
             let fac = SchurFactor::new(ac)?;
@@ -489,47 +525,39 @@ fn newton(
             }
             let lf = LyapunovFactor::from_schur(fac);
             nk.d.copy_from_slice(&res.r.d);
-            if lf.solve_dm(&mut nk, &mut s.t2, true).is_err() {
+            if lf.solve_dm(nk, &mut s.t2, Some(&mut [])).is_err() {
                 break;
             }
         }
         // V = N·G·N = (NW)(NW)ᵀ
         gemm(&mut s.xw, false, nk.view(), p.w.view(), 1.0);
-        gemm(&mut v, false, s.xw.view(), s.xw.view().transpose(), 1.0);
+        gemm(v, false, s.xw.view(), s.xw.view().transpose(), 1.0);
         v.symmetrize();
-        let (t, predicted) = line_search(&res.r, &v);
+        let (t, predicted) = line_search(&res.r, v);
         for ((xni, xi), ni) in xn.d.iter_mut().zip(&x.d).zip(&nk.d) {
             *xni = xi + t * ni;
         }
         xn.symmetrize();
-        p.residual_into(&xn, &mut s.xw, &mut trial);
+        p.residual_into(xn, &mut s.xw, trial);
         if !(trial.rel < res.rel) {
             break;
         }
         let r_fro = res.r.d.iter().map(|v| v * v).sum::<f64>().sqrt();
         let rn_fro = trial.r.d.iter().map(|v| v * v).sum::<f64>().sqrt();
         let at_floor = rn_fro > 8.0 * predicted.sqrt() + n as f64 * f64::EPSILON * r_fro;
-        std::mem::swap(x, &mut xn);
-        std::mem::swap(&mut res, &mut trial);
+        std::mem::swap(x, xn);
+        std::mem::swap(&mut res, trial);
         steps += 1;
         if at_floor {
             break;
         }
     }
-    NewtonWork {
-        s,
-        sw,
-        trial,
-        nk,
-        v,
-        xn,
-    }
-    .recycle();
     Ok(NewtonOut { steps, res })
 }
 
 /// The buffers of [`newton`] other than the returned residual (each is written before it is
 /// read, so that they can be reused as they are).
+#[derive(Clone, Debug)]
 struct NewtonWork {
     s: Scratch,
     sw: SmithWork,
@@ -539,38 +567,52 @@ struct NewtonWork {
     xn: Dm,
 }
 
-/// Largest order whose [`newton`] buffers stay cached per thread between calls (about 20 n×n
-/// matrices, ~30 KB at n = 14), sparing their allocation and zeroing.
-const NEWTON_CACHE_MAX_N: usize = 32;
-
-thread_local! {
-    static NEWTON_CACHE: RefCell<Option<NewtonWork>> = const { RefCell::new(None) };
+impl NewtonWork {
+    /// Buffers for `n` states and `m` inputs.
+    fn new(n: usize, m: usize) -> Self {
+        Self {
+            s: Scratch::new(n, m),
+            sw: SmithWork::new(n),
+            trial: Resid::new(n),
+            nk: Dm::zeros(n, n),
+            v: Dm::zeros(n, n),
+            xn: Dm::zeros(n, n),
+        }
+    }
 }
 
-impl NewtonWork {
-    /// The buffers of the previous [`newton`] run on this thread if they fit `p` (same `n` and
-    /// number of inputs), else new ones.
-    fn take(p: &Problem) -> Self {
-        let n = p.n;
-        NEWTON_CACHE
-            .try_with(|c| c.borrow_mut().take())
-            .ok()
-            .flatten()
-            .filter(|w| w.nk.r == n && w.s.xw.c == p.w.c)
-            .unwrap_or_else(|| Self {
-                s: Scratch::new(p),
-                sw: SmithWork::new(n),
-                trial: Resid::new(n),
-                nk: Dm::zeros(n, n),
-                v: Dm::zeros(n, n),
-                xn: Dm::zeros(n, n),
-            })
+/// Caller-owned workspace of [`care_in_place`] and [`care_warm_in_place`], sized once for `n`
+/// states and `m` inputs: the buffers of the doubling iteration and of the Newton–Kleinman
+/// iteration (about thirty n×n matrices, ~45 KB at n = 14), reused by every solve of that size
+/// (the faer pattern of an explicit scratch argument; no per-thread cache).
+#[derive(Clone, Debug)]
+pub struct CareWorkspace {
+    n: usize,
+    m: usize,
+    sda: SdaBuffers,
+    newton: NewtonWork,
+}
+
+impl CareWorkspace {
+    /// Workspace for CAREs with `n` states (A n×n) and `m` inputs (B n×m).
+    pub fn new(n: usize, m: usize) -> Self {
+        Self {
+            n,
+            m,
+            sda: SdaBuffers::new(n),
+            newton: NewtonWork::new(n, m),
+        }
     }
 
-    /// Keeps the buffers for the next run on this thread (orders up to [`NEWTON_CACHE_MAX_N`]).
-    fn recycle(self) {
-        if self.nk.r <= NEWTON_CACHE_MAX_N {
-            let _ = NEWTON_CACHE.try_with(|c| *c.borrow_mut() = Some(self));
+    /// `(n, m)` this workspace is sized for.
+    pub fn dims(&self) -> (usize, usize) {
+        (self.n, self.m)
+    }
+
+    /// Re-sizes to `(n, m)` when the workspace was made for another size (allocates then).
+    fn fit(&mut self, n: usize, m: usize) {
+        if (self.n, self.m) != (n, m) {
+            *self = Self::new(n, m);
         }
     }
 }
@@ -987,7 +1029,8 @@ fn finish(
     method: CareMethod,
     opts: &CareOptions,
     axis: Option<(f64, f64)>,
-) -> Result<CareSolution, RiccatiError> {
+    out: MatMut<'_, f64>,
+) -> Result<CareInfo, RiccatiError> {
     if !x.all_finite() {
         return Err(RiccatiError::NoStabilizingSolution {
             reason: "the computed X is not finite".into(),
@@ -1031,8 +1074,8 @@ fn finish(
     } else {
         f64::NAN
     };
-    Ok(CareSolution {
-        x: x.to_faer(),
+    x.write_faer(out);
+    Ok(CareInfo {
         relative_residual: rel,
         closed_loop_max_real: cl,
         condition_estimate: rcond,
@@ -1166,6 +1209,9 @@ fn graph_basis_rcond(xb: &Dm) -> f64 {
 /// (Bai–Demmel swaps), `X = U21·U11⁻¹`. Either result gets optional Newton–Kleinman refinement
 /// with exact line search (Benner & Byers 1998). `X` is symmetrized. [`CareSolution::method`]
 /// says which algorithm produced `X`.
+///
+/// The convenience form of [`care_in_place`]: it allocates the solution and a
+/// [`CareWorkspace`] per call.
 pub fn care(
     a: MatRef<'_, f64>,
     b: MatRef<'_, f64>,
@@ -1173,56 +1219,123 @@ pub fn care(
     r: MatRef<'_, f64>,
     opts: &CareOptions,
 ) -> Result<CareSolution, RiccatiError> {
+    let (n, m) = (a.nrows(), b.ncols());
+    let mut x = Mat::zeros(n, n);
+    let mut ws = CareWorkspace::new(n, m);
+    let info = care_in_place(a, b, q, r, opts, x.as_mut(), &mut ws)?;
+    Ok(CareSolution::from_parts(x, info))
+}
+
+/// The core of [`care`]: the same solve, the stabilizing `X` written into `x` (n×n; written only
+/// on success) with the caller's [`CareWorkspace`] (re-sized, allocating, if it was made for
+/// another `(n, m)`), returning the diagnostics. Errors: those of [`care`], and
+/// [`RiccatiError::DimensionMismatch`] when `x` is not n×n.
+pub fn care_in_place(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    opts: &CareOptions,
+    x: MatMut<'_, f64>,
+    ws: &mut CareWorkspace,
+) -> Result<CareInfo, RiccatiError> {
     let p = Problem::new(a, b, q, r)?;
+    check_out(&x, p.n)?;
+    ws.fit(p.n, p.w.c);
     let sc = Scaled::new(p, opts.balance);
     match opts.algorithm {
-        CareAlgorithm::Schur => solve_schur(&sc, opts),
-        CareAlgorithm::Sda => solve_sda(&sc, opts),
-        CareAlgorithm::Auto => match solve_sda(&sc, opts) {
-            Ok(s) => Ok(s),
-            Err(e @ RiccatiError::IllConditionedU11 { .. }) => Err(e),
-            Err(_) => solve_schur(&sc, opts),
-        },
+        CareAlgorithm::Schur => solve_schur(&sc, opts, x, ws),
+        CareAlgorithm::Sda => solve_sda(&sc, opts, x, ws),
+        CareAlgorithm::Auto => {
+            let mut x = x;
+            match solve_sda(&sc, opts, x.as_mut(), ws) {
+                Ok(s) => Ok(s),
+                Err(e @ RiccatiError::IllConditionedU11 { .. }) => Err(e),
+                Err(_) => solve_schur(&sc, opts, x, ws),
+            }
+        }
     }
 }
 
-fn solve_schur(sc: &Scaled, opts: &CareOptions) -> Result<CareSolution, RiccatiError> {
+/// [`RiccatiError::DimensionMismatch`] unless the output `x` is n×n.
+fn check_out(x: &MatMut<'_, f64>, n: usize) -> Result<(), RiccatiError> {
+    if x.nrows() != n || x.ncols() != n {
+        return Err(RiccatiError::DimensionMismatch {
+            what: "output X",
+            expected: (n, n),
+            got: (x.nrows(), x.ncols()),
+        });
+    }
+    Ok(())
+}
+
+fn solve_schur(
+    sc: &Scaled,
+    opts: &CareOptions,
+    out: MatMut<'_, f64>,
+    ws: &mut CareWorkspace,
+) -> Result<CareInfo, RiccatiError> {
     let (mut xb, rcond) = schur_method(&sc.pb, opts)?;
     let mut steps = 0;
     let mut res = None;
     if opts.refine && opts.max_refine_steps > 0 {
         // A refinement failure keeps the Schur solution; `finish` checks it.
-        if let Ok(out) = newton(&sc.pb, &mut xb, opts.max_refine_steps, opts.tol, None, true) {
-            steps = out.steps;
-            res = Some(out.res);
+        if let Ok(o) = newton(
+            &sc.pb,
+            &mut xb,
+            opts.max_refine_steps,
+            opts.tol,
+            None,
+            true,
+            &mut ws.newton,
+        ) {
+            steps = o.steps;
+            res = Some(o.res);
         }
     }
     let (x, rel) = unscale_residual(sc, &xb, res);
-    finish(sc, &xb, x, rel, rcond, steps, CareMethod::Schur, opts, None)
+    finish(
+        sc,
+        &xb,
+        x,
+        rel,
+        rcond,
+        steps,
+        CareMethod::Schur,
+        opts,
+        None,
+        out,
+    )
 }
 
 /// SDA on the scaled problem, optional Newton refinement, then the acceptance checks of
 /// [`CareAlgorithm::Auto`].
-fn solve_sda(sc: &Scaled, opts: &CareOptions) -> Result<CareSolution, RiccatiError> {
+fn solve_sda(
+    sc: &Scaled,
+    opts: &CareOptions,
+    out: MatMut<'_, f64>,
+    ws: &mut CareWorkspace,
+) -> Result<CareInfo, RiccatiError> {
     let pb = &sc.pb;
     let refined = opts.refine && opts.max_refine_steps > 0;
-    let out = sda(&pb.a, &pb.g, &pb.q, opts.sda_max_iter, refined).map_err(|f| {
-        RiccatiError::SdaFailed {
-            reason: f.to_string(),
-        }
-    })?;
-    let mut xb = out.x;
+    let sda_out =
+        sda(&pb.a, &pb.g, &pb.q, opts.sda_max_iter, refined, &mut ws.sda).map_err(|f| {
+            RiccatiError::SdaFailed {
+                reason: f.to_string(),
+            }
+        })?;
+    let mut xb = sda_out.x;
     let mut steps = 0;
     let mut res = None;
-    if opts.refine
-        && opts.max_refine_steps > 0
+    if refined
         && let Ok(o) = newton(
             pb,
             &mut xb,
             opts.max_refine_steps,
             opts.tol,
-            Some(out.gamma),
+            Some(sda_out.gamma),
             true,
+            &mut ws.newton,
         )
     {
         steps = o.steps;
@@ -1234,7 +1347,7 @@ fn solve_sda(sc: &Scaled, opts: &CareOptions) -> Result<CareSolution, RiccatiErr
             reason: format!(
                 "relative residual {rel:e} after {} doubling and {steps} Newton steps exceeds \
                  sda_accept_tol = {:e}",
-                out.iterations, opts.sda_accept_tol
+                sda_out.iterations, opts.sda_accept_tol
             ),
         });
     }
@@ -1261,6 +1374,7 @@ fn solve_sda(sc: &Scaled, opts: &CareOptions) -> Result<CareSolution, RiccatiErr
         CareMethod::Sda,
         opts,
         Some((opts.imag_axis_tol * hn, opts.sda_min_separation * hn)),
+        out,
     )
 }
 
@@ -1272,6 +1386,9 @@ fn solve_sda(sc: &Scaled, opts: &CareOptions) -> Result<CareSolution, RiccatiErr
 /// falls back to the Schur method of [`care`] ([`CareAlgorithm::Schur`]) when
 /// [`CareOptions::warm_fallback`] is set, else returns
 /// [`RiccatiError::InitialGuessNotStabilizing`] / [`RiccatiError::NewtonNoConvergence`].
+///
+/// The convenience form of [`care_warm_in_place`]: it allocates the solution and a
+/// [`CareWorkspace`] per call.
 pub fn care_warm(
     a: MatRef<'_, f64>,
     b: MatRef<'_, f64>,
@@ -1280,42 +1397,72 @@ pub fn care_warm(
     x0: MatRef<'_, f64>,
     opts: &CareOptions,
 ) -> Result<CareSolution, RiccatiError> {
+    let (n, m) = (a.nrows(), b.ncols());
+    let mut x = x0.to_owned();
+    let mut ws = CareWorkspace::new(n, m);
+    let info = care_warm_in_place(a, b, q, r, opts, x.as_mut(), &mut ws)?;
+    Ok(CareSolution::from_parts(x, info))
+}
+
+/// The core of [`care_warm`]: `x` holds the initial guess `X0` on entry and the solution on
+/// success (left as it was on error), solved with the caller's [`CareWorkspace`] (re-sized,
+/// allocating, if it was made for another `(n, m)`); returns the diagnostics. Errors: those of
+/// [`care_warm`].
+pub fn care_warm_in_place(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    opts: &CareOptions,
+    x: MatMut<'_, f64>,
+    ws: &mut CareWorkspace,
+) -> Result<CareInfo, RiccatiError> {
     let p = Problem::new(a, b, q, r)?;
-    check_shape("X0", x0, p.n, p.n)?;
-    check_finite("X0", x0)?;
-    let mut x = Dm::from_faer(x0);
-    x.symmetrize();
+    check_shape("X0", x.as_ref(), p.n, p.n)?;
+    check_finite("X0", x.as_ref())?;
+    ws.fit(p.n, p.w.c);
+    let mut x0 = Dm::from_faer(x.as_ref());
+    x0.symmetrize();
     let sc = Scaled::new(p, opts.balance);
-    let mut xb = sc.scale(&x);
-    match newton(&sc.pb, &mut xb, opts.max_warm_steps, opts.tol, None, false) {
-        Ok(out) if out.res.rel <= opts.warm_accept_tol => {
-            let steps = out.steps;
-            let (x, rel) = unscale_residual(&sc, &xb, Some(out.res));
+    let mut xb = sc.scale(&x0);
+    match newton(
+        &sc.pb,
+        &mut xb,
+        opts.max_warm_steps,
+        opts.tol,
+        None,
+        false,
+        &mut ws.newton,
+    ) {
+        Ok(o) if o.res.rel <= opts.warm_accept_tol => {
+            let steps = o.steps;
+            let (xu, rel) = unscale_residual(&sc, &xb, Some(o.res));
             finish(
                 &sc,
                 &xb,
-                x,
+                xu,
                 rel,
                 f64::NAN,
                 steps,
                 CareMethod::NewtonFromGuess,
                 opts,
                 None,
+                x,
             )
         }
-        Ok(out) => {
+        Ok(o) => {
             if opts.warm_fallback {
-                solve_schur(&sc, opts)
+                solve_schur(&sc, opts, x, ws)
             } else {
                 Err(RiccatiError::NewtonNoConvergence {
-                    steps: out.steps,
-                    relative_residual: out.res.rel,
+                    steps: o.steps,
+                    relative_residual: o.res.rel,
                 })
             }
         }
         Err(e) => {
             if opts.warm_fallback {
-                solve_schur(&sc, opts)
+                solve_schur(&sc, opts, x, ws)
             } else {
                 Err(e)
             }

@@ -982,7 +982,7 @@ mod tests {
                 // subnormal inputs and results carry fewer digits
                 let tol = if scale < 1e-300 { 1e-11 } else { 1e-14 };
                 assert!(
-                    ((beta.abs() - norm) / norm).abs() < tol,
+                    approx::relative_eq!(beta.abs(), norm, epsilon = 0.0, max_relative = tol),
                     "scale {scale:e}: |beta| {beta:e} vs {norm:e}"
                 );
                 // H·[alpha; x0] with v = [1; x], evaluated on the inputs divided by the scale
@@ -990,9 +990,9 @@ mod tests {
                 let x1: Vec<f64> = x0.iter().map(|v| v / scale).collect();
                 let vx = a1 + x1.iter().zip(&x).map(|(a, b)| a * b).sum::<f64>();
                 let first = a1 - tau * vx;
-                assert!(((first - beta / scale) / n1).abs() < tol, "scale {scale:e}");
+                approx::assert_abs_diff_eq!(first, beta / scale, epsilon = tol * n1);
                 for (a, v) in x1.iter().zip(&x) {
-                    assert!(((a - tau * vx * v) / n1).abs() < tol, "scale {scale:e}");
+                    approx::assert_abs_diff_eq!(*a, tau * vx * v, epsilon = tol * n1);
                 }
             }
         }

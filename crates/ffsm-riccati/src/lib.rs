@@ -26,15 +26,15 @@
 //! let q = mat![[1.0, 0.0], [0.0, 1.0]];
 //! let r = mat![[1.0]];
 //! let sol = care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &CareOptions::default()).unwrap();
-//! assert!((sol.x[(0, 0)] - 3f64.sqrt()).abs() < 1e-13);
-//! assert!((sol.x[(0, 1)] - 1.0).abs() < 1e-13);
+//! approx::assert_relative_eq!(sol.x[(0, 0)], 3f64.sqrt(), max_relative = 1e-13);
+//! approx::assert_relative_eq!(sol.x[(0, 1)], 1.0, max_relative = 1e-13);
 //! assert!(sol.relative_residual < 1e-14);
 //! assert!(sol.closed_loop_max_real < 0.0);
 //!
 //! // Lyapunov AᵀX + XA + Q = 0 with A = −I: X = Q/2.
 //! let a = mat![[-1.0, 0.0], [0.0, -1.0]];
 //! let x = lyapunov(a.as_ref(), q.as_ref()).unwrap();
-//! assert!((x[(0, 0)] - 0.5).abs() < 1e-15);
+//! approx::assert_relative_eq!(x[(0, 0)], 0.5, max_relative = 1e-15);
 //! ```
 
 // `!(x > t)` is used on purpose throughout: it is true for NaN, so a NaN refuses instead of
@@ -48,9 +48,11 @@ mod schur;
 mod sda;
 mod smith;
 mod sylv;
+mod symlyap;
 
 pub use care::{
-    CareAlgorithm, CareMethod, CareOptions, CareSolution, care, care_relative_residual, care_warm,
+    CareAlgorithm, CareInfo, CareMethod, CareOptions, CareSolution, CareWorkspace, care,
+    care_in_place, care_relative_residual, care_warm, care_warm_in_place,
 };
 pub use sylv::{LyapunovFactor, LyapunovWorkspace, lyapunov, sylvester};
 

@@ -4,8 +4,6 @@
 //! Hamiltonian into a symplectic pencil in standard form, whose doubling iteration works on
 //! n×n matrices only and converges quadratically to the stabilizing solution.
 
-use std::cell::RefCell;
-
 use crate::dense::{
     Dm, block, block_mut, gemm, gemm_view, lu_factor, row_layout, solve_rows, sum_abs,
     transpose_into, transpose_into_finite,
@@ -60,8 +58,9 @@ pub(crate) struct SdaOut {
 /// Newton step takes an error `e` to `O(e²)`, far below rounding from here.
 const REFINED_TAIL: f64 = 1e-10;
 
-/// Reusable buffers of the doubling iteration.
-struct Buffers {
+/// Reusable buffers of the doubling iteration (held by the caller's `CareWorkspace`).
+#[derive(Clone, Debug)]
+pub(crate) struct SdaBuffers {
     a: Dm,
     /// `A_kᵀ`, explicit, so that every product has a column-major left factor.
     at: Dm,
@@ -81,8 +80,9 @@ struct Buffers {
     aug_setup: Vec<f64>,
 }
 
-impl Buffers {
-    fn new(n: usize) -> Self {
+impl SdaBuffers {
+    /// Buffers for order `n`.
+    pub(crate) fn new(n: usize) -> Self {
         Self {
             a: Dm::zeros(n, n),
             at: Dm::zeros(n, n),
@@ -99,44 +99,19 @@ impl Buffers {
         }
     }
 
-    /// The buffers of the previous successful [`sda`] call of order `n` on this thread, or new
-    /// ones. Every matrix and every non-padding entry of the augmented rows is written before it
-    /// is read; the zero padding of the rows ([`row_layout`]) is cleared.
-    fn take(n: usize) -> Self {
-        let cached = SDA_CACHE
-            .try_with(|c| c.borrow_mut().take())
-            .ok()
-            .flatten()
-            .filter(|b| b.a.r == n);
-        match cached {
-            Some(mut b) => {
-                for (buf, r) in [(&mut b.aug, 2 * n), (&mut b.aug_setup, n)] {
-                    let (off, ld) = row_layout(n, r);
-                    for row in buf.chunks_exact_mut(ld) {
-                        row[n..off].fill(0.0);
-                        row[off + r..].fill(0.0);
-                    }
-                }
-                b
+    /// Makes buffers left by an earlier [`sda`] call ready for the next: every matrix and every
+    /// non-padding entry of the augmented rows is written before it is read, so only the zero
+    /// padding of the rows ([`row_layout`]) is cleared.
+    fn reset_padding(&mut self) {
+        let n = self.a.r;
+        for (buf, r) in [(&mut self.aug, 2 * n), (&mut self.aug_setup, n)] {
+            let (off, ld) = row_layout(n, r);
+            for row in buf.chunks_exact_mut(ld) {
+                row[n..off].fill(0.0);
+                row[off + r..].fill(0.0);
             }
-            None => Self::new(n),
         }
     }
-
-    /// Keeps the buffers for the next call on this thread (orders up to [`CACHE_MAX_N`]).
-    fn recycle(self) {
-        if self.a.r <= CACHE_MAX_N {
-            let _ = SDA_CACHE.try_with(|c| *c.borrow_mut() = Some(self));
-        }
-    }
-}
-
-/// Largest order whose [`sda`] buffers (ten n×n matrices and two row buffers, ~30 KB at
-/// n = 14) stay cached per thread between calls, sparing their allocation and zeroing.
-const CACHE_MAX_N: usize = 32;
-
-thread_local! {
-    static SDA_CACHE: RefCell<Option<Buffers>> = const { RefCell::new(None) };
 }
 
 /// `false` when the LU pivots `|u_kk|` (smallest `lo`, largest `hi`) span more than `1/(n·eps)`
@@ -294,6 +269,7 @@ pub(crate) fn sda(
     q: &Dm,
     max_iter: usize,
     refined: bool,
+    b: &mut SdaBuffers,
 ) -> Result<SdaOut, SdaFailure> {
     let (gate, tail_tol) = if refined {
         (1e-4, REFINED_TAIL)
@@ -302,7 +278,8 @@ pub(crate) fn sda(
     };
     let n = a.r;
     let gamma = cayley_gamma(a, g, q).ok_or(SdaFailure::SingularHamiltonian)?;
-    let mut b = Buffers::take(n);
+    debug_assert_eq!(b.a.r, n, "SdaBuffers sized for another order");
+    b.reset_padding();
     let (off, ld) = row_layout(n, n);
     let aug = &mut b.aug_setup[..];
     // P = A_γ⁻¹G, A_γ = A − γI: rows [A_γ[i, ..], G[i, ..]] = [A_γᵀ[.., i]; G[.., i]] (G
@@ -426,7 +403,6 @@ pub(crate) fn sda(
         };
         if change <= 1e-9 || tail <= tail_tol || stagnated {
             let x = b.h.clone();
-            b.recycle();
             return Ok(SdaOut {
                 x,
                 iterations: k,

@@ -7,6 +7,7 @@
 use crate::dense::{Dm, block, gemm, lu_factor, row_layout, solve_rows, transpose_into};
 
 /// Reusable buffers of [`smith`].
+#[derive(Clone, Debug)]
 pub(crate) struct SmithWork {
     lu: Dm,
     piv: Vec<usize>,

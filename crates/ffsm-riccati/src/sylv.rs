@@ -8,6 +8,7 @@ use crate::RiccatiError;
 use crate::check::{check_finite, check_square};
 use crate::dense::{Dm, SmallLu, gemm, solve_small};
 use crate::schur::{block_size, eigenvalues, hessenberg, hqr, hqr_eigenvalues};
+use crate::symlyap::{ColumnSystems, padded_height};
 
 /// Real Schur factorization `A = U·T·Uᵀ` (standardized quasi-triangular `T`).
 #[derive(Clone, Debug)]
@@ -375,7 +376,7 @@ impl BlockLus {
 /// The (nk·nl)×(nk·nl) matrix of the diagonal-block system `op(S_kk)·X + X·T_ll` (`op(S) = Sᵀ`
 /// when `trans_s`), acting on `vec X` (column-major, `X` nk×nl), entry (i, j) at `i + 4j`:
 /// the small Kronecker system `I ⊗ op(S_kk) + T_llᵀ ⊗ I` that LAPACK `dlasy2` solves.
-fn block_system(
+pub(crate) fn block_system(
     s: &Dm,
     (k, nk): (usize, usize),
     t: &Dm,
@@ -401,8 +402,9 @@ fn block_system(
     mm
 }
 
+/// Inner product with four accumulators (the reduction is latency-bound otherwise).
 #[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     // four accumulators so that the reduction vectorizes
     let mut acc = [0.0f64; 4];
     let ca = a.chunks_exact(4);
@@ -427,12 +429,15 @@ pub(crate) fn sylv_smin(s: &Dm, t: &Dm) -> f64 {
     (8.0 * n * f64::EPSILON * s.max_abs().max(t.max_abs())).max(f64::MIN_POSITIVE)
 }
 
-/// Workspace for [`LyapunovFactor::solve_into`]: two n×n scratch matrices, reused across solves
-/// so that a solve performs no heap allocation.
+/// Workspace for [`LyapunovFactor::solve_into`] and [`LyapunovFactor::solve_schur_symmetric`]:
+/// two n×n scratch matrices and the padded columns of the prepared symmetric kernel, reused
+/// across solves so that a solve performs no heap allocation.
 #[derive(Clone, Debug)]
 pub struct LyapunovWorkspace {
     c: Dm,
     w: Dm,
+    /// `Y` with padded columns (`h·n`, [`padded_height`]; empty above its order limit).
+    y: Vec<f64>,
 }
 
 impl LyapunovWorkspace {
@@ -441,6 +446,7 @@ impl LyapunovWorkspace {
         Self {
             c: Dm::zeros(n, n),
             w: Dm::zeros(n, n),
+            y: vec![0.0; padded_height(n).map_or(0, |h| h * n)],
         }
     }
 }
@@ -449,11 +455,16 @@ impl LyapunovWorkspace {
 /// (Bartels–Stewart, LAPACK `dtrsyl` on the real Schur form `A = U·T·Uᵀ`; the solve-many form
 /// of SLICOT `SB03MD`). [`LyapunovFactor::new`] computes the Schur form once; each solve costs
 /// two orthogonal transformations `UᵀQU`, `UYUᵀ` and one quasi-triangular back-substitution.
+/// With [`LyapunovFactor::prepare_column_systems`] (orders ≤ 32) a symmetric solve, in the
+/// original or in the Schur coordinates ([`LyapunovFactor::solve_schur_symmetric`]), runs the
+/// symmetric kernel whose column blocks are products with inverses prepared once (the form that
+/// makes many solves per Schur form cheap, as the Taylor SDRE's control steps).
 #[derive(Clone, Debug)]
 pub struct LyapunovFactor {
     f: SchurFactor,
     smin: f64,
     blocks: BlockLus,
+    cols: Option<ColumnSystems>,
 }
 
 impl LyapunovFactor {
@@ -468,7 +479,70 @@ impl LyapunovFactor {
     pub(crate) fn from_schur(f: SchurFactor) -> Self {
         let smin = sylv_smin(&f.t, &f.t);
         let blocks = BlockLus::new(&f.t, smin);
-        Self { f, smin, blocks }
+        Self {
+            f,
+            smin,
+            blocks,
+            cols: None,
+        }
+    }
+
+    /// Prepares the column systems of the symmetric kernel (n ≤ 32; a no-op above): the inverse
+    /// of each column block's map `Y ↦ T[:l₀, :l₀]ᵀY + YT_ll` and of each diagonal block's
+    /// system, about `Σ (l₀·n_l)³` flops once, after which every symmetric solve's column block
+    /// is a product. Errors: [`RiccatiError::SingularSylvester`] when a system is singular
+    /// (`λ_i + λ_j ≈ 0`).
+    pub fn prepare_column_systems(&mut self) -> Result<(), RiccatiError> {
+        if self.cols.is_none() {
+            self.cols = ColumnSystems::new(&self.f.t, self.smin)
+                .map_err(|(row, col)| RiccatiError::SingularSylvester { row, col })?;
+        }
+        Ok(())
+    }
+
+    /// The orthogonal Schur vectors `U` of `A = U·T·Uᵀ`.
+    pub fn schur_vectors(&self) -> MatRef<'_, f64> {
+        self.f.u.view()
+    }
+
+    /// The standardized upper quasi-triangular Schur form `T` of `A = U·T·Uᵀ` (1×1 and 2×2
+    /// diagonal blocks, the latter complex pairs `[[a, b], [c, a]]`, `bc < 0`).
+    pub fn schur_form(&self) -> MatRef<'_, f64> {
+        self.f.t.view()
+    }
+
+    /// Solves `TᵀY + YT = F` in the Schur coordinates (`Y = UᵀXU` for `AᵀX + XA = UFUᵀ`) for a
+    /// symmetric `F`, of which only the upper triangle is read; `f` becomes the full, exactly
+    /// symmetric `Y`. With prepared column systems and contiguous columns of `f` the prepared
+    /// kernel runs (no allocation), else the symmetric substitution kernel (block `(k, l)`,
+    /// `k ≤ l`, as SLICOT `SB03MY`) in the workspace. Errors: dimension mismatch, and
+    /// [`RiccatiError::SingularSylvester`] on the substitution path when `λ_i + λ_j ≈ 0` (the
+    /// prepared path checked that when preparing).
+    pub fn solve_schur_symmetric(
+        &self,
+        mut f: MatMut<'_, f64>,
+        ws: &mut LyapunovWorkspace,
+    ) -> Result<(), RiccatiError> {
+        let n = self.dim();
+        if f.nrows() != n || f.ncols() != n {
+            return Err(RiccatiError::DimensionMismatch {
+                what: "F",
+                expected: (n, n),
+                got: (f.nrows(), f.ncols()),
+            });
+        }
+        if ws.c.r != n {
+            *ws = LyapunovWorkspace::new(n);
+        }
+        if let Some(cols) = &self.cols {
+            cols.solve(&self.f.t, f, &mut ws.y);
+            return Ok(());
+        }
+        ws.w.copy_from_faer(f.as_ref());
+        lyap_symmetric(&self.f.t, &mut ws.w, self.smin)
+            .map_err(|(row, col)| RiccatiError::SingularSylvester { row, col })?;
+        ws.w.write_faer(f.as_mut());
+        Ok(())
     }
 
     /// Order of `A`.
@@ -520,28 +594,34 @@ impl LyapunovFactor {
         check_finite("Q", q)?;
         ws.w.copy_from_faer(q);
         let symmetric = (0..n).all(|j| (0..j).all(|i| ws.w[(i, j)] == ws.w[(j, i)]));
-        self.solve_dm(&mut ws.w, &mut ws.c, symmetric)?;
+        self.solve_dm(&mut ws.w, &mut ws.c, symmetric.then_some(&mut ws.y[..]))?;
         ws.w.write_faer(out);
         Ok(())
     }
 
-    /// Core solve on internal matrices: `q` is replaced by `X`, `tmp` is scratch.
+    /// Core solve on internal matrices: `q` is replaced by `X`, `tmp` is scratch. `symmetric`
+    /// (`Q` symmetric) carries the padded scratch of the prepared symmetric kernel, which runs
+    /// when the column systems are prepared; otherwise the general quasi-triangular kernel does.
     pub(crate) fn solve_dm(
         &self,
         q: &mut Dm,
         tmp: &mut Dm,
-        symmetric: bool,
+        symmetric: Option<&mut [f64]>,
     ) -> Result<(), RiccatiError> {
         let u = self.f.u.view();
         // tmp = Q·U ; q = −Uᵀ·tmp
         gemm(tmp, false, q.view(), u, 1.0);
         gemm(q, false, u.transpose(), tmp.view(), -1.0);
-        trsyl(&self.f.t, &self.f.t, q, true, self.smin, Some(&self.blocks))
-            .map_err(|(i, j)| RiccatiError::SingularSylvester { row: i, col: j })?;
+        let is_symmetric = symmetric.is_some();
+        match (&self.cols, symmetric) {
+            (Some(cols), Some(y)) => cols.solve(&self.f.t, q.view_mut(), y),
+            _ => trsyl(&self.f.t, &self.f.t, q, true, self.smin, Some(&self.blocks))
+                .map_err(|(i, j)| RiccatiError::SingularSylvester { row: i, col: j })?,
+        }
         // X = U·Y·Uᵀ
         gemm(tmp, false, u, q.view(), 1.0);
         gemm(q, false, tmp.view(), u.transpose(), 1.0);
-        if symmetric {
+        if is_symmetric {
             q.symmetrize();
         }
         Ok(())
@@ -647,13 +727,15 @@ mod tests {
                 let scale = a.max_abs() * n as f64;
                 for ((rf, jf), (rb, jb)) in ef.iter().zip(&eb) {
                     assert!(
-                        (rf - rb).abs() <= 1e-10 * scale && (jf - jb).abs() <= 1e-10 * scale,
+                        approx::abs_diff_eq!(rf, rb, epsilon = 1e-10 * scale)
+                            && approx::abs_diff_eq!(jf, jb, epsilon = 1e-10 * scale),
                         "n = {n}, skew {skew}: {rf} {jf} vs {rb} {jb}"
                     );
                 }
                 let (af, mf) = schur_abscissa(&full);
                 let (ab, mb) = schur_abscissa(&blocks);
-                assert!((af - ab).abs() <= 1e-10 * scale && (mf - mb).abs() <= 1e-10 * scale);
+                approx::assert_abs_diff_eq!(af, ab, epsilon = 1e-10 * scale);
+                approx::assert_abs_diff_eq!(mf, mb, epsilon = 1e-10 * scale);
             }
         }
     }
@@ -694,7 +776,12 @@ mod tests {
                 solve_small(&mut mm, &mut lu, nk * nl, smin).unwrap();
                 for i in 0..nk * nl {
                     assert!(
-                        (closed[i] - lu[i]).abs() <= 1e-14 * (1.0 + lu[i].abs()),
+                        approx::relative_eq!(
+                            closed[i],
+                            lu[i],
+                            epsilon = 1e-14,
+                            max_relative = 1e-14
+                        ),
                         "({k},{l}) {i}: {} vs {}",
                         closed[i],
                         lu[i]
@@ -741,7 +828,7 @@ mod tests {
         lyap_symmetric(&f.t, &mut y_sym, smin).unwrap();
         let scale = y_gen.max_abs();
         for (g, s) in y_gen.d.iter().zip(&y_sym.d) {
-            assert!((g - s).abs() <= 1e-13 * scale, "{g} vs {s}");
+            approx::assert_abs_diff_eq!(*g, *s, epsilon = 1e-13 * scale);
         }
         for j in 0..n {
             for i in 0..n {

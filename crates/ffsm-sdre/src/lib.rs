@@ -15,15 +15,14 @@
 //! let mut ctl = PointwiseSdre::new(&sys, w, PointwiseOptions::default()).unwrap();
 //! let mut u = DVector::zeros(1);
 //! ctl.regulate(&mut sys, &DVector::from_vec(vec![1.0, 0.0]), &mut u).unwrap();
-//! assert!((ctl.riccati()[(0, 0)] - 3f64.sqrt()).abs() < 1e-12);
-//! assert!((u[0] + 1.0).abs() < 1e-12); // u = −R⁻¹BᵀK x = −K₂₁
+//! approx::assert_relative_eq!(ctl.riccati()[(0, 0)], 3f64.sqrt(), max_relative = 1e-12);
+//! approx::assert_relative_eq!(u[0], -1.0, max_relative = 1e-12); // u = −R⁻¹BᵀK x = −K₂₁
 //! ```
 
 mod arm;
 mod error;
 mod gain;
 mod pointwise;
-mod schur_lyap;
 mod system;
 mod taylor;
 mod tracking;

@@ -1,19 +1,20 @@
 //! The exact pointwise SDRE controller: the CARE K A + Aᵀ K − K B R⁻¹ Bᵀ K + Q + Ŝ = 0 solved at
 //! each state (paper eq. 15), warm-started by Newton–Kleinman from the previous step's solution
-//! with a cold (Schur) solve as fallback.
+//! with a cold (Schur) solve as fallback. Both solves run in the in-place cores of ffsm-riccati
+//! with a CARE workspace the controller holds, sized once.
 
 use crate::SdreError;
 use crate::gain::{GainInfo, SdreGain};
 use crate::system::{SdcMatrices, SdcSystem, evaluate_checked};
-use crate::util::{copy_from_faer, fview, mm};
+use crate::util::{fview, fview_mut, mm};
 use crate::weights::{WeightScratch, Weights};
-use ffsm_riccati::{CareOptions, care, care_warm};
+use ffsm_riccati::{CareOptions, CareWorkspace, care_in_place, care_warm_in_place};
 use nalgebra::{DMatrix, DVector};
 
 /// Options of [`PointwiseSdre`].
 #[derive(Clone, Debug)]
 pub struct PointwiseOptions {
-    /// Options passed to the CARE solvers (`ffsm_riccati::care`, `care_warm`).
+    /// Options passed to the CARE solvers (`ffsm_riccati::care_in_place`, `care_warm_in_place`).
     pub care: CareOptions,
     /// Warm-start Newton–Kleinman from the previous solution when there is one.
     pub warm_start: bool,
@@ -60,7 +61,12 @@ pub struct PointwiseSdre {
     qx: DMatrix<f64>,
     scratch: WeightScratch,
     k: DMatrix<f64>,
+    /// The candidate solution (the warm start's guess on entry): it replaces `k` only once
+    /// accepted, so that a rejected or failed solve leaves `k` as it was.
+    k_new: DMatrix<f64>,
     have_k: bool,
+    /// The workspace of the CARE solves (sized for n states and m inputs).
+    care_ws: CareWorkspace,
     feedback: DMatrix<f64>,
     stats: PointwiseStats,
     info: GainInfo,
@@ -87,7 +93,9 @@ impl PointwiseSdre {
             qx: DMatrix::zeros(n, n),
             scratch: WeightScratch::new(n, m, p),
             k: DMatrix::zeros(n, n),
+            k_new: DMatrix::zeros(n, n),
             have_k: false,
+            care_ws: CareWorkspace::new(n, m),
             feedback: DMatrix::zeros(m, n),
             stats: PointwiseStats::default(),
             info: GainInfo::default(),
@@ -128,12 +136,21 @@ impl PointwiseSdre {
         let q = fview(&self.qx);
         let r = fview(self.weights.r());
         if self.have_k && self.opts.warm_start {
-            match care_warm(a, b, q, r, fview(&self.k), &self.warm_opts) {
+            self.k_new.copy_from(&self.k);
+            match care_warm_in_place(
+                a,
+                b,
+                q,
+                r,
+                &self.warm_opts,
+                fview_mut(&mut self.k_new),
+                &mut self.care_ws,
+            ) {
                 Ok(sol)
                     if sol.relative_residual <= self.opts.max_warm_residual
                         && sol.closed_loop_max_real < 0.0 =>
                 {
-                    copy_from_faer(&mut self.k, sol.x.as_ref());
+                    std::mem::swap(&mut self.k, &mut self.k_new);
                     self.stats.warm_solves += 1;
                     self.info = GainInfo {
                         relative_residual: sol.relative_residual,
@@ -146,8 +163,16 @@ impl PointwiseSdre {
                 _ => self.stats.warm_rejected += 1,
             }
         }
-        let sol =
-            care(a, b, q, r, &self.opts.care).map_err(SdreError::riccati("pointwise CARE"))?;
+        let sol = care_in_place(
+            a,
+            b,
+            q,
+            r,
+            &self.opts.care,
+            fview_mut(&mut self.k_new),
+            &mut self.care_ws,
+        )
+        .map_err(SdreError::riccati("pointwise CARE"))?;
         if sol.relative_residual.is_nan() || sol.relative_residual > self.opts.max_residual {
             return Err(SdreError::InaccurateRiccati {
                 context: "pointwise CARE",
@@ -155,7 +180,7 @@ impl PointwiseSdre {
                 bound: self.opts.max_residual,
             });
         }
-        copy_from_faer(&mut self.k, sol.x.as_ref());
+        std::mem::swap(&mut self.k, &mut self.k_new);
         self.stats.cold_solves += 1;
         self.have_k = true;
         self.info = GainInfo {

@@ -17,11 +17,13 @@
 
 use crate::SdreError;
 use crate::gain::{GainInfo, SdreGain, check_weights};
-use crate::schur_lyap::SchurLyap;
 use crate::system::{SdcMatrices, SdcSystem, evaluate_checked};
 use crate::util::{check_len, copy_from_faer, fro, fview, fview_mut, mm, symmetrize};
 use crate::weights::{WeightScratch, Weights, coupling_into, cross_coupling_into};
-use ffsm_riccati::{CareMethod, CareOptions, LyapunovFactor, LyapunovWorkspace, care, care_warm};
+use ffsm_riccati::{
+    CareMethod, CareOptions, CareWorkspace, LyapunovFactor, LyapunovWorkspace, care_in_place,
+    care_warm_in_place,
+};
 use nalgebra::{DMatrix, DVector};
 
 /// Re-centering policy: a new expansion point (and a new L₀ by CARE) when the variation grows.
@@ -156,8 +158,14 @@ pub struct TaylorSdre {
     acl: DMatrix<f64>,
     acl_norm: f64,
     b0_norm: f64,
+    /// The one Schur form of A_cl per expansion point, with its prepared column systems.
     factor: LyapunovFactor,
     ws: LyapunovWorkspace,
+    /// The workspace of the CARE for L₀ (sized for n states and m inputs).
+    care_ws: CareWorkspace,
+    /// The candidate L₀ of a re-centering (the warm start's guess on entry), kept only once
+    /// accepted.
+    l0_new: DMatrix<f64>,
     l: Vec<DMatrix<f64>>,
     k: DMatrix<f64>,
     feedback: DMatrix<f64>,
@@ -183,8 +191,9 @@ pub struct TaylorSdre {
 /// Buffers of the first-order step in Schur coordinates ([`TaylorSdre::update_apply`]).
 #[derive(Clone, Debug)]
 struct FastFirstOrder {
-    /// A_cl = U T Uᵀ at the expansion point.
-    schur: SchurLyap,
+    /// The Schur vectors U of A_cl = U T Uᵀ at the expansion point (a copy of the factor's, for
+    /// nalgebra's products).
+    u: DMatrix<f64>,
     /// P = Uᵀ L₀.
     p: DMatrix<f64>,
     /// Rows where B₀ is non-zero.
@@ -213,9 +222,9 @@ struct FastFirstOrder {
 }
 
 impl FastFirstOrder {
-    fn new(n: usize, m: usize) -> Result<Self, SdreError> {
-        Ok(Self {
-            schur: SchurLyap::new(&DMatrix::from_diagonal_element(n, n, -1.0))?,
+    fn new(n: usize, m: usize) -> Self {
+        Self {
+            u: DMatrix::identity(n, n),
             p: DMatrix::zeros(n, n),
             b0_rows: vec![false; n],
             rows: Vec::with_capacity(n),
@@ -233,7 +242,7 @@ impl FastFirstOrder {
             yt: DVector::zeros(n),
             kx: DVector::zeros(n),
             bkx: DVector::zeros(m),
-        })
+        }
     }
 }
 
@@ -303,6 +312,8 @@ impl TaylorSdre {
             b0_norm: 1.0,
             factor: placeholder,
             ws: LyapunovWorkspace::new(n),
+            care_ws: CareWorkspace::new(n, m),
+            l0_new: DMatrix::zeros(n, n),
             l: (0..=order).map(|_| DMatrix::zeros(n, n)).collect(),
             k: DMatrix::zeros(n, n),
             feedback: DMatrix::zeros(m, n),
@@ -320,7 +331,7 @@ impl TaylorSdre {
             info0: GainInfo::default(),
             recenters: 0,
             last_variation: 0.0,
-            fast: FastFirstOrder::new(n, m)?,
+            fast: FastFirstOrder::new(n, m),
             recenter_point: None,
         };
         evaluate_checked(sys, x0, &mut s.sdc)?;
@@ -354,11 +365,29 @@ impl TaylorSdre {
             fview(&self.qx),
             fview(self.weights.r()),
         );
-        // care_warm falls back to the Schur method by itself (CareOptions::warm_fallback).
+        // care_warm_in_place falls back to the Schur method by itself
+        // (CareOptions::warm_fallback).
         let sol = if warm {
-            care_warm(a, b, q, r, fview(&self.l[0]), &self.opts.care)
+            self.l0_new.copy_from(&self.l[0]);
+            care_warm_in_place(
+                a,
+                b,
+                q,
+                r,
+                &self.opts.care,
+                fview_mut(&mut self.l0_new),
+                &mut self.care_ws,
+            )
         } else {
-            care(a, b, q, r, &self.opts.care)
+            care_in_place(
+                a,
+                b,
+                q,
+                r,
+                &self.opts.care,
+                fview_mut(&mut self.l0_new),
+                &mut self.care_ws,
+            )
         }
         .map_err(SdreError::riccati("Taylor SDRE: CARE for L0"))?;
         let was_warm = sol.method == CareMethod::NewtonFromGuess;
@@ -369,7 +398,7 @@ impl TaylorSdre {
                 bound: 1e-8,
             });
         }
-        copy_from_faer(&mut self.l[0], sol.x.as_ref());
+        std::mem::swap(&mut self.l[0], &mut self.l0_new);
         self.info0 = GainInfo {
             relative_residual: sol.relative_residual,
             closed_loop_max_real: sol.closed_loop_max_real,
@@ -403,11 +432,16 @@ impl TaylorSdre {
                 abscissa,
             });
         }
-        self.fast.schur = SchurLyap::new(&self.acl)?;
+        // the one Schur form of this expansion point: its column systems serve the order-1
+        // step in Schur coordinates, its vectors the products there
+        self.factor
+            .prepare_column_systems()
+            .map_err(SdreError::riccati("Taylor SDRE: column systems of A_cl"))?;
+        copy_from_faer(&mut self.fast.u, self.factor.schur_vectors());
         mm(
             &mut self.fast.p,
             1.0,
-            &self.fast.schur.u,
+            &self.fast.u,
             true,
             &self.l[0],
             false,
@@ -594,7 +628,7 @@ impl TaylorSdre {
             f.z.column_mut(a).copy_from(&f.p.column(ra));
         }
         {
-            let (u, un) = (f.schur.u.as_slice(), f.schur.u.nrows());
+            let (u, un) = (f.u.as_slice(), f.u.nrows());
             let zn = f.z.nrows();
             let z = f.z.as_mut_slice();
             for (b, &cb) in f.cols.iter().enumerate() {
@@ -624,10 +658,14 @@ impl TaylorSdre {
             faer::Par::Seq,
         );
         // Tᵀ L̃₁ + L̃₁ T = −M̃₁
-        f.schur.solve_symmetric(&mut f.mt);
-        f.vt.gemv_tr(1.0, &f.schur.u, v, 0.0);
+        self.factor
+            .solve_schur_symmetric(fview_mut(&mut f.mt), &mut self.ws)
+            .map_err(SdreError::riccati(
+                "Taylor SDRE: Schur-coordinate Lyapunov solve",
+            ))?;
+        f.vt.gemv_tr(1.0, &f.u, v, 0.0);
         f.yt.gemv(1.0, &f.mt, &f.vt, 0.0);
-        kv.gemv(1.0, &f.schur.u, &f.yt, 1.0);
+        kv.gemv(1.0, &f.u, &f.yt, 1.0);
         Ok(())
     }
 
