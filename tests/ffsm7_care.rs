@@ -1,9 +1,10 @@
-//! The 14-state SDRE Riccati problem of the paper's arm with the real H* at q_ini (the problem
-//! SLICOT SB02MD refuses, findings.md), solved by ffsm-riccati and checked against its closed form.
+//! The 14-state SDRE Riccati problem of the paper's arm with the real H* at q_ini (a problem that
+//! SLICOT SB02MD refuses without balancing), solved by ffsm-riccati and checked against its
+//! closed form, its residual evaluated independently of the solver in nalgebra.
 
 use faer::Mat;
 use ffsm_dynamics::{Data, free_floating_terms};
-use ffsm_riccati::{CareOptions, care, care_relative_residual};
+use ffsm_riccati::{CareOptions, care};
 use ffsm_spatial::Transform;
 use ffsm_tests::{ffsm7_with_payload, q_ini};
 use nalgebra::{DMatrix, SymmetricEigen};
@@ -57,6 +58,33 @@ fn to_faer(m: &DMatrix<f64>) -> Mat<f64> {
     Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)])
 }
 
+fn to_na(m: &Mat<f64>) -> DMatrix<f64> {
+    DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)])
+}
+
+/// The relative residual of docs/conventions.md evaluated in nalgebra, independently of the
+/// solver: `Res = AᵀX + XA − (XB)R⁻¹(XB)ᵀ + Q`, `‖Res‖₁ / (‖Q‖₁ + ‖AᵀX + XA‖₁ + ‖XGX‖₁)`.
+fn independent_residual(
+    a: &Mat<f64>,
+    b: &Mat<f64>,
+    q: &Mat<f64>,
+    r: &Mat<f64>,
+    x: &Mat<f64>,
+) -> f64 {
+    let (a, b, q, r, x) = (to_na(a), to_na(b), to_na(q), to_na(r), to_na(x));
+    let rinv = r.try_inverse().expect("R is invertible");
+    let xb = &x * &b;
+    let xgx = &xb * rinv * xb.transpose();
+    let lin = a.transpose() * &x + &x * &a;
+    let res = &lin - &xgx + &q;
+    let norm1 = |m: &DMatrix<f64>| {
+        m.column_iter()
+            .map(|c| c.iter().map(|v| v.abs()).sum::<f64>())
+            .fold(0.0, f64::max)
+    };
+    norm1(&res) / (norm1(&q) + norm1(&lin) + norm1(&xgx))
+}
+
 #[test]
 fn ffsm7_sdre_care_at_q_ini_meets_the_residual_goal() {
     let h = hstar_at_q_ini();
@@ -64,7 +92,7 @@ fn ffsm7_sdre_care_at_q_ini_meets_the_residual_goal() {
     assert_eq!(n, 7);
     let eig = SymmetricEigen::new(h.clone()).eigenvalues;
     let (lo, hi) = (eig.min(), eig.max());
-    // findings.md: eig(H*) from 6.7e2 to 1.15e6 at q_ini.
+    // eig(H*) at q_ini spans 6.7e2 to 1.15e6 (this test pins the measured spread).
     assert!(
         (6.0e2..7.5e2).contains(&lo) && (1.1e6..1.2e6).contains(&hi),
         "{lo} {hi}"
@@ -97,13 +125,7 @@ fn ffsm7_sdre_care_at_q_ini_meets_the_residual_goal() {
         "residual {:e}",
         sol.relative_residual
     );
-    let rr = care_relative_residual(
-        a.as_ref(),
-        b.as_ref(),
-        q.as_ref(),
-        r.as_ref(),
-        sol.x.as_ref(),
-    );
+    let rr = independent_residual(&a, &b, &q, &r, &sol.x);
     assert!(rr <= 1e-13, "independent residual {rr:e}");
     assert!(sol.closed_loop_max_real < 0.0);
 

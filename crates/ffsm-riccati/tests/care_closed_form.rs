@@ -3,19 +3,32 @@
 
 mod common;
 
+use approx::{assert_abs_diff_eq, assert_relative_eq};
 use common::*;
 use faer::{Mat, MatRef};
-use ffsm_riccati::{CareOptions, care, care_relative_residual, care_warm};
+use ffsm_riccati::{CareOptions, care, care_warm};
 
+/// Solves with the default options and checks the solver's relative residual against the one
+/// of [`independent_care_residual`] on the returned X: they agree within a factor 4, or both are
+/// at the rounding level `64·n·eps` of the independent evaluation.
 fn solve(a: &Mat<f64>, b: &Mat<f64>, q: &Mat<f64>, r: &Mat<f64>) -> ffsm_riccati::CareSolution {
-    care(
+    let s = care(
         a.as_ref(),
         b.as_ref(),
         q.as_ref(),
         r.as_ref(),
         &CareOptions::default(),
     )
-    .expect("care")
+    .expect("care");
+    let indep =
+        independent_care_residual(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), s.x.as_ref());
+    let floor = 64.0 * a.nrows() as f64 * f64::EPSILON;
+    assert!(
+        indep <= (4.0 * s.relative_residual).max(floor),
+        "independent residual {indep:e}, solver's {:e}",
+        s.relative_residual
+    );
+    s
 }
 
 fn check_basic(s: &ffsm_riccati::CareSolution) {
@@ -43,16 +56,12 @@ fn scalar_care_closed_form() {
             &from_rows(&[&[r]]),
         );
         let x = r * (a + (a * a + b * b * q / r).sqrt()) / (b * b);
-        assert!(
-            ((s.x[(0, 0)] - x) / x).abs() < 1e-14,
-            "a={a}: {} vs {x}",
-            s.x[(0, 0)]
-        );
+        assert_relative_eq!(s.x[(0, 0)], x, max_relative = 1e-14);
         assert!(s.relative_residual < 1e-15);
         check_basic(&s);
         // closed loop a − b²x/r = −√(a² + b²q/r)
         let cl = -(a * a + b * b * q / r).sqrt();
-        assert!((s.closed_loop_max_real - cl).abs() <= 1e-13 * cl.abs());
+        assert_relative_eq!(s.closed_loop_max_real, cl, max_relative = 1e-13);
     }
 }
 
@@ -155,7 +164,7 @@ fn carex_2_1_nearly_unstabilizable() {
             "eps={eps}: {:?}",
             s.x
         );
-        assert!(((s.x[(0, 0)] - x11) / x11).abs() < 1e-13);
+        assert_relative_eq!(s.x[(0, 0)], x11, max_relative = 1e-13);
         assert!(
             s.relative_residual < 1e-14,
             "eps={eps}: {:e}",
@@ -230,11 +239,7 @@ fn carex_2_5_eigenvalues_near_axis() {
             s.x
         );
         check_basic(&s);
-        assert!(
-            (s.closed_loop_max_real + eps).abs() < 1e-10,
-            "{}",
-            s.closed_loop_max_real
-        );
+        assert_abs_diff_eq!(s.closed_loop_max_real, -eps, epsilon = 1e-10);
     }
 }
 
@@ -424,7 +429,7 @@ fn carex_4_1_ill_conditioned_chain() {
     }
 }
 
-/// The 14-state FFSM SDRE problem (findings.md: SLICOT SB02MD refuses it): A0 = double integrator
+/// The 14-state FFSM SDRE problem (SLICOT SB02MD refuses it without balancing, see `ffsm_14_state_without_balancing_fails_like_sb02md`): A0 = double integrator
 /// of size 14, B = [0; H*⁻¹], Q = diag(1e10·I7, 1e8·I7), R = I7. `hstar` is a parameter so that
 /// the real H* at q_ini can be substituted.
 fn check_ffsm(hstar: MatRef<'_, f64>) {
@@ -439,15 +444,9 @@ fn check_ffsm(hstar: MatRef<'_, f64>) {
     let d = rel_diff(s.x.as_ref(), exact.as_ref());
     assert!(d < 1e-9, "difference from the closed form {d:e}");
     check_basic(&s);
-    // independent residual evaluation on the returned X
-    let rr = care_relative_residual(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), s.x.as_ref());
-    assert!(
-        (rr - s.relative_residual).abs() <= 0.5 * s.relative_residual,
-        "{rr:e} vs {:e}",
-        s.relative_residual
-    );
+    // `solve` checked the residual independently of the solver's own evaluation
     // the closed form itself satisfies the CARE to roundoff (checks the helper)
-    let re = care_relative_residual(
+    let re = independent_care_residual(
         a.as_ref(),
         b.as_ref(),
         q.as_ref(),

@@ -262,7 +262,7 @@ fn ill_conditioned_u11_threshold() {
     match e {
         RiccatiError::IllConditionedU11 { rcond, threshold } => {
             assert_eq!(threshold, 0.5);
-            assert!((rcond - s.condition_estimate).abs() <= 1e-6 * rcond);
+            approx::assert_relative_eq!(rcond, s.condition_estimate, max_relative = 1e-6);
         }
         other => panic!("{other}"),
     }

@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use common::*;
 use faer::Mat;
-use ffsm_riccati::{CareOptions, care, care_relative_residual, care_warm};
+use ffsm_riccati::{CareOptions, care, care_warm};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 
@@ -83,14 +83,19 @@ fn random_care_residual_symmetry_stability() {
                 s.relative_residual,
                 bound
             );
-            let rr = care_relative_residual(
+            let rr = independent_care_residual(
                 a.as_ref(),
                 b.as_ref(),
                 q.as_ref(),
                 r.as_ref(),
                 s.x.as_ref(),
             );
-            prop_assert!(rr <= 2.0 * bound);
+            prop_assert!(
+                rr <= 2.0 * bound,
+                "independent residual {:e} > {:e}",
+                rr,
+                2.0 * bound
+            );
             // stabilizing X of a CARE with Q > 0 is positive definite: Cholesky must succeed
             prop_assert!(s.x.llt(faer::Side::Lower).is_ok());
             // warm start from the solution of a perturbed Q converges back
@@ -125,7 +130,8 @@ fn random_care_residual_symmetry_stability() {
             Ok(())
         })
         .unwrap();
-    assert!(ran.load(Ordering::Relaxed) >= cases() as usize);
+    let n_ran = ran.load(Ordering::Relaxed);
+    assert!(n_ran > 0 && n_ran >= cases() as usize, "{n_ran} cases ran");
     // most cases must have been checked against the tight bound
     assert!(
         2 * tight.load(Ordering::Relaxed) >= ran.load(Ordering::Relaxed),
@@ -179,7 +185,7 @@ fn random_badly_scaled_care() {
                     let back = s2.x[(i, j)] / (t[i] * t[j]);
                     let tol = 1e-9 * (s.x[(i, i)] * s.x[(j, j)]).sqrt();
                     prop_assert!(
-                        (back - s.x[(i, j)]).abs() <= tol,
+                        approx::abs_diff_eq!(back, s.x[(i, j)], epsilon = tol),
                         "({},{}) {} vs {}",
                         i,
                         j,
@@ -191,7 +197,11 @@ fn random_badly_scaled_care() {
             Ok(())
         })
         .unwrap();
-    assert!(ran.load(Ordering::Relaxed) >= (cases() / 2) as usize);
+    let n_ran = ran.load(Ordering::Relaxed);
+    assert!(
+        n_ran > 0 && n_ran >= (cases() / 2) as usize,
+        "{n_ran} cases ran"
+    );
     assert!(
         2 * tight.load(Ordering::Relaxed) >= ran.load(Ordering::Relaxed),
         "{:?}",

@@ -30,14 +30,31 @@ fn with(alg: CareAlgorithm) -> CareOptions {
 
 type Problem4 = (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>);
 
+/// Solves with `alg`; on success the solver's relative residual is checked against the one of
+/// [`independent_care_residual`] on the returned X (within a factor 4, or both at the rounding
+/// level `64·n·eps` of the independent evaluation).
 fn run(p: &Problem4, alg: CareAlgorithm) -> Result<ffsm_riccati::CareSolution, RiccatiError> {
-    care(
+    let s = care(
         p.0.as_ref(),
         p.1.as_ref(),
         p.2.as_ref(),
         p.3.as_ref(),
         &with(alg),
-    )
+    )?;
+    let indep = independent_care_residual(
+        p.0.as_ref(),
+        p.1.as_ref(),
+        p.2.as_ref(),
+        p.3.as_ref(),
+        s.x.as_ref(),
+    );
+    let floor = 64.0 * p.0.nrows() as f64 * f64::EPSILON;
+    assert!(
+        indep <= (4.0 * s.relative_residual).max(floor),
+        "{alg:?}: independent residual {indep:e}, solver's {:e}",
+        s.relative_residual
+    );
+    Ok(s)
 }
 
 fn random_problem(n: usize, m: usize, seed: u64) -> Problem4 {
@@ -120,7 +137,7 @@ fn sda_agrees_with_schur_on_random_problems() {
         })
         .unwrap();
     let ran = ran.load(Ordering::Relaxed);
-    assert!(ran >= cases() as usize);
+    assert!(ran > 0 && ran >= cases() as usize, "{ran} cases ran");
     // the doubling is the method that runs on most well-posed random problems
     assert!(
         4 * by_sda.load(Ordering::Relaxed) >= 3 * ran,

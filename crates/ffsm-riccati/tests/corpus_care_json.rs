@@ -63,7 +63,7 @@ fn good_inputs_solve_with_small_residual() {
     // Scalar a = b = q = r = 1: 2x − x² + 1 = 0, stabilizing root x = 1 + √2.
     let (out, _) = care_json::run(&read("ok_scalar.json"));
     let x = out["x"][0][0].as_f64().expect("x");
-    assert!((x - (1.0 + 2f64.sqrt())).abs() < 1e-14, "{x}");
+    approx::assert_abs_diff_eq!(x, 1.0 + 2f64.sqrt(), epsilon = 1e-14);
 }
 
 #[test]

@@ -1,5 +1,6 @@
 //! Lyapunov and Sylvester solvers: residuals on random, nearly singular and singular cases; the
-//! factor-once solver against the one-shot one; allocation-free solves into caller buffers.
+//! factor-once solver against the one-shot one; allocation-free solves into caller buffers; the
+//! symmetric kernel with prepared column systems against the substitution kernel.
 
 mod common;
 
@@ -74,7 +75,8 @@ fn random_lyapunov_and_sylvester() {
             Ok(())
         })
         .unwrap();
-    assert!(ran.load(Ordering::Relaxed) >= cases() as usize);
+    let ran = ran.load(Ordering::Relaxed);
+    assert!(ran > 0 && ran >= cases() as usize, "{ran} cases ran");
 }
 
 #[test]
@@ -253,5 +255,94 @@ fn lyapunov_closed_form() {
             from_rows(&[&[0.5, 0.25], &[0.25, 0.75]]).as_ref()
         ) < 1e-15,
         "{x:?}"
+    );
+}
+
+/// The symmetric Bartels–Stewart kernel in Schur coordinates, prepared (column systems, n ≤ 32)
+/// and by substitution (n > 32, or not prepared): `TᵀY + YT = F` for `F = −UᵀQU` reading only
+/// its upper triangle (the lower one is spoiled with NaN), `X = UYUᵀ` solves `AᵀX + XA + Q = 0`,
+/// the two paths agree, and the prepared factor's symmetric `solve_into` matches the unprepared
+/// one. Stable matrices with complex pairs beside real eigenvalues, orders across the padded
+/// heights 8, 16, 32 and beyond.
+#[test]
+fn prepared_symmetric_kernel_matches_substitution() {
+    let (mut seen_pairs, mut seen_mixed, mut prepared_runs) = (false, false, 0usize);
+    for n in [1usize, 2, 3, 4, 5, 8, 9, 14, 16, 17, 24, 32, 33, 40] {
+        for w in [0.0, 0.7, 1.5, 3.0] {
+            let a = Mat::from_fn(n, n, |i, j| {
+                let x = (i * 7 + j * 3 + n) as f64;
+                0.4 * (x * 0.37).sin() - if i == j { 2.0 + 0.1 * i as f64 } else { 0.0 }
+                    + if j == i + 1 {
+                        w * (1.0 + 0.2 * i as f64)
+                    } else {
+                        0.0
+                    }
+                    - if i == j + 1 { w } else { 0.0 }
+            });
+            let q = Mat::from_fn(n, n, |i, j| ((i + j) as f64 * 0.3).cos() + (i * j) as f64);
+            let plain = LyapunovFactor::new(a.as_ref()).unwrap();
+            let mut prepared = plain.clone();
+            prepared.prepare_column_systems().unwrap();
+            let t = prepared.schur_form();
+            let sizes: Vec<bool> = (0..n.saturating_sub(1))
+                .map(|k| t[(k + 1, k)] != 0.0)
+                .collect();
+            seen_pairs |= sizes.contains(&true);
+            seen_mixed |= sizes.contains(&true) && sizes.contains(&false);
+            let u = prepared.schur_vectors().to_owned();
+            let f0 = -(u.transpose() * &q * &u);
+            let spoiled = Mat::from_fn(n, n, |i, j| if i > j { f64::NAN } else { f0[(i, j)] });
+            let mut ws = LyapunovWorkspace::new(n);
+            let mut y_prep = spoiled.clone();
+            prepared
+                .solve_schur_symmetric(y_prep.as_mut(), &mut ws)
+                .unwrap();
+            let mut y_sub = spoiled.clone();
+            plain
+                .solve_schur_symmetric(y_sub.as_mut(), &mut ws)
+                .unwrap();
+            assert!(is_exactly_symmetric(y_prep.as_ref()), "n = {n}");
+            assert!(is_exactly_symmetric(y_sub.as_ref()), "n = {n}");
+            let x = &u * &y_prep * u.transpose();
+            let r = lyap_res(a.as_ref(), q.as_ref(), x.as_ref());
+            assert!(r < 1e-13, "n = {n}, w = {w}: residual {r:e}");
+            let scale = norm1(y_sub.as_ref());
+            for j in 0..n {
+                for i in 0..n {
+                    assert!(
+                        approx::abs_diff_eq!(
+                            y_prep[(i, j)],
+                            y_sub[(i, j)],
+                            epsilon = 1e-12 * scale
+                        ),
+                        "n = {n}, w = {w}: Y[{i},{j}] {} vs {}",
+                        y_prep[(i, j)],
+                        y_sub[(i, j)]
+                    );
+                }
+            }
+            let (mut xp, mut xs) = (Mat::zeros(n, n), Mat::zeros(n, n));
+            prepared
+                .solve_into(q.as_ref(), xp.as_mut(), &mut ws)
+                .unwrap();
+            plain.solve_into(q.as_ref(), xs.as_mut(), &mut ws).unwrap();
+            let xscale = norm1(xs.as_ref());
+            for j in 0..n {
+                for i in 0..n {
+                    assert!(
+                        approx::abs_diff_eq!(xp[(i, j)], xs[(i, j)], epsilon = 1e-12 * xscale),
+                        "n = {n}: X[{i},{j}]"
+                    );
+                }
+            }
+            if n <= 32 {
+                prepared_runs += 1;
+            }
+        }
+    }
+    assert!(prepared_runs > 0);
+    assert!(
+        seen_pairs && seen_mixed,
+        "want complex pairs beside real ones"
     );
 }

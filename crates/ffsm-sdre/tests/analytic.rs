@@ -93,9 +93,9 @@ fn scalar_pointwise_matches_closed_form() {
         let xv = dvector![x];
         ctl.regulate(&mut sys, &xv, &mut u).unwrap();
         let k = scalar_k(x);
-        assert!((ctl.riccati()[(0, 0)] - k).abs() <= 1e-12 * k, "x = {x}");
+        approx::assert_relative_eq!(ctl.riccati()[(0, 0)], k, max_relative = 1e-12);
         let u_exact = -(1.0 + 0.5 * x) * k * x / RS;
-        assert!((u[0] - u_exact).abs() <= 1e-12 * (1.0 + u_exact.abs()));
+        approx::assert_relative_eq!(u[0], u_exact, epsilon = 1e-12, max_relative = 1e-12);
     }
     let st = ctl.stats();
     assert_eq!(st.cold_solves + st.warm_solves, 7);
@@ -132,7 +132,7 @@ fn scalar_taylor_error_order_is_n_plus_one() {
             .collect();
         let s = slope(&eps, &errs);
         assert!(
-            (s - (order as f64 + 1.0)).abs() < 0.15,
+            approx::abs_diff_eq!(s, order as f64 + 1.0, epsilon = 0.15),
             "order {order}: slope {s}, errors {errs:?}"
         );
     }
@@ -209,11 +209,11 @@ fn pendulum_taylor_error_order_and_residual_order() {
             let sr = slope(&eps, &resid);
             let want = order as f64 + 1.0;
             assert!(
-                (s - want).abs() < 0.2,
+                approx::abs_diff_eq!(s, want, epsilon = 0.2),
                 "order {order} sep {sep}: gain slope {s} {errs:?}"
             );
             assert!(
-                (sr - want).abs() < 0.2,
+                approx::abs_diff_eq!(sr, want, epsilon = 0.2),
                 "order {order} sep {sep}: residual slope {sr} {resid:?}"
             );
         }
@@ -489,7 +489,7 @@ fn linear_taylor_equals_pointwise_equals_lqr() {
         })
         .unwrap();
     let ran = ran.load(Ordering::Relaxed);
-    assert!(ran >= cases() as usize, "only {ran} cases ran");
+    assert!(ran > 0 && ran >= cases() as usize, "only {ran} cases ran");
 }
 
 // ---------- tracking law ----------
@@ -515,7 +515,7 @@ fn tracking_reduces_to_regulator_at_zero_reference() {
             &mut u,
         )
         .unwrap();
-        assert!((u[0] - u_reg[0]).abs() < 1e-14 * (1.0 + u_reg[0].abs()));
+        approx::assert_relative_eq!(u[0], u_reg[0], epsilon = 1e-14, max_relative = 1e-14);
         assert_eq!(law.error(), &(-&x));
     }
 }

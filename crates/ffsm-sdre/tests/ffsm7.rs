@@ -139,7 +139,7 @@ fn ffsm7_taylor_gain_error_falls_as_eps_to_the_n_plus_one() {
             .collect();
         let s = slope(&eps, &errs);
         assert!(
-            (s - (order as f64 + 1.0)).abs() < 0.3,
+            approx::abs_diff_eq!(s, order as f64 + 1.0, epsilon = 0.3),
             "order {order}: slope {s}, {errs:?}"
         );
     }

@@ -75,7 +75,7 @@ pub fn is_exactly_symmetric(x: MatRef<'_, f64>) -> bool {
 }
 
 /// Synthetic H* (7×7, SPD): `V·diag(λ)·Vᵀ`, eigenvalues log-spaced 6.7e2 … 1.15e6 (the spread
-/// measured at q_ini, findings.md), `V` a fixed seeded random orthogonal matrix.
+/// of the paper arm's H* at q_ini, see tests/ffsm7_care.rs), `V` a fixed seeded random orthogonal matrix.
 pub fn synthetic_hstar() -> Mat<f64> {
     let mut rng = Rng(0x5EED_F00D);
     let v = random_orthogonal(7, &mut rng);
@@ -138,4 +138,58 @@ pub fn ffsm_closed_form(hstar: MatRef<'_, f64>, qp: f64, qv: f64) -> Mat<f64> {
         }
     }
     &w * xt * w.transpose()
+}
+
+/// The CARE's relative residual computed independently of the solver: `R⁻¹` from faer's LU,
+/// then `Res = AᵀX + XA − (XB)R⁻¹(XB)ᵀ + Q` by plain triple loops, and
+/// `‖Res‖₁ / (‖Q‖₁ + ‖AᵀX + XA‖₁ + ‖XGX‖₁)` (the definition of docs/conventions.md; the solver
+/// evaluates it through the Cholesky factor of `R`, with symmetric products and scaling).
+pub fn independent_care_residual(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    x: MatRef<'_, f64>,
+) -> f64 {
+    let (n, m) = (a.nrows(), b.ncols());
+    let rinv = r.to_owned().partial_piv_lu().inverse();
+    // C = op(P)·op(S) by the textbook triple loop, `p(i, l)` and `s(l, j)` reading the factors
+    fn prod(
+        p: impl Fn(usize, usize) -> f64,
+        s: impl Fn(usize, usize) -> f64,
+        k: usize,
+        rows: usize,
+        cols: usize,
+    ) -> Mat<f64> {
+        let mut c = Mat::zeros(rows, cols);
+        for j in 0..cols {
+            for i in 0..rows {
+                let mut acc = 0.0;
+                for l in 0..k {
+                    acc += p(i, l) * s(l, j);
+                }
+                c[(i, j)] = acc;
+            }
+        }
+        c
+    }
+    // XGX = (XB)·R⁻¹·(XB)ᵀ: on the FFSM problem (G = H*⁻² spanning 1e-12..1e-6, X large)
+    // X·(G·X) loses about three digits to cancellation, the outer products do not
+    let xb = prod(|i, l| x[(i, l)], |l, j| b[(l, j)], n, n, m);
+    let xbr = prod(|i, l| xb[(i, l)], |l, j| rinv[(l, j)], m, n, m);
+    let xgx = prod(|i, l| xbr[(i, l)], |l, j| xb[(j, l)], m, n, n);
+    let xa = prod(|i, l| x[(i, l)], |l, j| a[(l, j)], n, n, n);
+    let atx = prod(|i, l| a[(l, i)], |l, j| x[(l, j)], n, n, n);
+    let lin = Mat::from_fn(n, n, |i, j| atx[(i, j)] + xa[(i, j)]);
+    let res = Mat::from_fn(n, n, |i, j| lin[(i, j)] - xgx[(i, j)] + q[(i, j)]);
+    let norm1 = |m: MatRef<'_, f64>| {
+        (0..m.ncols())
+            .map(|j| (0..m.nrows()).map(|i| m[(i, j)].abs()).sum::<f64>())
+            .fold(0.0, f64::max)
+    };
+    let num = norm1(res.as_ref());
+    if num == 0.0 {
+        return 0.0;
+    }
+    num / (norm1(q) + norm1(lin.as_ref()) + norm1(xgx.as_ref()))
 }
