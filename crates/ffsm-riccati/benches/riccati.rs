@@ -13,7 +13,8 @@ use std::time::{Duration, Instant};
 use common::*;
 use faer::Mat;
 use ffsm_riccati::{
-    CareAlgorithm, CareOptions, LyapunovFactor, LyapunovWorkspace, care, care_warm, sylvester,
+    CareAlgorithm, CareOptions, CareWorkspace, LyapunovFactor, LyapunovWorkspace, care,
+    care_in_place, care_warm, care_warm_in_place, sylvester,
 };
 
 /// Median time of `f` over batches sized to last ≥ ~2 ms each, 15 batches.
@@ -52,6 +53,23 @@ fn main() {
         black_box(care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &opts).unwrap());
     });
     println!("care ffsm n=14 (default options)          {}", fmt(t));
+    let mut ws = CareWorkspace::new(14, 7);
+    let mut xout = Mat::<f64>::zeros(14, 14);
+    let t = median(|| {
+        black_box(
+            care_in_place(
+                a.as_ref(),
+                b.as_ref(),
+                q.as_ref(),
+                r.as_ref(),
+                &opts,
+                xout.as_mut(),
+                &mut ws,
+            )
+            .unwrap(),
+        );
+    });
+    println!("care_in_place ffsm n=14 (held workspace)  {}", fmt(t));
     let with_sep = CareOptions {
         estimate_sep: true,
         ..CareOptions::default()
@@ -114,6 +132,22 @@ fn main() {
             );
         });
         println!("care_warm ffsm n=14 δ={delta:e} (default)   {}", fmt(t));
+        let t = median(|| {
+            xout.copy_from(prev.x.as_ref());
+            black_box(
+                care_warm_in_place(
+                    a.as_ref(),
+                    b.as_ref(),
+                    q.as_ref(),
+                    r.as_ref(),
+                    &opts,
+                    xout.as_mut(),
+                    &mut ws,
+                )
+                .unwrap(),
+            );
+        });
+        println!("care_warm_in_place n=14 δ={delta:e} (held ws) {}", fmt(t));
     }
 
     // Lyapunov with a prepared factorization (closed loop of the FFSM problem)
@@ -131,6 +165,27 @@ fn main() {
         black_box(LyapunovFactor::new(ac.as_ref()).unwrap());
     });
     println!("lyapunov factor (Schur) n=14              {}", fmt(t));
+    let mut fp = f.clone();
+    fp.prepare_column_systems().unwrap();
+    let t = median(|| {
+        fp.solve_into(black_box(q.as_ref()), out.as_mut(), &mut ws)
+            .unwrap();
+    });
+    println!("lyapunov prepared + column systems n=14   {}", fmt(t));
+    let t = median(|| {
+        let mut g = f.clone();
+        g.prepare_column_systems().unwrap();
+        black_box(g);
+    });
+    println!("lyapunov column systems (prepare) n=14    {}", fmt(t));
+    let qs = Mat::from_fn(14, 14, |i, j| -q[(i, j)]);
+    let mut y = qs.clone();
+    let t = median(|| {
+        y.copy_from(qs.as_ref());
+        fp.solve_schur_symmetric(y.as_mut(), &mut ws).unwrap();
+        black_box(&y);
+    });
+    println!("lyapunov Schur-coordinate symmetric n=14  {}", fmt(t));
     let mut rng = Rng(1);
     let sa = rng.mat(14, 14) - eye(14) * 3.0;
     let sb = rng.mat(14, 14) - eye(14) * 3.0;
@@ -139,6 +194,35 @@ fn main() {
         black_box(sylvester(sa.as_ref(), sb.as_ref(), sc.as_ref()).unwrap());
     });
     println!("sylvester n=14 (incl. both Schur forms)   {}", fmt(t));
+
+    // this crate's small dense kernels against faer's public ones (sequential), same inputs
+    for &n in &[14usize, 28] {
+        let mut rng = Rng(7 + n as u64);
+        let g = rng.mat(n, n);
+        let spd = g.transpose() * &g + eye(n) * n as f64;
+        let mut kin = ffsm_riccati::kernel_bench::KernelInput::new(spd.as_ref());
+        let t = median(|| {
+            black_box(kin.faer_cholesky_logdet());
+        });
+        println!("kernel cholesky n={n:2} faer llt            {}", fmt(t));
+        let mut kin = ffsm_riccati::kernel_bench::KernelInput::new(g.as_ref());
+        let t = median(|| {
+            black_box(kin.ours_lu());
+        });
+        println!("kernel lu n={n:2} ours                      {}", fmt(t));
+        let t = median(|| {
+            black_box(kin.faer_lu());
+        });
+        println!("kernel lu n={n:2} faer partial_pivoting     {}", fmt(t));
+        let t = median(|| {
+            black_box(kin.ours_hessenberg());
+        });
+        println!("kernel hessenberg n={n:2} ours              {}", fmt(t));
+        let t = median(|| {
+            black_box(kin.faer_hessenberg());
+        });
+        println!("kernel hessenberg n={n:2} faer              {}", fmt(t));
+    }
 
     for &n in &[4usize, 8, 16, 32, 64, 100] {
         let mut rng = Rng(100 + n as u64);

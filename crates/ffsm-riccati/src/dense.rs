@@ -547,7 +547,10 @@ impl SmallLu {
 
 /// In-place LU factorization with partial pivoting `P·A = L·U` (LAPACK `dgetf2`, right-looking,
 /// column-oriented so that every inner loop runs over a contiguous column). `piv[k]` is the row
-/// swapped with row `k` at step `k`. Returns `false` on an exactly zero pivot.
+/// swapped with row `k` at step `k`. Returns `false` on an exactly zero pivot. Stays
+/// hand-written: `cargo bench -p ffsm-riccati --bench riccati`, rows `kernel lu n=14 ours` and
+/// `kernel lu n=14 faer partial_pivoting` (faer's `lu_in_place`, sequential, same input),
+/// measured 0.69 µs against faer's 1.14 µs at n = 14 and 3.59 µs against 3.60 µs at n = 28.
 pub(crate) fn lu_factor(a: &mut Dm, piv: &mut [usize]) -> bool {
     let n = a.r;
     debug_assert!(a.c == n && piv.len() >= n);

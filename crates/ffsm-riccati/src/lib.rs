@@ -44,6 +44,8 @@
 mod care;
 mod check;
 mod dense;
+#[doc(hidden)]
+pub mod kernel_bench;
 mod schur;
 mod sda;
 mod smith;

@@ -8,7 +8,11 @@ use crate::dense::{
 };
 
 /// Reduces `h` to upper Hessenberg form `Zᵀ·h·Z` by Householder reflectors (LAPACK `dgehd2`);
-/// if `z` is given it is multiplied from the right by the reflectors (start it at `I`).
+/// if `z` is given it is multiplied from the right by the reflectors (start it at `I`). Stays
+/// hand-written: `cargo bench -p ffsm-riccati --bench riccati`, rows `kernel hessenberg n=14 ours`
+/// and `kernel hessenberg n=14 faer` (faer's `hessenberg_in_place`, sequential, neither forming
+/// the orthogonal factor), measured 3.38 µs against faer's 6.73 µs at n = 14 and 10.47 µs
+/// against 23.52 µs at n = 28 (the Hamiltonian's order).
 pub(crate) fn hessenberg(h: &mut Dm, z: Option<&mut Dm>, v: &mut Vec<f64>, w: &mut Vec<f64>) {
     pulp::Arch::new().dispatch(Hessenberg { h, z, v, w })
 }

@@ -1,6 +1,6 @@
 //! Timing of one SDRE control step for the ffsm7 arm (14 states): exact pointwise (warm
 //! Newton–Kleinman), Taylor order 1 (general and separable), with and without the dynamics
-//! evaluation. Run: `cargo bench -p ffsm-sdre --bench step`. Prints ns per step.
+//! evaluation, and a Taylor re-centering. Run: `cargo bench -p ffsm-sdre --bench step`. Prints ns per step.
 
 use ffsm_dynamics::{
     Data, Model, Payload, free_floating_terms, reduced_coriolis_matrix, reduced_coriolis_recursive,
@@ -242,6 +242,25 @@ fn main() {
             ts2.regulate(&mut cached, &states[path(i)], &mut u)
                 .expect("taylor step");
             black_box(&u);
+        },
+    );
+    // a re-centering (the planner's Taylor path re-centres about every 0.25°): the warm CARE
+    // for L₀, the Schur form of A_cl with its prepared column systems, P = UᵀL₀
+    let mut tr = TaylorSdre::new(
+        &mut arm,
+        w.clone(),
+        &x0,
+        TaylorOptions::default(),
+        Expansion::General,
+    )
+    .expect("taylor");
+    time(
+        "Taylor re-centre (warm CARE, Schur form, column systems)",
+        2_000,
+        |i| {
+            tr.recenter(&mut arm, &states[path(i)])
+                .expect("taylor re-centre");
+            black_box(&tr);
         },
     );
     println!(

@@ -1,0 +1,125 @@
+//! Hidden entry points for `cargo bench -p ffsm-riccati --bench riccati`: this crate's small
+//! dense kernels that stay hand-written (LU with partial pivoting, Hessenberg reduction) side by
+//! side with faer's public ones (`linalg::lu::partial_pivoting`, `linalg::evd::hessenberg`,
+//! sequential) on the same input, the bench rows their doc comments cite, and faer's Cholesky
+//! (`linalg::cholesky::llt`), which the solvers use. Not part of the API (`#[doc(hidden)]`).
+
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::llt::factor::{LltRegularization, cholesky_in_place};
+use faer::linalg::evd::hessenberg::{hessenberg_in_place, hessenberg_in_place_scratch};
+use faer::linalg::lu::partial_pivoting::factor::{lu_in_place, lu_in_place_scratch};
+use faer::{Mat, MatRef, Par};
+
+use crate::dense::{Dm, lu_factor};
+use crate::schur::hessenberg;
+
+/// One kernel input with the buffers both implementations work in (sized once).
+pub struct KernelInput {
+    a: Dm,
+    work: Dm,
+    fa: Mat<f64>,
+    fwork: Mat<f64>,
+    piv: Vec<usize>,
+    perm: Vec<usize>,
+    perm_inv: Vec<usize>,
+    hh: Mat<f64>,
+    v: Vec<f64>,
+    w: Vec<f64>,
+    mem: MemBuffer,
+}
+
+impl KernelInput {
+    /// The square matrix `a` (its lower triangle is what the Cholesky kernels read).
+    pub fn new(a: MatRef<'_, f64>) -> Self {
+        let n = a.nrows();
+        let req = StackReq::any_of(&[
+            faer::linalg::cholesky::llt::factor::cholesky_in_place_scratch::<f64>(
+                n,
+                Par::Seq,
+                Default::default(),
+            ),
+            lu_in_place_scratch::<usize, f64>(n, n, Par::Seq, Default::default()),
+            hessenberg_in_place_scratch::<f64>(n, 1, Par::Seq, Default::default()),
+        ]);
+        Self {
+            a: Dm::from_faer(a),
+            work: Dm::zeros(n, n),
+            fa: a.to_owned(),
+            fwork: Mat::zeros(n, n),
+            piv: vec![0; n],
+            perm: vec![0; n],
+            perm_inv: vec![0; n],
+            hh: Mat::zeros(1, n.saturating_sub(1)),
+            v: Vec::with_capacity(n),
+            w: Vec::with_capacity(n),
+            mem: MemBuffer::new(req),
+        }
+    }
+
+    /// faer's `cholesky_in_place` (sequential), then `ln det = Σ ln l_kk²` (the Cholesky the
+    /// SDA's Cayley parameter uses).
+    pub fn faer_cholesky_logdet(&mut self) -> Option<f64> {
+        self.fwork.copy_from(self.fa.as_ref());
+        cholesky_in_place(
+            self.fwork.as_mut(),
+            LltRegularization::default(),
+            Par::Seq,
+            MemStack::new(&mut self.mem),
+            Default::default(),
+        )
+        .ok()?;
+        Some(
+            (0..self.fwork.nrows())
+                .map(|k| 2.0 * self.fwork[(k, k)].ln())
+                .sum(),
+        )
+    }
+
+    /// This crate's LU with partial pivoting (the squared Smith iteration's and the Cayley
+    /// parameter's kernel); returns `u_nn`.
+    pub fn ours_lu(&mut self) -> f64 {
+        self.work.d.copy_from_slice(&self.a.d);
+        lu_factor(&mut self.work, &mut self.piv);
+        let n = self.work.r;
+        self.work[(n - 1, n - 1)]
+    }
+
+    /// faer's `lu_in_place` (partial pivoting, sequential); returns `u_nn`.
+    pub fn faer_lu(&mut self) -> f64 {
+        self.fwork.copy_from(self.fa.as_ref());
+        let _ = lu_in_place(
+            self.fwork.as_mut(),
+            &mut self.perm,
+            &mut self.perm_inv,
+            Par::Seq,
+            MemStack::new(&mut self.mem),
+            Default::default(),
+        );
+        let n = self.fwork.nrows();
+        self.fwork[(n - 1, n - 1)]
+    }
+
+    /// This crate's Householder Hessenberg reduction without the orthogonal factor; returns
+    /// `h_n,n−1`.
+    pub fn ours_hessenberg(&mut self) -> f64 {
+        self.work.d.copy_from_slice(&self.a.d);
+        hessenberg(&mut self.work, None, &mut self.v, &mut self.w);
+        let n = self.work.r;
+        self.work[(n - 1, n - 2)]
+    }
+
+    /// faer's `hessenberg_in_place` (block size 1, sequential) without forming the orthogonal
+    /// factor; returns `h_n,n−1`.
+    pub fn faer_hessenberg(&mut self) -> f64 {
+        self.fwork.copy_from(self.fa.as_ref());
+        hessenberg_in_place(
+            self.fwork.as_mut(),
+            self.hh.as_mut(),
+            Par::Seq,
+            MemStack::new(&mut self.mem),
+            Default::default(),
+        );
+        let n = self.fwork.nrows();
+        self.fwork[(n - 1, n - 2)]
+    }
+}
