@@ -1,5 +1,6 @@
 //! Proves that the first-order Taylor control step (regulate and the tracking law, dynamics
-//! included) allocates nothing: a counting global allocator (this test binary only) counts heap
+//! included) and the second-order update (its Lyapunov solves on the prepared Schur form)
+//! allocate nothing: a counting global allocator (this test binary only) counts heap
 //! allocations made on the test thread during the steps.
 // A global allocator must implement the `unsafe` trait `GlobalAlloc`; the workspace denies
 // unsafe code, so it is allowed in this one test file only.
@@ -115,4 +116,19 @@ fn first_order_taylor_step_does_not_allocate() {
         assert!(u.norm() > 0.0);
         assert_eq!(n, 0, "{n} allocations in 16 first-order Taylor steps");
     }
+    // order 2: L₁ and L₂ by prepared symmetric Lyapunov solves in the original coordinates
+    let opts = TaylorOptions {
+        order: 2,
+        ..TaylorOptions::default()
+    };
+    let mut g = TaylorSdre::new(&mut arm, w, &x0, opts, Expansion::General).unwrap();
+    let (r, n) = count(|| {
+        for x in &states {
+            g.update(&mut arm, x)?;
+        }
+        Ok::<(), ffsm_sdre::SdreError>(())
+    });
+    r.unwrap();
+    assert!(g.terms()[2].norm() > 0.0);
+    assert_eq!(n, 0, "{n} allocations in 8 second-order Taylor updates");
 }
