@@ -1,6 +1,7 @@
 //! Timing benchmark (never a test): CARE on the FFSM-like 14-state problem (cold and warm
-//! started; default SDA and the Schur method), prepared Lyapunov solve and Sylvester at n = 14, and
-//! CARE for n = 4..100.
+//! started; default SDA and the Schur method; the convenience `care` and the in-place core with a
+//! held workspace), prepared Lyapunov solves and Sylvester at n = 14, this crate's small kernels
+//! against faer's, and CARE for n = 4..100 (convenience and in-place).
 //! Median of repeated runs with `std::time::Instant`; run with
 //! `cargo bench -p ffsm-riccati --bench riccati`.
 
@@ -205,6 +206,7 @@ fn main() {
             black_box(kin.faer_cholesky_logdet());
         });
         println!("kernel cholesky n={n:2} faer llt            {}", fmt(t));
+
         let mut kin = ffsm_riccati::kernel_bench::KernelInput::new(g.as_ref());
         let t = median(|| {
             black_box(kin.ours_lu());
@@ -237,6 +239,23 @@ fn main() {
         let t = median(|| {
             black_box(care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &opts).unwrap());
         });
+        let mut rws = CareWorkspace::new(n, m);
+        let mut rx = Mat::<f64>::zeros(n, n);
+        let t2 = median(|| {
+            black_box(
+                care_in_place(
+                    a.as_ref(),
+                    b.as_ref(),
+                    q.as_ref(),
+                    r.as_ref(),
+                    &opts,
+                    rx.as_mut(),
+                    &mut rws,
+                )
+                .unwrap(),
+            );
+        });
+        println!("care_in_place random n={n:3} (held ws)       {}", fmt(t2));
         println!(
             "care random n={n:3} m={m:2}                    {}   ({:?}, rel. residual {:.2e}, steps {})",
             fmt(t),

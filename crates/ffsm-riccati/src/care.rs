@@ -1211,7 +1211,9 @@ fn graph_basis_rcond(xb: &Dm) -> f64 {
 /// says which algorithm produced `X`.
 ///
 /// The convenience form of [`care_in_place`]: it allocates the solution and a
-/// [`CareWorkspace`] per call.
+/// [`CareWorkspace`] per call (fresh memory every time: repeated solves of one size are faster
+/// through [`care_in_place`] with a held workspace, the `care_in_place` rows of
+/// `cargo bench -p ffsm-riccati --bench riccati`).
 pub fn care(
     a: MatRef<'_, f64>,
     b: MatRef<'_, f64>,
@@ -1388,7 +1390,8 @@ fn solve_sda(
 /// [`RiccatiError::InitialGuessNotStabilizing`] / [`RiccatiError::NewtonNoConvergence`].
 ///
 /// The convenience form of [`care_warm_in_place`]: it allocates the solution and a
-/// [`CareWorkspace`] per call.
+/// [`CareWorkspace`] per call (repeated solves of one size are faster through
+/// [`care_warm_in_place`] with a held workspace).
 pub fn care_warm(
     a: MatRef<'_, f64>,
     b: MatRef<'_, f64>,

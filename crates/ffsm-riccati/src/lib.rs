@@ -10,7 +10,14 @@
 //!   line search.
 //! * [`care_warm`]: Newton–Kleinman from a stabilizing initial guess (SDRE steps); each step's
 //!   Lyapunov equation by the squared Smith iteration (Smith 1968), no Schur form needed.
-//! * [`lyapunov`], [`sylvester`], [`LyapunovFactor`]: Bartels–Stewart on the real Schur form.
+//! * Two tiers, in the faer manner: [`care`] and [`care_warm`] allocate their result and
+//!   workspace; their cores [`care_in_place`] and [`care_warm_in_place`] write `X` into the
+//!   caller's matrix with a caller-owned [`CareWorkspace`] (sized once per `(n, m)`) and return a
+//!   [`CareInfo`]. The crate keeps no hidden per-thread state.
+//! * [`lyapunov`], [`sylvester`], [`LyapunovFactor`]: Bartels–Stewart on the real Schur form;
+//!   [`LyapunovFactor::prepare_column_systems`] prepares the symmetric kernel once per Schur form
+//!   for many solves, also in the Schur coordinates ([`LyapunovFactor::solve_schur_symmetric`]),
+//!   the Taylor SDRE's step.
 //!
 //! The real Schur form, its reordering and the quasi-triangular Sylvester kernel are this
 //! crate's own (Householder Hessenberg reduction, Francis double-shift QR, Bai–Demmel block
