@@ -582,9 +582,10 @@ impl NewtonWork {
 }
 
 /// Caller-owned workspace of [`care_in_place`] and [`care_warm_in_place`], sized once for `n`
-/// states and `m` inputs: the buffers of the doubling iteration and of the Newton–Kleinman
-/// iteration (about thirty n×n matrices, ~45 KB at n = 14), reused by every solve of that size
-/// (the faer pattern of an explicit scratch argument; no per-thread cache).
+/// states and `m` inputs: the buffers of the doubling iteration (with the scratch of its
+/// Cholesky factorizations) and of the Newton–Kleinman iteration with its squared Smith
+/// iteration, reused by every solve of that size (the faer pattern of an explicit scratch
+/// argument; no per-thread cache).
 #[derive(Clone, Debug)]
 pub struct CareWorkspace {
     n: usize,
