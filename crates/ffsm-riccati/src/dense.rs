@@ -547,7 +547,10 @@ impl SmallLu {
 
 /// In-place LU factorization with partial pivoting `P·A = L·U` (LAPACK `dgetf2`, right-looking,
 /// column-oriented so that every inner loop runs over a contiguous column). `piv[k]` is the row
-/// swapped with row `k` at step `k`. Returns `false` on an exactly zero pivot.
+/// swapped with row `k` at step `k`. Returns `false` on an exactly zero pivot. Stays
+/// hand-written: `cargo bench -p ffsm-riccati --bench riccati`, rows `kernel lu n=14 ours` and
+/// `kernel lu n=14 faer partial_pivoting` (faer's `lu_in_place`, sequential, same input),
+/// measured 0.69 µs against faer's 1.14 µs at n = 14 and 3.59 µs against 3.60 µs at n = 28.
 pub(crate) fn lu_factor(a: &mut Dm, piv: &mut [usize]) -> bool {
     let n = a.r;
     debug_assert!(a.c == n && piv.len() >= n);
@@ -982,7 +985,7 @@ mod tests {
                 // subnormal inputs and results carry fewer digits
                 let tol = if scale < 1e-300 { 1e-11 } else { 1e-14 };
                 assert!(
-                    ((beta.abs() - norm) / norm).abs() < tol,
+                    approx::relative_eq!(beta.abs(), norm, epsilon = 0.0, max_relative = tol),
                     "scale {scale:e}: |beta| {beta:e} vs {norm:e}"
                 );
                 // H·[alpha; x0] with v = [1; x], evaluated on the inputs divided by the scale
@@ -990,9 +993,9 @@ mod tests {
                 let x1: Vec<f64> = x0.iter().map(|v| v / scale).collect();
                 let vx = a1 + x1.iter().zip(&x).map(|(a, b)| a * b).sum::<f64>();
                 let first = a1 - tau * vx;
-                assert!(((first - beta / scale) / n1).abs() < tol, "scale {scale:e}");
+                approx::assert_abs_diff_eq!(first, beta / scale, epsilon = tol * n1);
                 for (a, v) in x1.iter().zip(&x) {
-                    assert!(((a - tau * vx * v) / n1).abs() < tol, "scale {scale:e}");
+                    approx::assert_abs_diff_eq!(*a, tau * vx * v, epsilon = tol * n1);
                 }
             }
         }

@@ -10,7 +10,14 @@
 //!   line search.
 //! * [`care_warm`]: Newton–Kleinman from a stabilizing initial guess (SDRE steps); each step's
 //!   Lyapunov equation by the squared Smith iteration (Smith 1968), no Schur form needed.
-//! * [`lyapunov`], [`sylvester`], [`LyapunovFactor`]: Bartels–Stewart on the real Schur form.
+//! * Two tiers, in the faer manner: [`care`] and [`care_warm`] allocate their result and
+//!   workspace; their cores [`care_in_place`] and [`care_warm_in_place`] write `X` into the
+//!   caller's matrix with a caller-owned [`CareWorkspace`] (sized once per `(n, m)`) and return a
+//!   [`CareInfo`]. The crate keeps no hidden per-thread state.
+//! * [`lyapunov`], [`sylvester`], [`LyapunovFactor`]: Bartels–Stewart on the real Schur form;
+//!   [`LyapunovFactor::prepare_column_systems`] prepares the symmetric kernel once per Schur form
+//!   for many solves, also in the Schur coordinates ([`LyapunovFactor::solve_schur_symmetric`]),
+//!   the Taylor SDRE's step.
 //!
 //! The real Schur form, its reordering and the quasi-triangular Sylvester kernel are this
 //! crate's own (Householder Hessenberg reduction, Francis double-shift QR, Bai–Demmel block
@@ -26,15 +33,15 @@
 //! let q = mat![[1.0, 0.0], [0.0, 1.0]];
 //! let r = mat![[1.0]];
 //! let sol = care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &CareOptions::default()).unwrap();
-//! assert!((sol.x[(0, 0)] - 3f64.sqrt()).abs() < 1e-13);
-//! assert!((sol.x[(0, 1)] - 1.0).abs() < 1e-13);
+//! approx::assert_relative_eq!(sol.x[(0, 0)], 3f64.sqrt(), max_relative = 1e-13);
+//! approx::assert_relative_eq!(sol.x[(0, 1)], 1.0, max_relative = 1e-13);
 //! assert!(sol.relative_residual < 1e-14);
 //! assert!(sol.closed_loop_max_real < 0.0);
 //!
 //! // Lyapunov AᵀX + XA + Q = 0 with A = −I: X = Q/2.
 //! let a = mat![[-1.0, 0.0], [0.0, -1.0]];
 //! let x = lyapunov(a.as_ref(), q.as_ref()).unwrap();
-//! assert!((x[(0, 0)] - 0.5).abs() < 1e-15);
+//! approx::assert_relative_eq!(x[(0, 0)], 0.5, max_relative = 1e-15);
 //! ```
 
 // `!(x > t)` is used on purpose throughout: it is true for NaN, so a NaN refuses instead of
@@ -44,13 +51,17 @@
 mod care;
 mod check;
 mod dense;
+#[doc(hidden)]
+pub mod kernel_bench;
 mod schur;
 mod sda;
 mod smith;
 mod sylv;
+mod symlyap;
 
 pub use care::{
-    CareAlgorithm, CareMethod, CareOptions, CareSolution, care, care_relative_residual, care_warm,
+    CareAlgorithm, CareInfo, CareMethod, CareOptions, CareSolution, CareWorkspace, care,
+    care_in_place, care_relative_residual, care_warm, care_warm_in_place,
 };
 pub use sylv::{LyapunovFactor, LyapunovWorkspace, lyapunov, sylvester};
 
