@@ -312,6 +312,7 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
         ..ffsm_riccati::CareOptions::default()
     };
     let (care14_sep, _) = ours::time_care_with(plan, &c14, &with_sep)?;
+    let care14_in_place = ours::time_care_in_place(plan, &c14)?;
     let lyap = ours::lyap14(plan, &c14)?;
     say("SDRE steps");
     let sdre = ours::sdre_steps(plan, &model)?;
@@ -429,6 +430,7 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
     figures.extend([
         ("care14_ns", care14),
         ("care14_with_sep_ns", care14_sep),
+        ("care14_in_place_ns", care14_in_place),
         ("lyap14_prepared_ns", lyap.prepared),
         ("lyap14_full_ns", lyap.full),
         ("sdre_taylor_step_ns", sdre.taylor),

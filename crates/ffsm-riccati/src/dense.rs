@@ -850,6 +850,56 @@ fn solve_rows_kernel<S: pulp::Simd, const FUSED: bool>(
     Some((lo, hi))
 }
 
+/// The (nk·nl)×(nk·nl) matrix of the diagonal-block system `op(S_kk)·X + X·T_ll` (`op(S) = Sᵀ`
+/// when `trans_s`), acting on `vec X` (column-major, `X` nk×nl), entry (i, j) at `i + 4j`:
+/// the small Kronecker system `I ⊗ op(S_kk) + T_llᵀ ⊗ I` that LAPACK `dlasy2` solves.
+pub(crate) fn block_system(
+    s: &Dm,
+    (k, nk): (usize, usize),
+    t: &Dm,
+    (l, nl): (usize, usize),
+    trans_s: bool,
+) -> [f64; 16] {
+    let mut mm = [0.0f64; 16];
+    for q in 0..nl {
+        for p in 0..nk {
+            let row = p + nk * q;
+            for r in 0..nk {
+                mm[row + 4 * (r + nk * q)] += if trans_s {
+                    s[(k + r, k + p)]
+                } else {
+                    s[(k + p, k + r)]
+                };
+            }
+            for ss in 0..nl {
+                mm[row + 4 * (p + nk * ss)] += t[(l + ss, l + q)];
+            }
+        }
+    }
+    mm
+}
+
+/// Inner product with four accumulators (the reduction is latency-bound otherwise).
+#[inline(always)]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    // four accumulators so that the reduction vectorizes
+    let mut acc = [0.0f64; 4];
+    let ca = a.chunks_exact(4);
+    let cb = b.chunks_exact(4);
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        acc[0] += x[0] * y[0];
+        acc[1] += x[1] * y[1];
+        acc[2] += x[2] * y[2];
+        acc[3] += x[3] * y[3];
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        s += x * y;
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -9,9 +9,8 @@
 use faer::linalg::solvers::DenseSolveCore;
 use faer::{Mat, MatMut};
 
-use crate::dense::{Dm, SmallLu};
+use crate::dense::{Dm, SmallLu, block_system, dot};
 use crate::schur::block_size;
-use crate::sylv::{block_system, dot};
 
 /// Largest order with prepared column systems (their storage grows as n³).
 pub(crate) const COLUMN_SYSTEMS_MAX_N: usize = 32;

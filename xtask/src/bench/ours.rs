@@ -288,6 +288,36 @@ pub fn time_care_with(
     Ok((t, s.relative_residual))
 }
 
+/// Times `care_in_place` (default options) on `p` with one caller-owned `CareWorkspace` held
+/// across calls (the product path of the exact pointwise SDRE).
+pub fn time_care_in_place(plan: Plan, p: &CareProblem) -> Result<Stats, BenchError> {
+    let n = p.a.nrows();
+    let mut ws = ffsm_riccati::CareWorkspace::new(n, p.b.ncols());
+    let mut x = Mat::<f64>::zeros(n, n);
+    let opts = CareOptions::default();
+    ffsm_riccati::care_in_place(
+        p.a.as_ref(),
+        p.b.as_ref(),
+        p.q.as_ref(),
+        p.r.as_ref(),
+        &opts,
+        x.as_mut(),
+        &mut ws,
+    )
+    .map_err(|e| BenchError::Model(format!("care_in_place on {}: {e}", p.name)))?;
+    Ok(measure(plan, || {
+        let _ = black_box(ffsm_riccati::care_in_place(
+            black_box(p.a.as_ref()),
+            p.b.as_ref(),
+            p.q.as_ref(),
+            p.r.as_ref(),
+            &opts,
+            x.as_mut(),
+            &mut ws,
+        ));
+    }))
+}
+
 /// The Lyapunov figures at n = 14 on the closed loop `A_c = A − BR⁻¹BᵀX` of the CARE14
 /// solution: `AcᵀY + YAc + Q = 0`.
 pub struct LyapFigures {

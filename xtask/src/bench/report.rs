@@ -283,7 +283,7 @@ pub fn table(
             "crba_ns" => "pinocchio_crba_ns",
             "rnea_ns" => "pinocchio_rnea_ns",
             "nonlinear_effects_ns" => "pinocchio_nonlinear_effects_ns",
-            "care14_ns" | "care14_with_sep_ns" => "scipy_care14_ns",
+            "care14_ns" | "care14_with_sep_ns" | "care14_in_place_ns" => "scipy_care14_ns",
             "lyap14_full_ns" | "lyap14_prepared_ns" => "scipy_lyap14_ns",
             _ => return None,
         };
@@ -526,7 +526,8 @@ pub fn markdown(j: &Value, table: &str) -> String {
          A = [[0, I₇], [0, 0]], B = [0; H*⁻¹], Q = diag(1e10 I₇, 1e8 I₇), R = I₇; SciPy's \
          `solve_continuous_are` on the identical matrices (passed as JSON). `care14_with_sep_ns`: the same \
          with `estimate_sep: true` (the separation estimate, off by default: the full closed-loop Schur form \
-         and one more Lyapunov solve).\n\
+         and one more Lyapunov solve). `care14_in_place_ns`: `care_in_place` with one caller-owned \
+         `CareWorkspace` held across calls, the exact SDRE's per-step path (`care` allocates a workspace per call).\n\
          - `lyap14_prepared_ns`: `LyapunovFactor::solve_into` on the CARE14 closed loop (factorization prepared \
          once); `lyap14_full_ns`: `lyapunov` including the Schur form, the like-for-like figure for SciPy's \
          `solve_continuous_lyapunov`.\n\
