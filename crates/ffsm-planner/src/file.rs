@@ -349,7 +349,7 @@ impl Default for PlanningSpec {
 }
 
 /// A scenario as written in the RON file (degrees where the name says so). Load with
-/// [`Scenario::from_ron_file`], which also checks it against the robot.
+/// [`crate::problem::Problem::from_ron_file`], which also checks it against the robot and converts it.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioFile {
