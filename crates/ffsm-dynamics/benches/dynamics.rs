@@ -111,4 +111,26 @@ fn main() {
         FloatingState::zero_momentum(&m, &mut d, &pose, &q, &qd).unwrap_or_else(|e| panic!("{e}"));
     let t = median_ns(r, it / 4, || sim.step(&m, &mut s, &tau, 1e-3).unwrap_or(()));
     row("Simulator::step (RKMK4, 4 ABA)", t);
+
+    // The Cholesky factor-and-solve of H* (7×7) inside reduced_forward_dynamics: the crate's own
+    // allocation-free kernel against nalgebra's `cholesky()` + `solve` (which allocate the
+    // factor and the solution).
+    free_floating_terms(&m, &mut d, &pose, &q, &qd, ee).unwrap_or(());
+    let h = d.ff.h_star.clone();
+    let rhs = nalgebra::DVector::from_column_slice(&tau);
+    let mut l = nalgebra::DMatrix::zeros(7, 7);
+    let mut x = rhs.clone();
+    let t = median_ns(r, it, || {
+        x.copy_from(&rhs);
+        black_box(kernel_bench::cholesky_factor_solve(
+            black_box(&h),
+            &mut l,
+            &mut x,
+        ));
+    });
+    row("kernel cholesky n=7 (ours)", t);
+    let t = median_ns(r, it, || {
+        black_box(black_box(&h).clone().cholesky().map(|c| c.solve(&rhs)));
+    });
+    row("kernel cholesky n=7 (nalgebra)", t);
 }

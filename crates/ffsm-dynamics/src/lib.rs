@@ -56,6 +56,8 @@ mod data;
 mod dynamics_error;
 mod error;
 mod free_floating;
+#[doc(hidden)]
+pub mod kernel_bench;
 mod kinematics;
 mod linalg;
 mod model;

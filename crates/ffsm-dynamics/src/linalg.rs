@@ -5,6 +5,12 @@ use nalgebra::{DMatrix, DVector};
 /// Copies `a` into `l` and factorizes it in place as `L Lᵀ` (lower triangle,
 /// LAPACK DPOTRF 'L'); the strict upper triangle of `l` is left untouched and
 /// never read. Returns `false` when `a` is not (numerically) positive definite.
+///
+/// Hand-written rather than nalgebra's `Cholesky` because that one takes its matrix by value
+/// and returns a new solution vector (it allocates, and this crate's algorithms allocate
+/// nothing after `Data::new`), and because it is slower here: `cargo bench -p ffsm-dynamics
+/// --bench dynamics`, rows `kernel cholesky n=7 (ours)` / `(nalgebra)`, factor and solve of the
+/// ffsm7 H*: 240–247 ns against 319–334 ns (two runs, 2026-12-18).
 pub(crate) fn cholesky_into(a: &DMatrix<f64>, l: &mut DMatrix<f64>) -> bool {
     let n = a.nrows();
     l.copy_from(a);
