@@ -41,6 +41,11 @@ fn fmt(d: Duration) -> String {
     format!("{:10.2} µs", d.as_secs_f64() * 1e6)
 }
 
+/// Nanoseconds, for the kernels that take well under a microsecond.
+fn fmt_ns(d: Duration) -> String {
+    format!("{:10.1} ns", d.as_secs_f64() * 1e9)
+}
+
 fn main() {
     let opts = CareOptions::default();
     let h = synthetic_hstar();
@@ -206,6 +211,45 @@ fn main() {
             black_box(kin.faer_cholesky_logdet());
         });
         println!("kernel cholesky n={n:2} faer llt            {}", fmt(t));
+        let t = median(|| {
+            black_box(black_box(&mut kin).ours_cholesky());
+        });
+        println!("kernel cholesky n={n:2} ours (rcond basis)  {}", fmt(t));
+        let t = median(|| {
+            black_box(black_box(&mut kin).ours_cholesky_r());
+        });
+        println!("kernel cholesky n={n:2} ours (R)            {}", fmt(t));
+        let t = median(|| {
+            black_box(black_box(&mut kin).faer_cholesky());
+        });
+        println!("kernel cholesky n={n:2} faer llt (no det)   {}", fmt(t));
+        let lmat = spd.llt(faer::Side::Lower).expect("spd").L().to_owned();
+        let lin = ffsm_riccati::kernel_bench::KernelInput::new(lmat.as_ref());
+        let mut kin = ffsm_riccati::kernel_bench::KernelInput::new(g.as_ref());
+        let t = median(|| {
+            black_box(black_box(&mut kin).ours_trsm(&lin));
+        });
+        println!("kernel trsm n={n:2} ours                    {}", fmt(t));
+        let t = median(|| {
+            black_box(black_box(&mut kin).faer_trsm(&lin));
+        });
+        println!("kernel trsm n={n:2} faer lower_triangular   {}", fmt(t));
+        let t = median(|| {
+            black_box(black_box(&mut kin).ours_householder());
+        });
+        println!("kernel householder n={n:2} ours             {}", fmt_ns(t));
+        let t = median(|| {
+            black_box(black_box(&mut kin).faer_householder());
+        });
+        println!("kernel householder n={n:2} faer             {}", fmt_ns(t));
+        let t = median(|| {
+            black_box(black_box(&kin).ours_givens());
+        });
+        println!("kernel givens ×{n:2} ours                   {}", fmt_ns(t));
+        let t = median(|| {
+            black_box(black_box(&kin).faer_givens());
+        });
+        println!("kernel givens ×{n:2} faer rotg              {}", fmt_ns(t));
 
         let mut kin = ffsm_riccati::kernel_bench::KernelInput::new(g.as_ref());
         let t = median(|| {

@@ -8,7 +8,7 @@ use faer::{Mat, MatMut, MatRef};
 
 use crate::RiccatiError;
 use crate::check::{check_finite, check_finite_dm, check_shape, check_square, check_symmetric_dm};
-use crate::dense::{Dm, gemm};
+use crate::dense::{Dm, cholesky_lower_in_place, gemm, solve_right_lower_t};
 use crate::schur::{eigenvalues, hessenberg, hqr, reorder};
 use crate::sda::{SdaBuffers, sda};
 use crate::smith::{SmithWork, smith};
@@ -252,42 +252,10 @@ impl Problem {
         check_symmetric_dm("R", &r)?;
         // Cholesky R = L·Lᵀ (lower L, column-major)
         let mut l = Dm::zeros(m, m);
-        let maxdiag = (0..m).map(|i| r[(i, i)].abs()).fold(0.0, f64::max);
-        let thr = m as f64 * f64::EPSILON * maxdiag;
-        for j in 0..m {
-            let mut d = 0.5 * (r[(j, j)] + r[(j, j)]);
-            for k in 0..j {
-                d -= l[(j, k)] * l[(j, k)];
-            }
-            if !(d > thr) || maxdiag == 0.0 {
-                return Err(RiccatiError::RNotPositiveDefinite { index: j, pivot: d });
-            }
-            let ljj = d.sqrt();
-            l[(j, j)] = ljj;
-            for i in (j + 1)..m {
-                let mut s = 0.5 * (r[(i, j)] + r[(j, i)]);
-                for k in 0..j {
-                    s -= l[(i, k)] * l[(j, k)];
-                }
-                l[(i, j)] = s / ljj;
-            }
-        }
+        cholesky_r(&r, &mut l)
+            .map_err(|(index, pivot)| RiccatiError::RNotPositiveDefinite { index, pivot })?;
         // W = B·L⁻ᵀ: column j of W from W·Lᵀ = B
-        for j in 0..m {
-            for k in 0..j {
-                let f = l[(j, k)];
-                if f != 0.0 {
-                    let (lo, hi) = w.d.split_at_mut(j * n);
-                    for (wi, wk) in hi[..n].iter_mut().zip(&lo[k * n..(k + 1) * n]) {
-                        *wi -= f * wk;
-                    }
-                }
-            }
-            let inv = 1.0 / l[(j, j)];
-            for v in w.col_mut(j) {
-                *v *= inv;
-            }
-        }
+        solve_right_lower_t(&mut w, &l);
         let mut g = Dm::zeros(n, n);
         gemm(&mut g, false, w.view(), w.view().transpose(), 1.0);
         g.symmetrize();
@@ -1135,6 +1103,35 @@ fn unscale_residual(sc: &Scaled, xb: &Dm, res: Option<Resid>) -> (Dm, f64) {
     (x, if num == 0.0 { 0.0 } else { num / den })
 }
 
+/// Lower Cholesky factor `R = L·Lᵀ` of the symmetric `r` into `l` (m×m), by rows of L
+/// (Cholesky–Banachiewicz, Golub & Van Loan §4.2), reading `(r_ij + r_ji)/2`; `Err((j, d))` when
+/// pivot j, `d = r_jj − Σ_{k<j} l_jk²`, is not above `m·eps·max |diag r|` (R not numerically
+/// positive definite).
+pub(crate) fn cholesky_r(r: &Dm, l: &mut Dm) -> Result<(), (usize, f64)> {
+    let m = r.r;
+    let maxdiag = (0..m).map(|i| r[(i, i)].abs()).fold(0.0, f64::max);
+    let thr = m as f64 * f64::EPSILON * maxdiag;
+    for j in 0..m {
+        let mut d = 0.5 * (r[(j, j)] + r[(j, j)]);
+        for k in 0..j {
+            d -= l[(j, k)] * l[(j, k)];
+        }
+        if !(d > thr) || maxdiag == 0.0 {
+            return Err((j, d));
+        }
+        let ljj = d.sqrt();
+        l[(j, j)] = ljj;
+        for i in (j + 1)..m {
+            let mut s = 0.5 * (r[(i, j)] + r[(j, i)]);
+            for k in 0..j {
+                s -= l[(i, k)] * l[(j, k)];
+            }
+            l[(i, j)] = s / ljj;
+        }
+    }
+    Ok(())
+}
+
 /// `rcond₁(U11)` of the orthonormal basis `[I; X̂]·L⁻ᵀ` of the stable invariant subspace,
 /// `L·Lᵀ = I + X̂²` (Cholesky): `U11 = L⁻ᵀ`, so `‖U11‖₁ = ‖L⁻¹‖_∞`, `‖U11⁻¹‖₁ = ‖L‖_∞`.
 fn graph_basis_rcond(xb: &Dm) -> f64 {
@@ -1151,26 +1148,8 @@ fn graph_basis_rcond(xb: &Dm) -> f64 {
     let mut work = vec![0.0f64; 3 * n];
     let (inv_diag, rest) = work.split_at_mut(n);
     let (rl, x) = rest.split_at_mut(n);
-    for j in 0..n {
-        let (done, rest) = l.d.split_at_mut(j * n);
-        let cj = &mut rest[..n];
-        for ck in done.chunks_exact(n) {
-            let f = ck[j];
-            for (x, v) in cj[j..].iter_mut().zip(&ck[j..]) {
-                *x -= f * v;
-            }
-        }
-        let d = cj[j];
-        if !(d > 0.0) {
-            return 0.0;
-        }
-        let ljj = d.sqrt();
-        let inv = 1.0 / ljj;
-        for x in &mut cj[j + 1..] {
-            *x *= inv;
-        }
-        cj[j] = ljj;
-        inv_diag[j] = inv;
+    if !cholesky_lower_in_place(&mut l, inv_diag) {
+        return 0.0;
     }
     // ‖L‖_∞: the row sums of the lower triangle, accumulated column by column
     for (j, col) in l.d.chunks_exact(n).enumerate() {

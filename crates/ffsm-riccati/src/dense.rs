@@ -394,6 +394,60 @@ fn householder_scaled(mut alpha: f64, x: &mut [f64]) -> (f64, f64) {
     (beta, tau)
 }
 
+/// In-place lower Cholesky factor `A = L·Lᵀ` of the symmetric positive definite `l` (its lower
+/// triangle is read; the strict upper triangle is left as it was, unused), left-looking by
+/// columns (Golub & Van Loan, Algorithm 4.2.1, `gaxpy` form: column j less
+/// `Σ_{k<j} l_jk·(column k)`, scaled by `1/l_jj`); `inv_diag[j] = 1/l_jj`. Returns `false` when a
+/// pivot is not positive.
+pub(crate) fn cholesky_lower_in_place(l: &mut Dm, inv_diag: &mut [f64]) -> bool {
+    let n = l.r;
+    for j in 0..n {
+        let (done, rest) = l.d.split_at_mut(j * n);
+        let cj = &mut rest[..n];
+        for ck in done.chunks_exact(n) {
+            let f = ck[j];
+            for (x, v) in cj[j..].iter_mut().zip(&ck[j..]) {
+                *x -= f * v;
+            }
+        }
+        let d = cj[j];
+        if !(d > 0.0) {
+            return false;
+        }
+        let ljj = d.sqrt();
+        let inv = 1.0 / ljj;
+        for x in &mut cj[j + 1..] {
+            *x *= inv;
+        }
+        cj[j] = ljj;
+        inv_diag[j] = inv;
+    }
+    true
+}
+
+/// `X ← X·L⁻ᵀ` for lower triangular `L` (m×m, column-major; X n×m): column j of the result from
+/// `X_new·Lᵀ = X`, `x_j ← (x_j − Σ_{k<j} l_jk·x_k)·(1/l_jj)` (BLAS `dtrsm`, side right, lower,
+/// transposed), contiguous axpys over whole columns, zero `l_jk` skipped.
+pub(crate) fn solve_right_lower_t(x: &mut Dm, l: &Dm) {
+    let n = x.r;
+    for j in 0..l.r {
+        let (lo, hi) = x.d.split_at_mut(j * n);
+        let xj = &mut hi[..n];
+        for (k, xk) in lo.chunks_exact(n).enumerate() {
+            let f = l.d[j + k * l.r];
+            if f != 0.0 {
+                for (xi, v) in xj.iter_mut().zip(xk) {
+                    *xi -= f * v;
+                }
+            }
+        }
+        let inv = 1.0 / l.d[j + j * l.r];
+        for v in xj.iter_mut() {
+            *v *= inv;
+        }
+    }
+}
+
 /// Applies the reflector `I − tau·v·vᵀ` (v of length 3, v\[0\] = 1 implied by caller) from the
 /// left to rows `i..i+3` of `m`, columns `j0..j1`.
 #[inline(always)]

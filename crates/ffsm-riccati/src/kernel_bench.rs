@@ -1,16 +1,24 @@
 //! Hidden entry points for `cargo bench -p ffsm-riccati --bench riccati`: this crate's small
-//! dense kernels that stay hand-written (LU with partial pivoting, Hessenberg reduction) side by
-//! side with faer's public ones (`linalg::lu::partial_pivoting`, `linalg::evd::hessenberg`,
-//! sequential) on the same input, the bench rows their doc comments cite, and faer's Cholesky
-//! (`linalg::cholesky::llt`), which the solvers use. Not part of the API (`#[doc(hidden)]`).
+//! dense kernels (LU with partial pivoting, Hessenberg reduction, the two Cholesky
+//! factorizations, the right-sided triangular solve, the Householder reflector and the Givens
+//! rotation) side by side with faer's public ones (`linalg::lu::partial_pivoting`,
+//! `linalg::evd::hessenberg`, `linalg::cholesky::llt`, `linalg::triangular_solve`,
+//! `linalg::householder`, `linalg::jacobi`, sequential) on the same input: the bench rows the
+//! kernels' doc comments cite. Not part of the API (`#[doc(hidden)]`).
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::{LltRegularization, cholesky_in_place};
 use faer::linalg::evd::hessenberg::{hessenberg_in_place, hessenberg_in_place_scratch};
+use faer::linalg::householder::make_householder_in_place;
+use faer::linalg::jacobi::JacobiRotation;
 use faer::linalg::lu::partial_pivoting::factor::{lu_in_place, lu_in_place_scratch};
-use faer::{Mat, MatRef, Par};
+use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
+use faer::{ColMut, Mat, MatRef, Par};
 
-use crate::dense::{Dm, lu_factor};
+use crate::care::cholesky_r;
+use crate::dense::{
+    Dm, cholesky_lower_in_place, givens, householder, lu_factor, solve_right_lower_t,
+};
 use crate::schur::hessenberg;
 
 /// One kernel input with the buffers both implementations work in (sized once).
@@ -121,5 +129,102 @@ impl KernelInput {
         );
         let n = self.fwork.nrows();
         self.fwork[(n - 1, n - 2)]
+    }
+
+    /// This crate's left-looking Cholesky (the one of `rcond₁(U11)`); returns `l_nn`.
+    pub fn ours_cholesky(&mut self) -> f64 {
+        self.work.d.copy_from_slice(&self.a.d);
+        let n = self.work.r;
+        self.v.clear();
+        self.v.resize(n, 0.0);
+        cholesky_lower_in_place(&mut self.work, &mut self.v);
+        self.work[(n - 1, n - 1)]
+    }
+
+    /// This crate's Cholesky of `R` (by rows, reading the symmetrized `r`; the one of the
+    /// CARE's input check); returns `l_nn`.
+    pub fn ours_cholesky_r(&mut self) -> f64 {
+        let n = self.work.r;
+        let _ = cholesky_r(&self.a, &mut self.work);
+        self.work[(n - 1, n - 1)]
+    }
+
+    /// faer's `cholesky_in_place` (sequential); returns `l_nn`.
+    pub fn faer_cholesky(&mut self) -> f64 {
+        self.fwork.copy_from(self.fa.as_ref());
+        let _ = cholesky_in_place(
+            self.fwork.as_mut(),
+            LltRegularization::default(),
+            Par::Seq,
+            MemStack::new(&mut self.mem),
+            Default::default(),
+        );
+        let n = self.fwork.nrows();
+        self.fwork[(n - 1, n - 1)]
+    }
+
+    /// This crate's `X ← X·L⁻ᵀ` with `X` = the input and `L` = `l` (lower triangular);
+    /// returns `x_n,n`.
+    pub fn ours_trsm(&mut self, l: &Self) -> f64 {
+        self.work.d.copy_from_slice(&self.a.d);
+        solve_right_lower_t(&mut self.work, &l.a);
+        let n = self.work.r;
+        self.work[(n - 1, n - 1)]
+    }
+
+    /// faer's `solve_lower_triangular_in_place` on `Xᵀ` (sequential; `X·L⁻ᵀ = (L⁻¹·Xᵀ)ᵀ`);
+    /// returns `x_n,n`.
+    pub fn faer_trsm(&mut self, l: &Self) -> f64 {
+        self.fwork.copy_from(self.fa.as_ref());
+        solve_lower_triangular_in_place(
+            l.fa.as_ref(),
+            self.fwork.as_mut().transpose_mut(),
+            Par::Seq,
+        );
+        let n = self.fwork.nrows();
+        self.fwork[(n - 1, n - 1)]
+    }
+
+    /// This crate's Householder reflector of the first column (`alpha = a_00`, `x` the rest);
+    /// returns `beta + tau`.
+    pub fn ours_householder(&mut self) -> f64 {
+        let n = self.work.r;
+        self.v.clear();
+        self.v.extend_from_slice(&self.a.d[1..n]);
+        let (beta, tau) = householder(self.a.d[0], &mut self.v);
+        beta + tau
+    }
+
+    /// faer's `make_householder_in_place` on the first column; returns `beta + tau`.
+    pub fn faer_householder(&mut self) -> f64 {
+        let n = self.work.r;
+        self.v.clear();
+        self.v.extend_from_slice(&self.a.d[1..n]);
+        let mut head = self.a.d[0];
+        let info = make_householder_in_place(&mut head, ColMut::from_slice_mut(&mut self.v));
+        head + info.tau
+    }
+
+    /// This crate's `givens` on the n pairs `(a_i0, a_i1)`; returns the sum of `c + s + r`.
+    pub fn ours_givens(&self) -> f64 {
+        let n = self.a.r;
+        (0..n)
+            .map(|i| {
+                let (c, s, r) = givens(self.a.d[i], self.a.d[i + n]);
+                c + s + r
+            })
+            .sum()
+    }
+
+    /// faer's `JacobiRotation::rotg` (`(c, s, r)` from `(f, g)`) on the same pairs; returns the
+    /// sum of `c + s + r`.
+    pub fn faer_givens(&self) -> f64 {
+        let n = self.a.r;
+        (0..n)
+            .map(|i| {
+                let (rot, r) = JacobiRotation::rotg(self.a.d[i], self.a.d[i + n]);
+                rot.c + rot.s + r
+            })
+            .sum()
     }
 }

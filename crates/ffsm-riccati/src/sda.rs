@@ -11,8 +11,8 @@ use faer::linalg::cholesky::llt::factor::{
 };
 
 use crate::dense::{
-    Dm, block, block_mut, gemm, gemm_view, lu_factor, row_layout, solve_rows, sum_abs,
-    transpose_into, transpose_into_finite,
+    Dm, block, block_mut, gemm, gemm_view, lu_factor, row_layout, solve_right_lower_t, solve_rows,
+    sum_abs, transpose_into, transpose_into_finite,
 };
 
 /// Why the doubling iteration gave up (the caller then falls back to the Schur method).
@@ -242,21 +242,8 @@ fn logdet_hamiltonian_q_definite(a: &Dm, g: &Dm, q: &Dm, scratch: &mut CholScrat
     // row k of Y): Yᵀ[.., k] = (A[.., k] − Σ_{i<k} L[k, i]·Yᵀ[.., i])·(1/L[k, k]), contiguous
     // axpys over whole columns (the same operations in the same order as substituting column by
     // column)
-    let inv_diag: Vec<f64> = (0..n).map(|k| 1.0 / l[(k, k)]).collect();
     let mut yt = a.clone();
-    for (k, &inv) in inv_diag.iter().enumerate() {
-        let (done, rest) = yt.d.split_at_mut(k * n);
-        let zk = &mut rest[..n];
-        for (i, zi) in done.chunks_exact(n).enumerate() {
-            let f = l.d[k + i * n];
-            for (x, y) in zk.iter_mut().zip(zi) {
-                *x -= f * y;
-            }
-        }
-        for x in zk.iter_mut() {
-            *x *= inv;
-        }
-    }
+    solve_right_lower_t(&mut yt, &l);
     // M = G + YᵀY
     let mut m = g.clone();
     let mut y = Dm::zeros(n, n);
