@@ -212,24 +212,12 @@ fn main() {
         });
         println!("kernel cholesky n={n:2} faer llt            {}", fmt(t));
         let t = median(|| {
-            black_box(black_box(&mut kin).ours_cholesky());
-        });
-        println!("kernel cholesky n={n:2} ours (rcond basis)  {}", fmt(t));
-        let t = median(|| {
-            black_box(black_box(&mut kin).ours_cholesky_r());
-        });
-        println!("kernel cholesky n={n:2} ours (R)            {}", fmt(t));
-        let t = median(|| {
             black_box(black_box(&mut kin).faer_cholesky());
         });
         println!("kernel cholesky n={n:2} faer llt (no det)   {}", fmt(t));
         let lmat = spd.llt(faer::Side::Lower).expect("spd").L().to_owned();
         let lin = ffsm_riccati::kernel_bench::KernelInput::new(lmat.as_ref());
         let mut kin = ffsm_riccati::kernel_bench::KernelInput::new(g.as_ref());
-        let t = median(|| {
-            black_box(black_box(&mut kin).ours_trsm(&lin));
-        });
-        println!("kernel trsm n={n:2} ours                    {}", fmt(t));
         let t = median(|| {
             black_box(black_box(&mut kin).faer_trsm(&lin));
         });

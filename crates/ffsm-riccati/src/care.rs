@@ -4,7 +4,8 @@
 //! balancing, and Newton–Kleinman iteration (Kleinman 1968) with the exact line search of
 //! Benner & Byers (1998).
 
-use faer::{Mat, MatMut, MatRef};
+use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
+use faer::{Mat, MatMut, MatRef, Par};
 
 use crate::RiccatiError;
 use crate::check::{check_finite, check_finite_dm, check_shape, check_square, check_symmetric_dm};
@@ -1103,30 +1104,37 @@ fn unscale_residual(sc: &Scaled, xb: &Dm, res: Option<Resid>) -> (Dm, f64) {
     (x, if num == 0.0 { 0.0 } else { num / den })
 }
 
-/// Lower Cholesky factor `R = L·Lᵀ` of the symmetric `r` into `l` (m×m), by rows of L
-/// (Cholesky–Banachiewicz, Golub & Van Loan §4.2), reading `(r_ij + r_ji)/2`; `Err((j, d))` when
-/// pivot j, `d = r_jj − Σ_{k<j} l_jk²`, is not above `m·eps·max |diag r|` (R not numerically
-/// positive definite).
+/// Lower Cholesky factor `R = L·Lᵀ` of the symmetric `r` into `l` (m×m, strict upper triangle
+/// zero) by [`cholesky_lower_in_place`] on `(R + Rᵀ)/2`; `Err((j, d))` for the first pivot
+/// `d = l_jj²` (`= r_jj − Σ_{k<j} l_jk²`) that is not above `m·eps·max |diag r|` (R not
+/// numerically positive definite). When faer stops at a non-positive pivot j, `d` is evaluated
+/// from the factor of the leading j×j block: `d = r_jj − ‖L₁₁⁻¹·r_{0..j, j}‖²`.
 pub(crate) fn cholesky_r(r: &Dm, l: &mut Dm) -> Result<(), (usize, f64)> {
     let m = r.r;
     let maxdiag = (0..m).map(|i| r[(i, i)].abs()).fold(0.0, f64::max);
     let thr = m as f64 * f64::EPSILON * maxdiag;
-    for j in 0..m {
-        let mut d = 0.5 * (r[(j, j)] + r[(j, j)]);
-        for k in 0..j {
-            d -= l[(j, k)] * l[(j, k)];
-        }
+    l.d.copy_from_slice(&r.d);
+    l.symmetrize();
+    let failed = cholesky_lower_in_place(l).err();
+    for j in 0..failed.unwrap_or(m) {
+        let d = l[(j, j)] * l[(j, j)];
         if !(d > thr) || maxdiag == 0.0 {
             return Err((j, d));
         }
-        let ljj = d.sqrt();
-        l[(j, j)] = ljj;
-        for i in (j + 1)..m {
-            let mut s = 0.5 * (r[(i, j)] + r[(j, i)]);
-            for k in 0..j {
-                s -= l[(i, k)] * l[(j, k)];
-            }
-            l[(i, j)] = s / ljj;
+    }
+    if let Some(j) = failed {
+        let mut y = Dm::zeros(j, 1);
+        for i in 0..j {
+            y.d[i] = 0.5 * (r[(i, j)] + r[(j, i)]);
+        }
+        let l11 = Dm::from_faer(l.view().submatrix(0, 0, j, j));
+        solve_lower_triangular_in_place(l11.view(), y.view_mut(), Par::Seq);
+        let d = r[(j, j)] - y.d.iter().map(|v| v * v).sum::<f64>();
+        return Err((j, d));
+    }
+    for j in 1..m {
+        for i in 0..j {
+            l[(i, j)] = 0.0;
         }
     }
     Ok(())
@@ -1136,42 +1144,32 @@ pub(crate) fn cholesky_r(r: &Dm, l: &mut Dm) -> Result<(), (usize, f64)> {
 /// `L·Lᵀ = I + X̂²` (Cholesky): `U11 = L⁻ᵀ`, so `‖U11‖₁ = ‖L⁻¹‖_∞`, `‖U11⁻¹‖₁ = ‖L‖_∞`.
 fn graph_basis_rcond(xb: &Dm) -> f64 {
     let n = xb.r;
-    // I + X̂², then its Cholesky factor L in place of the lower triangle, column by column
-    // (column j less Σ_{k<j} l_jk·(column k), scaled by 1/l_jj; the strict upper triangle is
-    // left as the product wrote it, unused); I + X̂² ⪰ I, so every pivot is ≥ 1 in exact
-    // arithmetic
+    // I + X̂², then its Cholesky factor L in place of the lower triangle (the strict upper
+    // triangle is left as the product wrote it, unused); I + X̂² ⪰ I, so every pivot is ≥ 1 in
+    // exact arithmetic
     let mut l = Dm::zeros(n, n);
     gemm(&mut l, false, xb.view(), xb.view(), 1.0);
     for i in 0..n {
         l[(i, i)] += 1.0;
     }
-    let mut work = vec![0.0f64; 3 * n];
-    let (inv_diag, rest) = work.split_at_mut(n);
-    let (rl, x) = rest.split_at_mut(n);
-    if !cholesky_lower_in_place(&mut l, inv_diag) {
+    if cholesky_lower_in_place(&mut l).is_err() {
         return 0.0;
     }
     // ‖L‖_∞: the row sums of the lower triangle, accumulated column by column
+    let mut rl = vec![0.0f64; n];
     for (j, col) in l.d.chunks_exact(n).enumerate() {
         for (r, v) in rl[j..].iter_mut().zip(&col[j..]) {
             *r += v.abs();
         }
     }
     let norm_l = rl.iter().fold(0.0f64, |m, v| m.max(*v));
-    // ‖L⁻¹‖_∞, the columns of L⁻¹ by forward substitution, their entries summed by rows
+    // ‖L⁻¹‖_∞: L⁻¹ by forward substitution on the identity (lower triangular), its entries
+    // summed by rows
+    let mut li = Dm::eye(n);
+    solve_lower_triangular_in_place(l.view(), li.view_mut(), Par::Seq);
     rl.fill(0.0);
-    for c in 0..n {
-        x[c..].fill(0.0);
-        x[c] = 1.0;
-        for k in c..n {
-            let lk = l.col(k);
-            x[k] *= inv_diag[k];
-            let xk = x[k];
-            for (xi, lik) in x[k + 1..].iter_mut().zip(&lk[k + 1..]) {
-                *xi -= xk * lik;
-            }
-        }
-        for (r, v) in rl[c..].iter_mut().zip(&x[c..]) {
+    for (c, col) in li.d.chunks_exact(n).enumerate() {
+        for (r, v) in rl[c..].iter_mut().zip(&col[c..]) {
             *r += v.abs();
         }
     }

@@ -1,7 +1,13 @@
 //! Small column-major dense matrices and the lean kernels (products, norms, Givens and Householder
-//! helpers) that the Schur, Sylvester and Riccati code is built on.
+//! helpers, LU; Cholesky and triangular solves through faer) that the Schur, Sylvester and
+//! Riccati code is built on.
 
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::factor::{
+    LltError, LltRegularization, cholesky_in_place, cholesky_in_place_scratch,
+};
 use faer::linalg::matmul::matmul;
+use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 
 /// A dense column-major matrix with leading dimension equal to its row count.
@@ -284,6 +290,13 @@ pub(crate) fn hypot(a: f64, b: f64) -> f64 {
 }
 
 /// LAPACK `dlartg`-like plane rotation: returns `(c, s, r)` with `c·f + s·g = r`, `−s·f + c·g = 0`.
+///
+/// Kept hand-written: `cargo bench -p ffsm-riccati --bench riccati`, rows `kernel givens ×14 ours`
+/// and `kernel givens ×14 faer rotg` (14 rotations from the same pairs; faer's
+/// `linalg::jacobi::JacobiRotation::rotg`, `#[doc(hidden)]`, with the opposite sign of `s`),
+/// measured 78 ns against faer's 116 ns for 14 rotations and 153 ns against 228 ns for 28;
+/// callgrind counted about the same instructions (805 against 799 for 14): faer's spends the
+/// time in the divisions of its scaled norm.
 #[inline]
 pub(crate) fn givens(f: f64, g: f64) -> (f64, f64, f64) {
     if g == 0.0 {
@@ -328,6 +341,14 @@ pub(crate) fn rot_cols(m: &mut Dm, j: usize, k: usize, i0: usize, i1: usize, c: 
 
 /// LAPACK `dlarfg`: given `alpha` and `x`, returns `(beta, tau)` and overwrites `x` with `v[1..]`
 /// so that `(I − tau·v·vᵀ)·[alpha; x] = [beta; 0]` with `v = [1; x]`.
+///
+/// Kept hand-written: `cargo bench -p ffsm-riccati --bench riccati`, rows
+/// `kernel householder n=14 ours` and `kernel householder n=14 faer` (faer's
+/// `linalg::householder::make_householder_in_place` on the same column), measured 24 ns against
+/// faer's 55 ns at n = 14 and 41 ns against 61 ns at n = 28; callgrind counted 238 against 388
+/// instructions at n = 14. faer's also fails this module's scale test: at scale `1e-310` (a
+/// subnormal head, a tail norm below `f64::MIN_POSITIVE`) it returns no reflection (`beta = 0`,
+/// its `tau = ∞`).
 #[inline(always)]
 pub(crate) fn householder(alpha: f64, x: &mut [f64]) -> (f64, f64) {
     // ‖[alpha; x]‖ with one square root when no overflow or harmful underflow can occur (the
@@ -394,58 +415,44 @@ fn householder_scaled(mut alpha: f64, x: &mut [f64]) -> (f64, f64) {
     (beta, tau)
 }
 
-/// In-place lower Cholesky factor `A = L·Lᵀ` of the symmetric positive definite `l` (its lower
-/// triangle is read; the strict upper triangle is left as it was, unused), left-looking by
-/// columns (Golub & Van Loan, Algorithm 4.2.1, `gaxpy` form: column j less
-/// `Σ_{k<j} l_jk·(column k)`, scaled by `1/l_jj`); `inv_diag[j] = 1/l_jj`. Returns `false` when a
-/// pivot is not positive.
-pub(crate) fn cholesky_lower_in_place(l: &mut Dm, inv_diag: &mut [f64]) -> bool {
+/// In-place lower Cholesky factor `A = L·Lᵀ` of the symmetric `l` (Golub & Van Loan §4.2) by
+/// faer's `linalg::cholesky::llt::factor::cholesky_in_place` (sequential; it reads and writes the
+/// lower triangle only, the strict upper triangle is left as it was, unused); `Err(j)` when
+/// pivot j is not positive. faer's kernel replaced two hand-written ones (left-looking by
+/// columns, and by rows for R) after `cargo bench -p ffsm-riccati --bench riccati`, rows
+/// `kernel cholesky n=14 ours (rcond basis)` and `kernel cholesky n=14 ours (R)` (removed with
+/// them) against `kernel cholesky n=14 faer llt (no det)` (same SPD input),
+/// measured 0.52 µs (left-looking) and 0.48 µs (by rows) against faer's 0.44 µs at n = 14 and
+/// 2.12 µs and 3.28 µs against 1.52 µs at n = 28; callgrind counted 6391 and 7651 instructions
+/// against faer's 5007 at n = 14.
+pub(crate) fn cholesky_lower_in_place(l: &mut Dm) -> Result<(), usize> {
     let n = l.r;
-    for j in 0..n {
-        let (done, rest) = l.d.split_at_mut(j * n);
-        let cj = &mut rest[..n];
-        for ck in done.chunks_exact(n) {
-            let f = ck[j];
-            for (x, v) in cj[j..].iter_mut().zip(&ck[j..]) {
-                *x -= f * v;
-            }
-        }
-        let d = cj[j];
-        if !(d > 0.0) {
-            return false;
-        }
-        let ljj = d.sqrt();
-        let inv = 1.0 / ljj;
-        for x in &mut cj[j + 1..] {
-            *x *= inv;
-        }
-        cj[j] = ljj;
-        inv_diag[j] = inv;
-    }
-    true
+    let mut mem = MemBuffer::new(cholesky_in_place_scratch::<f64>(
+        n,
+        Par::Seq,
+        Default::default(),
+    ));
+    cholesky_in_place(
+        l.view_mut(),
+        LltRegularization::default(),
+        Par::Seq,
+        MemStack::new(&mut mem),
+        Default::default(),
+    )
+    .map(|_| ())
+    .map_err(|LltError::NonPositivePivot { index }| index)
 }
 
-/// `X ← X·L⁻ᵀ` for lower triangular `L` (m×m, column-major; X n×m): column j of the result from
-/// `X_new·Lᵀ = X`, `x_j ← (x_j − Σ_{k<j} l_jk·x_k)·(1/l_jj)` (BLAS `dtrsm`, side right, lower,
-/// transposed), contiguous axpys over whole columns, zero `l_jk` skipped.
+/// `X ← X·L⁻ᵀ` for lower triangular `L` (m×m; X n×m), as `Xᵀ ← L⁻¹·Xᵀ` by faer's
+/// `linalg::triangular_solve::solve_lower_triangular_in_place` (sequential; BLAS `dtrsm`, side
+/// right, lower, transposed), reading the lower triangle of `l` only. faer's kernel replaced a
+/// hand-written column-oriented substitution after `cargo bench -p ffsm-riccati --bench riccati`,
+/// rows `kernel trsm n=14 ours` (removed with it) and `kernel trsm n=14 faer lower_triangular`
+/// (same L and X),
+/// measured 0.58 µs against faer's 0.39 µs at n = 14 and 2.94 µs against 1.57 µs at n = 28;
+/// callgrind counted 10067 instructions against faer's 4732 at n = 14.
 pub(crate) fn solve_right_lower_t(x: &mut Dm, l: &Dm) {
-    let n = x.r;
-    for j in 0..l.r {
-        let (lo, hi) = x.d.split_at_mut(j * n);
-        let xj = &mut hi[..n];
-        for (k, xk) in lo.chunks_exact(n).enumerate() {
-            let f = l.d[j + k * l.r];
-            if f != 0.0 {
-                for (xi, v) in xj.iter_mut().zip(xk) {
-                    *xi -= f * v;
-                }
-            }
-        }
-        let inv = 1.0 / l.d[j + j * l.r];
-        for v in xj.iter_mut() {
-            *v *= inv;
-        }
-    }
+    solve_lower_triangular_in_place(l.view(), x.view_mut().transpose_mut(), Par::Seq);
 }
 
 /// Applies the reflector `I − tau·v·vᵀ` (v of length 3, v\[0\] = 1 implied by caller) from the

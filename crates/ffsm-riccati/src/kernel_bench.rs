@@ -1,10 +1,10 @@
 //! Hidden entry points for `cargo bench -p ffsm-riccati --bench riccati`: this crate's small
-//! dense kernels (LU with partial pivoting, Hessenberg reduction, the two Cholesky
-//! factorizations, the right-sided triangular solve, the Householder reflector and the Givens
-//! rotation) side by side with faer's public ones (`linalg::lu::partial_pivoting`,
-//! `linalg::evd::hessenberg`, `linalg::cholesky::llt`, `linalg::triangular_solve`,
-//! `linalg::householder`, `linalg::jacobi`, sequential) on the same input: the bench rows the
-//! kernels' doc comments cite. Not part of the API (`#[doc(hidden)]`).
+//! dense kernels that stay hand-written (LU with partial pivoting, Hessenberg reduction, the
+//! Householder reflector, the Givens rotation) side by side with faer's (`linalg::lu`,
+//! `linalg::evd::hessenberg`, `linalg::householder`, `linalg::jacobi`, sequential) on the same
+//! input, the bench rows their doc comments cite, and faer's Cholesky (`linalg::cholesky::llt`)
+//! and triangular solve (`linalg::triangular_solve`), which the solvers use. Not part of the API
+//! (`#[doc(hidden)]`).
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::{LltRegularization, cholesky_in_place};
@@ -15,10 +15,7 @@ use faer::linalg::lu::partial_pivoting::factor::{lu_in_place, lu_in_place_scratc
 use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::{ColMut, Mat, MatRef, Par};
 
-use crate::care::cholesky_r;
-use crate::dense::{
-    Dm, cholesky_lower_in_place, givens, householder, lu_factor, solve_right_lower_t,
-};
+use crate::dense::{Dm, givens, householder, lu_factor};
 use crate::schur::hessenberg;
 
 /// One kernel input with the buffers both implementations work in (sized once).
@@ -131,24 +128,6 @@ impl KernelInput {
         self.fwork[(n - 1, n - 2)]
     }
 
-    /// This crate's left-looking Cholesky (the one of `rcond₁(U11)`); returns `l_nn`.
-    pub fn ours_cholesky(&mut self) -> f64 {
-        self.work.d.copy_from_slice(&self.a.d);
-        let n = self.work.r;
-        self.v.clear();
-        self.v.resize(n, 0.0);
-        cholesky_lower_in_place(&mut self.work, &mut self.v);
-        self.work[(n - 1, n - 1)]
-    }
-
-    /// This crate's Cholesky of `R` (by rows, reading the symmetrized `r`; the one of the
-    /// CARE's input check); returns `l_nn`.
-    pub fn ours_cholesky_r(&mut self) -> f64 {
-        let n = self.work.r;
-        let _ = cholesky_r(&self.a, &mut self.work);
-        self.work[(n - 1, n - 1)]
-    }
-
     /// faer's `cholesky_in_place` (sequential); returns `l_nn`.
     pub fn faer_cholesky(&mut self) -> f64 {
         self.fwork.copy_from(self.fa.as_ref());
@@ -161,15 +140,6 @@ impl KernelInput {
         );
         let n = self.fwork.nrows();
         self.fwork[(n - 1, n - 1)]
-    }
-
-    /// This crate's `X ← X·L⁻ᵀ` with `X` = the input and `L` = `l` (lower triangular);
-    /// returns `x_n,n`.
-    pub fn ours_trsm(&mut self, l: &Self) -> f64 {
-        self.work.d.copy_from_slice(&self.a.d);
-        solve_right_lower_t(&mut self.work, &l.a);
-        let n = self.work.r;
-        self.work[(n - 1, n - 1)]
     }
 
     /// faer's `solve_lower_triangular_in_place` on `Xᵀ` (sequential; `X·L⁻ᵀ = (L⁻¹·Xᵀ)ᵀ`);

@@ -151,17 +151,19 @@ fn non_finite_inputs() {
 fn r_not_symmetric_positive_definite() {
     let (a, _, q, _) = di();
     let b2 = from_rows(&[&[0.0, 1.0], &[1.0, 0.0]]);
-    for r in [
-        from_rows(&[&[-1.0, 0.0], &[0.0, 1.0]]), // negative
-        from_rows(&[&[1.0, 2.0], &[2.0, 1.0]]),  // indefinite
-        from_rows(&[&[1.0, 1.0], &[1.0, 1.0]]),  // singular
-        Mat::zeros(2, 2),
+    // the failing pivot and its value r_jj − Σ_{k<j} l_jk²
+    for (r, want_index, want_pivot) in [
+        (from_rows(&[&[-1.0, 0.0], &[0.0, 1.0]]), 0, -1.0), // negative
+        (from_rows(&[&[1.0, 2.0], &[2.0, 1.0]]), 1, -3.0),  // indefinite
+        (from_rows(&[&[1.0, 1.0], &[1.0, 1.0]]), 1, 0.0),   // singular
+        (Mat::zeros(2, 2), 0, 0.0),
     ] {
         let e = run(&a, &b2, &q, &r).unwrap_err();
-        assert!(
-            matches!(e, RiccatiError::RNotPositiveDefinite { .. }),
-            "{e}"
-        );
+        let RiccatiError::RNotPositiveDefinite { index, pivot } = e else {
+            panic!("{e}");
+        };
+        assert_eq!(index, want_index, "{e}");
+        approx::assert_abs_diff_eq!(pivot, want_pivot, epsilon = 1e-15);
     }
     let e = run(&a, &b2, &q, &from_rows(&[&[1.0, 0.5], &[0.0, 1.0]])).unwrap_err();
     assert!(
