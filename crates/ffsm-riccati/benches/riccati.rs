@@ -248,6 +248,15 @@ fn main() {
             black_box(kin.faer_lu());
         });
         println!("kernel lu n={n:2} faer partial_pivoting     {}", fmt(t));
+        let rhs = ffsm_riccati::kernel_bench::KernelInput::new(rng.mat(n, n).as_ref());
+        let t = median(|| {
+            black_box(black_box(&mut kin).ours_solve(&rhs));
+        });
+        println!("kernel solve n={n:2} ours solve_rows        {}", fmt(t));
+        let t = median(|| {
+            black_box(black_box(&mut kin).faer_solve(&rhs));
+        });
+        println!("kernel solve n={n:2} faer lu + solve        {}", fmt(t));
         let t = median(|| {
             black_box(kin.ours_hessenberg());
         });

@@ -679,6 +679,13 @@ pub(crate) fn row_layout(n: usize, r: usize) -> (usize, usize) {
 /// `i` holds `X[i, ..]` from entry `off` on, so the block below row `off` is `Xᵀ` column-major
 /// with leading dimension `ld`. Returns the smallest and largest `|u_kk|`, or `None` on an
 /// exactly zero pivot.
+///
+/// Kept hand-written: `cargo bench -p ffsm-riccati --bench riccati`, rows
+/// `kernel solve n=14 ours solve_rows` and `kernel solve n=14 faer lu + solve` (faer's
+/// `lu_in_place` and `linalg::lu::partial_pivoting::solve::solve_in_place`, sequential, same
+/// system with n right-hand sides), measured 1.17 µs against faer's 2.45 µs at n = 14 and
+/// 5.79 µs against 8.05 µs at n = 28; callgrind counted 19427 against 27199 instructions at
+/// n = 14.
 pub(crate) fn solve_rows(aug: &mut [f64], ld: usize, n: usize, off: usize) -> Option<(f64, f64)> {
     debug_assert!(aug.len() >= ld * n && ld >= off && off >= n);
     debug_assert!(off.is_multiple_of(4) && ld.is_multiple_of(4));

@@ -1,10 +1,10 @@
 //! Hidden entry points for `cargo bench -p ffsm-riccati --bench riccati`: this crate's small
-//! dense kernels that stay hand-written (LU with partial pivoting, Hessenberg reduction, the
-//! Householder reflector, the Givens rotation) side by side with faer's (`linalg::lu`,
-//! `linalg::evd::hessenberg`, `linalg::householder`, `linalg::jacobi`, sequential) on the same
-//! input, the bench rows their doc comments cite, and faer's Cholesky (`linalg::cholesky::llt`)
-//! and triangular solve (`linalg::triangular_solve`), which the solvers use. Not part of the API
-//! (`#[doc(hidden)]`).
+//! dense kernels that stay hand-written (LU with partial pivoting, the augmented-row solve,
+//! Hessenberg reduction, the Householder reflector, the Givens rotation) side by side with
+//! faer's (`linalg::lu`, `linalg::evd::hessenberg`, `linalg::householder`, `linalg::jacobi`,
+//! sequential) on the same input, the bench rows their doc comments cite, and faer's Cholesky
+//! (`linalg::cholesky::llt`) and triangular solve (`linalg::triangular_solve`), which the
+//! solvers use. Not part of the API (`#[doc(hidden)]`).
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::{LltRegularization, cholesky_in_place};
@@ -12,10 +12,11 @@ use faer::linalg::evd::hessenberg::{hessenberg_in_place, hessenberg_in_place_scr
 use faer::linalg::householder::make_householder_in_place;
 use faer::linalg::jacobi::JacobiRotation;
 use faer::linalg::lu::partial_pivoting::factor::{lu_in_place, lu_in_place_scratch};
+use faer::linalg::lu::partial_pivoting::solve::{solve_in_place, solve_in_place_scratch};
 use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::{ColMut, Mat, MatRef, Par};
 
-use crate::dense::{Dm, givens, householder, lu_factor};
+use crate::dense::{Dm, givens, householder, lu_factor, row_layout, solve_rows};
 use crate::schur::hessenberg;
 
 /// One kernel input with the buffers both implementations work in (sized once).
@@ -24,6 +25,7 @@ pub struct KernelInput {
     work: Dm,
     fa: Mat<f64>,
     fwork: Mat<f64>,
+    frhs: Mat<f64>,
     piv: Vec<usize>,
     perm: Vec<usize>,
     perm_inv: Vec<usize>,
@@ -45,12 +47,14 @@ impl KernelInput {
             ),
             lu_in_place_scratch::<usize, f64>(n, n, Par::Seq, Default::default()),
             hessenberg_in_place_scratch::<f64>(n, 1, Par::Seq, Default::default()),
+            solve_in_place_scratch::<usize, f64>(n, n, Par::Seq),
         ]);
         Self {
             a: Dm::from_faer(a),
             work: Dm::zeros(n, n),
             fa: a.to_owned(),
             fwork: Mat::zeros(n, n),
+            frhs: Mat::zeros(n, n),
             piv: vec![0; n],
             perm: vec![0; n],
             perm_inv: vec![0; n],
@@ -196,5 +200,49 @@ impl KernelInput {
                 rot.c + rot.s + r
             })
             .sum()
+    }
+
+    /// This crate's `solve_rows` (Gaussian elimination with partial pivoting on the augmented
+    /// rows, the SDA's and the Smith iteration's solver) for `M·X = B`, `M` = the input and `B`
+    /// = `rhs`'s input (n right-hand sides); returns `x_n,n`.
+    pub fn ours_solve(&mut self, rhs: &Self) -> f64 {
+        let n = self.a.r;
+        let (off, ld) = row_layout(n, n);
+        self.v.clear();
+        self.v.resize(ld * n, 0.0);
+        for i in 0..n {
+            let c = &mut self.v[i * ld..(i + 1) * ld];
+            for j in 0..n {
+                c[j] = self.a.d[i + j * n];
+                c[off + j] = rhs.a.d[i + j * n];
+            }
+        }
+        let _ = solve_rows(&mut self.v, ld, n, off);
+        self.v[(n - 1) * ld + off + n - 1]
+    }
+
+    /// faer's `lu_in_place` then `solve_in_place` (partial pivoting, sequential) on the same
+    /// `M` and `B`; returns `x_n,n`.
+    pub fn faer_solve(&mut self, rhs: &Self) -> f64 {
+        self.fwork.copy_from(self.fa.as_ref());
+        self.frhs.copy_from(rhs.fa.as_ref());
+        let (_, perm) = lu_in_place(
+            self.fwork.as_mut(),
+            &mut self.perm,
+            &mut self.perm_inv,
+            Par::Seq,
+            MemStack::new(&mut self.mem),
+            Default::default(),
+        );
+        solve_in_place(
+            self.fwork.as_ref(),
+            self.fwork.as_ref(),
+            perm,
+            self.frhs.as_mut(),
+            Par::Seq,
+            MemStack::new(&mut self.mem),
+        );
+        let n = self.frhs.nrows();
+        self.frhs[(n - 1, n - 1)]
     }
 }

@@ -238,10 +238,7 @@ fn logdet_hamiltonian_q_definite(a: &Dm, g: &Dm, q: &Dm, scratch: &mut CholScrat
     let n = a.r;
     let mut l = q.clone();
     let ld_q = cholesky_logdet(&mut l, scratch)?;
-    // Y = L⁻¹·Aᵀ by forward substitution on all its columns at once, as Yᵀ (column k of Yᵀ is
-    // row k of Y): Yᵀ[.., k] = (A[.., k] − Σ_{i<k} L[k, i]·Yᵀ[.., i])·(1/L[k, k]), contiguous
-    // axpys over whole columns (the same operations in the same order as substituting column by
-    // column)
+    // Y = L⁻¹·Aᵀ, as Yᵀ = A·L⁻ᵀ (column k of Yᵀ is row k of Y)
     let mut yt = a.clone();
     solve_right_lower_t(&mut yt, &l);
     // M = G + YᵀY
