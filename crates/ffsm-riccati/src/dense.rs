@@ -1,7 +1,13 @@
 //! Small column-major dense matrices and the lean kernels (products, norms, Givens and Householder
-//! helpers) that the Schur, Sylvester and Riccati code is built on.
+//! helpers, LU; Cholesky and triangular solves through faer) that the Schur, Sylvester and
+//! Riccati code is built on.
 
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::factor::{
+    LltError, LltRegularization, cholesky_in_place, cholesky_in_place_scratch,
+};
 use faer::linalg::matmul::matmul;
+use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 
 /// A dense column-major matrix with leading dimension equal to its row count.
@@ -284,6 +290,13 @@ pub(crate) fn hypot(a: f64, b: f64) -> f64 {
 }
 
 /// LAPACK `dlartg`-like plane rotation: returns `(c, s, r)` with `c·f + s·g = r`, `−s·f + c·g = 0`.
+///
+/// Kept hand-written: `cargo bench -p ffsm-riccati --bench riccati`, rows `kernel givens ×14 ours`
+/// and `kernel givens ×14 faer rotg` (14 rotations from the same pairs; faer's
+/// `linalg::jacobi::JacobiRotation::rotg`, `#[doc(hidden)]`, with the opposite sign of `s`),
+/// measured 78 ns against faer's 116 ns for 14 rotations and 153 ns against 228 ns for 28;
+/// callgrind counted about the same instructions (805 against 799 for 14): faer's spends the
+/// time in the divisions of its scaled norm.
 #[inline]
 pub(crate) fn givens(f: f64, g: f64) -> (f64, f64, f64) {
     if g == 0.0 {
@@ -328,6 +341,14 @@ pub(crate) fn rot_cols(m: &mut Dm, j: usize, k: usize, i0: usize, i1: usize, c: 
 
 /// LAPACK `dlarfg`: given `alpha` and `x`, returns `(beta, tau)` and overwrites `x` with `v[1..]`
 /// so that `(I − tau·v·vᵀ)·[alpha; x] = [beta; 0]` with `v = [1; x]`.
+///
+/// Kept hand-written: `cargo bench -p ffsm-riccati --bench riccati`, rows
+/// `kernel householder n=14 ours` and `kernel householder n=14 faer` (faer's
+/// `linalg::householder::make_householder_in_place` on the same column), measured 24 ns against
+/// faer's 55 ns at n = 14 and 41 ns against 61 ns at n = 28; callgrind counted 238 against 388
+/// instructions at n = 14. faer's also fails this module's scale test: at scale `1e-310` (a
+/// subnormal head, a tail norm below `f64::MIN_POSITIVE`) it returns no reflection (`beta = 0`,
+/// its `tau = ∞`).
 #[inline(always)]
 pub(crate) fn householder(alpha: f64, x: &mut [f64]) -> (f64, f64) {
     // ‖[alpha; x]‖ with one square root when no overflow or harmful underflow can occur (the
@@ -392,6 +413,46 @@ fn householder_scaled(mut alpha: f64, x: &mut [f64]) -> (f64, f64) {
         beta *= safmin;
     }
     (beta, tau)
+}
+
+/// In-place lower Cholesky factor `A = L·Lᵀ` of the symmetric `l` (Golub & Van Loan §4.2) by
+/// faer's `linalg::cholesky::llt::factor::cholesky_in_place` (sequential; it reads and writes the
+/// lower triangle only, the strict upper triangle is left as it was, unused); `Err(j)` when
+/// pivot j is not positive. faer's kernel replaced two hand-written ones (left-looking by
+/// columns, and by rows for R) after `cargo bench -p ffsm-riccati --bench riccati`, rows
+/// `kernel cholesky n=14 ours (rcond basis)` and `kernel cholesky n=14 ours (R)` (removed with
+/// them) against `kernel cholesky n=14 faer llt (no det)` (same SPD input),
+/// measured 0.52 µs (left-looking) and 0.48 µs (by rows) against faer's 0.44 µs at n = 14 and
+/// 2.12 µs and 3.28 µs against 1.52 µs at n = 28; callgrind counted 6391 and 7651 instructions
+/// against faer's 5007 at n = 14.
+pub(crate) fn cholesky_lower_in_place(l: &mut Dm) -> Result<(), usize> {
+    let n = l.r;
+    let mut mem = MemBuffer::new(cholesky_in_place_scratch::<f64>(
+        n,
+        Par::Seq,
+        Default::default(),
+    ));
+    cholesky_in_place(
+        l.view_mut(),
+        LltRegularization::default(),
+        Par::Seq,
+        MemStack::new(&mut mem),
+        Default::default(),
+    )
+    .map(|_| ())
+    .map_err(|LltError::NonPositivePivot { index }| index)
+}
+
+/// `X ← X·L⁻ᵀ` for lower triangular `L` (m×m; X n×m), as `Xᵀ ← L⁻¹·Xᵀ` by faer's
+/// `linalg::triangular_solve::solve_lower_triangular_in_place` (sequential; BLAS `dtrsm`, side
+/// right, lower, transposed), reading the lower triangle of `l` only. faer's kernel replaced a
+/// hand-written column-oriented substitution after `cargo bench -p ffsm-riccati --bench riccati`,
+/// rows `kernel trsm n=14 ours` (removed with it) and `kernel trsm n=14 faer lower_triangular`
+/// (same L and X),
+/// measured 0.58 µs against faer's 0.39 µs at n = 14 and 2.94 µs against 1.57 µs at n = 28;
+/// callgrind counted 10067 instructions against faer's 4732 at n = 14.
+pub(crate) fn solve_right_lower_t(x: &mut Dm, l: &Dm) {
+    solve_lower_triangular_in_place(l.view(), x.view_mut().transpose_mut(), Par::Seq);
 }
 
 /// Applies the reflector `I − tau·v·vᵀ` (v of length 3, v\[0\] = 1 implied by caller) from the
@@ -618,6 +679,13 @@ pub(crate) fn row_layout(n: usize, r: usize) -> (usize, usize) {
 /// `i` holds `X[i, ..]` from entry `off` on, so the block below row `off` is `Xᵀ` column-major
 /// with leading dimension `ld`. Returns the smallest and largest `|u_kk|`, or `None` on an
 /// exactly zero pivot.
+///
+/// Kept hand-written: `cargo bench -p ffsm-riccati --bench riccati`, rows
+/// `kernel solve n=14 ours solve_rows` and `kernel solve n=14 faer lu + solve` (faer's
+/// `lu_in_place` and `linalg::lu::partial_pivoting::solve::solve_in_place`, sequential, same
+/// system with n right-hand sides), measured 1.17 µs against faer's 2.45 µs at n = 14 and
+/// 5.79 µs against 8.05 µs at n = 28; callgrind counted 19427 against 27199 instructions at
+/// n = 14.
 pub(crate) fn solve_rows(aug: &mut [f64], ld: usize, n: usize, off: usize) -> Option<(f64, f64)> {
     debug_assert!(aug.len() >= ld * n && ld >= off && off >= n);
     debug_assert!(off.is_multiple_of(4) && ld.is_multiple_of(4));
