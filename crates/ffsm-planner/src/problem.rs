@@ -163,6 +163,14 @@ pub struct Problem {
     replan: Option<ReplanSpec>,
 }
 
+/// A robot or payload failure of the scenario `file`.
+fn model_err(file: &Path) -> impl Fn(ffsm_dynamics::ModelError) -> PlannerError + '_ {
+    move |source| PlannerError::Model {
+        file: file.to_path_buf(),
+        source: Box::new(source),
+    }
+}
+
 pub(crate) fn field_err(file: &Path, field: &str, reason: impl Into<String>) -> PlannerError {
     PlannerError::Field {
         file: file.to_path_buf(),
@@ -293,13 +301,9 @@ impl Problem {
         let spec = parse_ron(text, file)?;
         let robot_path = dir.join(&spec.robot);
         let payload_path = spec.payload.as_ref().map(|p| dir.join(p));
-        let model_err = |source| PlannerError::Model {
-            file: file.to_path_buf(),
-            source: Box::new(source),
-        };
-        let bare = Model::from_urdf_file(&robot_path).map_err(model_err)?;
+        let bare = Model::from_urdf_file(&robot_path).map_err(model_err(file))?;
         let payload = match &payload_path {
-            Some(p) => Some(Payload::from_ron_file(p).map_err(model_err)?),
+            Some(p) => Some(Payload::from_ron_file(p).map_err(model_err(file))?),
             None => None,
         };
         Problem::new(spec, file, robot_path, payload_path, bare, payload)
@@ -318,25 +322,9 @@ impl Problem {
         payload: Option<Payload>,
     ) -> Result<Problem, PlannerError> {
         let model = match &payload {
-            Some(p) => bare.with_payload(p).map_err(|source| PlannerError::Model {
-                file: file.to_path_buf(),
-                source: Box::new(source),
-            })?,
+            Some(p) => bare.with_payload(p).map_err(model_err(file))?,
             None => bare.clone(),
         };
-        Problem::convert(spec, file, robot_path, payload_path, bare, payload, model)
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn convert(
-        spec: ScenarioFile,
-        file: &Path,
-        robot_path: PathBuf,
-        payload_path: Option<PathBuf>,
-        bare: Model,
-        payload: Option<Payload>,
-        model: Model,
-    ) -> Result<Problem, PlannerError> {
         let f = file;
         let ee_frame = model.frame_index(&spec.ee_frame).ok_or_else(|| {
             field_err(
@@ -852,13 +840,7 @@ impl Problem {
         ] {
             *v *= s;
         }
-        let model = self
-            .bare
-            .with_payload(&p)
-            .map_err(|source| PlannerError::Model {
-                file: self.file.clone(),
-                source: Box::new(source),
-            })?;
+        let model = self.bare.with_payload(&p).map_err(model_err(&self.file))?;
         // Frames are those of the URDF plus the payload's; look the end effector up again.
         let ee_frame = model.frame_index(&self.ee_frame_name).ok_or_else(|| {
             field_err(

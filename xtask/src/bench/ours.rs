@@ -295,18 +295,8 @@ pub fn time_care_in_place(plan: Plan, p: &CareProblem) -> Result<Stats, BenchErr
     let mut ws = ffsm_riccati::CareWorkspace::new(n, p.b.ncols());
     let mut x = Mat::<f64>::zeros(n, n);
     let opts = CareOptions::default();
-    ffsm_riccati::care_in_place(
-        p.a.as_ref(),
-        p.b.as_ref(),
-        p.q.as_ref(),
-        p.r.as_ref(),
-        &opts,
-        x.as_mut(),
-        &mut ws,
-    )
-    .map_err(|e| BenchError::Model(format!("care_in_place on {}: {e}", p.name)))?;
-    Ok(measure(plan, || {
-        let _ = black_box(ffsm_riccati::care_in_place(
+    let mut solve = || {
+        ffsm_riccati::care_in_place(
             black_box(p.a.as_ref()),
             p.b.as_ref(),
             p.q.as_ref(),
@@ -314,7 +304,11 @@ pub fn time_care_in_place(plan: Plan, p: &CareProblem) -> Result<Stats, BenchErr
             &opts,
             x.as_mut(),
             &mut ws,
-        ));
+        )
+    };
+    solve().map_err(|e| BenchError::Model(format!("care_in_place on {}: {e}", p.name)))?;
+    Ok(measure(plan, || {
+        let _ = black_box(solve());
     }))
 }
 
