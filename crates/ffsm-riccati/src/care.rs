@@ -343,15 +343,14 @@ impl Resid {
 /// Scratch matrices reused by the Newton iteration.
 #[derive(Clone, Debug)]
 struct Scratch {
+    /// `X·W` and the like (n×m).
     xw: Dm,
-    t2: Dm,
 }
 
 impl Scratch {
     fn new(n: usize, m: usize) -> Self {
         Self {
             xw: Dm::zeros(n, m),
-            t2: Dm::zeros(n, n),
         }
     }
 }
@@ -494,7 +493,9 @@ fn newton(
             }
             let lf = LyapunovFactor::from_schur(fac);
             nk.d.copy_from_slice(&res.r.d);
-            if lf.solve_dm(nk, &mut s.t2, Some(&mut [])).is_err() {
+            // (this fallback allocates anyway: the Schur form and its scratch)
+            let mut t2 = Dm::zeros(n, n);
+            if lf.solve_dm(nk, &mut t2, Some(&mut [])).is_err() {
                 break;
             }
         }
@@ -537,16 +538,31 @@ struct NewtonWork {
 }
 
 impl NewtonWork {
-    /// Buffers for `n` states and `m` inputs.
-    fn new(n: usize, m: usize) -> Self {
+    /// Buffers for `n` states and `m` inputs, the ten of [`NewtonWork::shared`] left empty: the
+    /// workspace lends them from the doubling's buffers ([`CareWorkspace::with_newton`]).
+    fn borrowing(n: usize, m: usize) -> Self {
+        let empty = || Dm::zeros(0, 0);
         Self {
             s: Scratch::new(n, m),
-            sw: SmithWork::new(n),
-            trial: Resid::new(n),
-            nk: Dm::zeros(n, n),
+            sw: SmithWork::borrowing(n),
+            trial: Resid {
+                r: empty(),
+                lin: empty(),
+                xgx: empty(),
+                rel: f64::NAN,
+            },
+            nk: empty(),
             v: Dm::zeros(n, n),
             xn: Dm::zeros(n, n),
         }
+    }
+
+    /// The n×n buffers the workspace lends in (the squared Smith iteration's six, the trial
+    /// residual's three and the Newton step) and the Smith iteration's augmented rows.
+    fn shared(&mut self) -> ([&mut Dm; 10], &mut Vec<f64>) {
+        let ([lu, p, p2, w, tmp, pt], aug) = self.sw.shared();
+        let Resid { r, lin, xgx, .. } = &mut self.trial;
+        ([lu, p, p2, w, tmp, pt, r, lin, xgx, &mut self.nk], aug)
     }
 }
 
@@ -554,7 +570,9 @@ impl NewtonWork {
 /// states and `m` inputs: the buffers of the doubling iteration (with the scratch of its
 /// Cholesky factorizations) and of the Newton–Kleinman iteration with its squared Smith
 /// iteration, reused by every solve of that size (the faer pattern of an explicit scratch
-/// argument; no per-thread cache).
+/// argument; no per-thread cache). The two phases never run at once, so the Newton phase
+/// borrows ten of the doubling's n×n matrices and its augmented rows instead of owning its own:
+/// one set of allocations for both, which is what [`care`] pays for on every call.
 #[derive(Clone, Debug)]
 pub struct CareWorkspace {
     n: usize,
@@ -570,8 +588,27 @@ impl CareWorkspace {
             n,
             m,
             sda: SdaBuffers::new(n),
-            newton: NewtonWork::new(n, m),
+            newton: NewtonWork::borrowing(n, m),
         }
+    }
+
+    /// Runs `f` with the Newton buffers, the shared ones lent in from the doubling's and given
+    /// back afterwards (a swap of the matrix handles, no copy).
+    fn with_newton<T>(&mut self, f: impl FnOnce(&mut NewtonWork) -> T) -> T {
+        self.swap_shared();
+        let out = f(&mut self.newton);
+        self.swap_shared();
+        out
+    }
+
+    /// Exchanges the shared buffers between the doubling and the Newton phase (an involution).
+    fn swap_shared(&mut self) {
+        let (sm, sa) = self.sda.shared();
+        let (nm, na) = self.newton.shared();
+        for (s, n) in sm.into_iter().zip(nm) {
+            std::mem::swap(s, n);
+        }
+        std::mem::swap(sa, na);
     }
 
     /// `(n, m)` this workspace is sized for.
@@ -1260,15 +1297,17 @@ fn solve_schur(
     let mut res = None;
     if opts.refine && opts.max_refine_steps > 0 {
         // A refinement failure keeps the Schur solution; `finish` checks it.
-        if let Ok(o) = newton(
-            &sc.pb,
-            &mut xb,
-            opts.max_refine_steps,
-            opts.tol,
-            None,
-            true,
-            &mut ws.newton,
-        ) {
+        if let Ok(o) = ws.with_newton(|w| {
+            newton(
+                &sc.pb,
+                &mut xb,
+                opts.max_refine_steps,
+                opts.tol,
+                None,
+                true,
+                w,
+            )
+        }) {
             steps = o.steps;
             res = Some(o.res);
         }
@@ -1308,15 +1347,17 @@ fn solve_sda(
     let mut steps = 0;
     let mut res = None;
     if refined
-        && let Ok(o) = newton(
-            pb,
-            &mut xb,
-            opts.max_refine_steps,
-            opts.tol,
-            Some(sda_out.gamma),
-            true,
-            &mut ws.newton,
-        )
+        && let Ok(o) = ws.with_newton(|w| {
+            newton(
+                pb,
+                &mut xb,
+                opts.max_refine_steps,
+                opts.tol,
+                Some(sda_out.gamma),
+                true,
+                w,
+            )
+        })
     {
         steps = o.steps;
         res = Some(o.res);
@@ -1406,15 +1447,17 @@ pub fn care_warm_in_place(
     x0.symmetrize();
     let sc = Scaled::new(p, opts.balance);
     let mut xb = sc.scale(&x0);
-    match newton(
-        &sc.pb,
-        &mut xb,
-        opts.max_warm_steps,
-        opts.tol,
-        None,
-        false,
-        &mut ws.newton,
-    ) {
+    match ws.with_newton(|w| {
+        newton(
+            &sc.pb,
+            &mut xb,
+            opts.max_warm_steps,
+            opts.tol,
+            None,
+            false,
+            w,
+        )
+    }) {
         Ok(o) if o.res.rel <= opts.warm_accept_tol => {
             let steps = o.steps;
             let (xu, rel) = unscale_residual(&sc, &xb, Some(o.res));

@@ -79,11 +79,10 @@ pub(crate) struct SdaBuffers {
     y: Dm,
     v: Dm,
     /// The augmented rows `[I + G_kH_k | A_k | G_k]` of the step's linear system (column `i` is
-    /// row `i`, [`row_layout`] with 2n right-hand sides), as [`solve_rows`] takes them.
+    /// row `i`, [`row_layout`] with 2n right-hand sides), as [`solve_rows`] takes them; before
+    /// the iteration its prefix holds the rows of the n×n systems of the initial pencil
+    /// ([`row_layout`] with n right-hand sides, a shorter stride).
     aug: Vec<f64>,
-    /// The augmented rows of the n×n systems of the initial pencil ([`row_layout`] with n
-    /// right-hand sides).
-    aug_setup: Vec<f64>,
     /// Scratch of the Cholesky factorizations of the Cayley parameter.
     chol: CholScratch,
 }
@@ -103,22 +102,41 @@ impl SdaBuffers {
             y: Dm::zeros(n, n),
             v: Dm::zeros(n, n),
             aug: vec![0.0; row_layout(n, 2 * n).1 * n],
-            aug_setup: vec![0.0; row_layout(n, n).1 * n],
             chol: CholScratch::new(n),
         }
     }
 
-    /// Makes buffers left by an earlier [`sda`] call ready for the next: every matrix and every
-    /// non-padding entry of the augmented rows is written before it is read, so only the zero
-    /// padding of the rows ([`row_layout`]) is cleared.
-    fn reset_padding(&mut self) {
+    /// The ten n×n matrices and the augmented rows, which the
+    /// Newton–Kleinman phase borrows once the doubling is done (see `CareWorkspace`): every one
+    /// of them is written before it is read, here and there.
+    pub(crate) fn shared(&mut self) -> ([&mut Dm; 10], &mut Vec<f64>) {
+        (
+            [
+                &mut self.a,
+                &mut self.at,
+                &mut self.g,
+                &mut self.h,
+                &mut self.an,
+                &mut self.atn,
+                &mut self.gn,
+                &mut self.hn,
+                &mut self.y,
+                &mut self.v,
+            ],
+            &mut self.aug,
+        )
+    }
+
+    /// Makes the augmented rows ready for systems with `r` right-hand sides (`r = n` for the
+    /// initial pencil, `2n` for the iteration) whatever wrote them last (an earlier [`sda`], the
+    /// other layout, the Newton phase that borrowed them): every non-padding entry is written
+    /// before it is read, so only the zero padding of the rows ([`row_layout`]) is cleared.
+    fn reset_padding(&mut self, r: usize) {
         let n = self.a.r;
-        for (buf, r) in [(&mut self.aug, 2 * n), (&mut self.aug_setup, n)] {
-            let (off, ld) = row_layout(n, r);
-            for row in buf.chunks_exact_mut(ld) {
-                row[n..off].fill(0.0);
-                row[off + r..].fill(0.0);
-            }
+        let (off, ld) = row_layout(n, r);
+        for row in self.aug[..ld * n].chunks_exact_mut(ld) {
+            row[n..off].fill(0.0);
+            row[off + r..].fill(0.0);
         }
     }
 }
@@ -306,9 +324,9 @@ pub(crate) fn sda(
     let n = a.r;
     let gamma = cayley_gamma(a, g, q, &mut b.chol).ok_or(SdaFailure::SingularHamiltonian)?;
     debug_assert_eq!(b.a.r, n, "SdaBuffers sized for another order");
-    b.reset_padding();
+    b.reset_padding(n);
     let (off, ld) = row_layout(n, n);
-    let aug = &mut b.aug_setup[..];
+    let aug = &mut b.aug[..];
     // P = A_γ⁻¹G, A_γ = A − γI: rows [A_γ[i, ..], G[i, ..]] = [A_γᵀ[.., i]; G[.., i]] (G
     // symmetric); the solution rows leave Pᵀ in rows n..2n
     transpose_into(&mut b.at, a);
@@ -374,6 +392,7 @@ pub(crate) fn sda(
         return Err(SdaFailure::NonFinite(0));
     }
 
+    b.reset_padding(2 * n);
     let mut prev_change = f64::INFINITY;
     for k in 1..=max_iter {
         // [T1 T2] = M⁻¹·[A_k G_k], M = I + G_k·H_k, by rows: row i of M is column i of

@@ -22,17 +22,35 @@ pub(crate) struct SmithWork {
 }
 
 impl SmithWork {
-    pub fn new(n: usize) -> Self {
+    /// Placeholders only (empty matrices and rows, the pivots for order `n`): the owner lends
+    /// the n×n buffers and the rows in through [`SmithWork::shared`] before [`smith`] runs.
+    pub fn borrowing(n: usize) -> Self {
         Self {
-            lu: Dm::zeros(n, n),
+            lu: Dm::zeros(0, 0),
             piv: vec![0; n],
-            p: Dm::zeros(n, n),
-            p2: Dm::zeros(n, n),
-            w: Dm::zeros(n, n),
-            tmp: Dm::zeros(n, n),
-            pt: Dm::zeros(n, n),
-            aug: vec![0.0; row_layout(n, n).1 * n],
+            p: Dm::zeros(0, 0),
+            p2: Dm::zeros(0, 0),
+            w: Dm::zeros(0, 0),
+            tmp: Dm::zeros(0, 0),
+            pt: Dm::zeros(0, 0),
+            aug: Vec::new(),
         }
+    }
+
+    /// The six n×n matrices and the augmented rows (`row_layout(n, n)`; [`smith`] writes every
+    /// entry of them, padding included, before reading it).
+    pub fn shared(&mut self) -> ([&mut Dm; 6], &mut Vec<f64>) {
+        (
+            [
+                &mut self.lu,
+                &mut self.p,
+                &mut self.p2,
+                &mut self.w,
+                &mut self.tmp,
+                &mut self.pt,
+            ],
+            &mut self.aug,
+        )
     }
 }
 
