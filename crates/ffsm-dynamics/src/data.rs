@@ -1,5 +1,6 @@
 //! The mutable `Data` workspace (Pinocchio's Model/Data split): allocated once by `Data::new`, written by every algorithm.
 
+use crate::derivatives::{DerivScratch, Derivatives};
 use crate::{JointKind, Model};
 use ffsm_spatial::{Force, Mat3, Mat6, Motion, SpatialInertia, Transform, Vec3, Vec6, skew};
 use nalgebra::{DMatrix, DVector, Matrix6, Vector3, Vector6};
@@ -266,6 +267,13 @@ pub struct Data {
     pub coriolis: DMatrix<f64>,
     /// Output of [`reduced_coriolis_matrix`](crate::reduced_coriolis_matrix): `C*` (n×n).
     pub c_star_matrix: DMatrix<f64>,
+    /// Outputs of the derivative algorithms ([`rnea_derivatives`](crate::rnea_derivatives),
+    /// [`aba_derivatives`](crate::aba_derivatives),
+    /// [`reduced_inverse_derivatives`](crate::reduced_inverse_derivatives),
+    /// [`reduced_forward_derivatives`](crate::reduced_forward_derivatives)).
+    pub deriv: Derivatives,
+    /// Their per-body scratch.
+    pub(crate) der: DerivScratch,
 }
 
 impl Data {
@@ -334,6 +342,8 @@ impl Data {
             qdd: DVector::zeros(n),
             coriolis: DMatrix::zeros(n + 6, n + 6),
             c_star_matrix: DMatrix::zeros(n, n),
+            deriv: Derivatives::new(n),
+            der: DerivScratch::new(nb),
         }
     }
 

@@ -53,6 +53,7 @@ mod checks;
 mod coriolis;
 mod crba;
 mod data;
+mod derivatives;
 mod dynamics_error;
 mod error;
 mod free_floating;
@@ -75,6 +76,10 @@ pub use coriolis::{
 };
 pub use crba::crba;
 pub use data::{Data, FreeFloatingTerms};
+pub use derivatives::{
+    Derivatives, aba_derivatives, reduced_forward_derivatives, reduced_inverse_derivatives,
+    rnea_derivatives,
+};
 pub use dynamics_error::DynamicsError;
 pub use error::ModelError;
 pub use free_floating::{

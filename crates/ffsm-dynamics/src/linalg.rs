@@ -53,3 +53,25 @@ pub(crate) fn cholesky_solve(l: &DMatrix<f64>, b: &mut DVector<f64>) {
         b[i] = s / l[(i, i)];
     }
 }
+
+/// Solves `L Lᵀ X = B` in place for every column of `b` (LAPACK DPOTRS 'L' with many right-hand
+/// sides), `l` from [`cholesky_into`].
+pub(crate) fn cholesky_solve_columns(l: &DMatrix<f64>, b: &mut DMatrix<f64>) {
+    let n = l.nrows();
+    for mut col in b.column_iter_mut() {
+        for i in 0..n {
+            let mut s = col[i];
+            for k in 0..i {
+                s -= l[(i, k)] * col[k];
+            }
+            col[i] = s / l[(i, i)];
+        }
+        for i in (0..n).rev() {
+            let mut s = col[i];
+            for k in (i + 1)..n {
+                s -= l[(k, i)] * col[k];
+            }
+            col[i] = s / l[(i, i)];
+        }
+    }
+}

@@ -105,6 +105,21 @@ fn exercise(m: &Model, ee: usize) {
     no_alloc!(momentum(m, &mut d, &pose, &q, &twist, &qd));
     no_alloc!(kinetic_energy(m, &mut d, &pose, &q, &twist, &qd));
     no_alloc!(center_of_mass(m, &mut d, &pose, &q));
+    no_alloc!(rnea_derivatives(
+        m, &mut d, &pose, &q, &twist, &qd, &twist, &tau
+    ));
+    no_alloc!(aba_derivatives(
+        m,
+        &mut d,
+        &pose,
+        &q,
+        &twist,
+        &qd,
+        &tau,
+        &Force::zero()
+    ));
+    no_alloc!(reduced_inverse_derivatives(m, &mut d, &pose, &q, &qd, &tau));
+    no_alloc!(reduced_forward_derivatives(m, &mut d, &pose, &q, &qd, &tau));
     for _ in 0..10 {
         no_alloc!(sim.step(m, &mut fstate, &tau, 0.01));
         no_alloc!(rsim.step(m, &mut rstate, &tau, 0.01));

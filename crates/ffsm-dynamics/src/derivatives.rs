@@ -1,0 +1,586 @@
+//! Analytical derivatives of the free-floating dynamics: floating-base RNEA and ABA derivatives on the base's SE(3) tangent, and the reduced (zero-momentum) dynamics of paper eq. 5 with the base twist's joint dependence.
+//!
+//! The recursions run in base coordinates (a fixed frame coinciding with Σ_b at the current
+//! instant), where a joint's perturbation moves its subtree rigidly along its motion subspace
+//! `S_j`. With `λ(j)` the parent of body `j`, `v`, `a`, `f` the body velocities, accelerations
+//! and net forces of the RNEA, `F_k = Σ_{i ⪰ k} f_i` the composite (transmitted) forces,
+//! `I^C_k` the composite inertias and, per body,
+//!
+//! ```text
+//! E_i = crf(v_i)·I_i − I_i·crm(v_i) + H̄(I_i v_i),   H̄(h)·u = u ×* h,
+//! u_j = v_λ(j) × S_j,   y_j = a_λ(j) × S_j − u_j × v_λ(j),
+//! ```
+//!
+//! (`E_i u` is the change of `f_i` when every velocity of the subtree moves by `u` with its
+//! acceleration held, the rigid-body part of the derivative factored out), the derivatives of
+//! `τ_k = S_kᵀ F_k` with the base motion held are, for `j ⪯ k` (`j` on the path from `k` to
+//! the base, `j = k` included),
+//!
+//! ```text
+//! ∂τ_k/∂q_j = (I^C_k S_k)·y_j + (E^Cᵀ_k S_k)·u_j,      ∂τ_k/∂q̇_j = 2 (I^C_k S_k)·u_j + (E^Cᵀ_k S_k)·S_j,
+//! ```
+//!
+//! and for `k ≺ j`, with the subtree vectors `A^q_j = I^C_j y_j + E^C_j u_j + S_j ×* F_j` and
+//! `A^v_j = 2 I^C_j u_j + E^C_j S_j`, `∂τ_k/∂q_j = S_k·A^q_j`, `∂τ_k/∂q̇_j = S_k·A^v_j`; the base
+//! wrench has `∂F_0/∂q_j = A^q_j`, `∂F_0/∂q̇_j = A^v_j`. The base's own motion enters through
+//! `∂F_k/∂v_0 = E^C_k + I^C_k crm(v_0)` (the base has no `v × S q̇` term of its own),
+//! `∂F_k/∂a_0 = I^C_k`. The derivation is in docs/theory.md ("Derivatives
+//! of the free-floating dynamics"); it is the fixed-frame form of Carpentier & Mansard (RSS 2018)
+//! with the base treated as a six-column joint. The base pose's tangent is the left
+//! perturbation in Σ_I (docs/conventions.md, "Derivatives"): `p ← p + δp`, `R ← exp([δθ]×) R`.
+
+use crate::crba::{crba_base, crba_outputs};
+use crate::free_floating::{ff_reduced, reduced_unchecked};
+use crate::kinematics::{
+    base_pass, check_finite6, check_state, check_vec, inertia_pass, to_base, velocity_pass,
+};
+use crate::linalg::{cholesky_into, cholesky_solve_columns};
+use crate::rnea::{base_spatial_acc, rnea_base, wrench_to_world};
+use crate::{Data, DynamicsError, Model, aba::aba_unchecked};
+use ffsm_spatial::{Force, Mat3, Mat6, Motion, Transform, Vec3, skew};
+use nalgebra::DMatrix;
+
+/// The outputs of the derivative algorithms (in [`Data::deriv`]), each sized once by
+/// [`Data::new`]. Rows are output components, columns input components. The floating-base
+/// matrices are `(6+n)×(6+n)`: rows `[F_b; τ]` (the base wrench at the base origin, Σ_I axes,
+/// then the joint forces); configuration columns `[δp; δθ; q]` (the left tangent of the base pose
+/// in Σ_I, then the joints); velocity columns `[v_o; ω; q̇]` (the base twist `ẋ_b` in Σ_I, then
+/// the joint rates). The reduced matrices are `n×n` in the joints.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Derivatives {
+    /// `∂[F_b; τ]/∂[δp; δθ; q]` of the inverse dynamics ([`rnea_derivatives`]); the `δp`
+    /// columns are zero (no gravity: the dynamics are invariant under translation).
+    pub drnea_dq: DMatrix<f64>,
+    /// `∂[F_b; τ]/∂[ẋ_b; q̇]`.
+    pub drnea_dv: DMatrix<f64>,
+    /// `∂[F_b; τ]/∂[ẍ_b; q̈] = H`, the mass matrix of paper eq. 1.
+    pub mass: DMatrix<f64>,
+    /// `∂[ẍ_b; q̈]/∂[δp; δθ; q] = −H⁻¹ ∂[F_b; τ]/∂[δp; δθ; q]` at the forward-dynamics solution
+    /// ([`aba_derivatives`]).
+    pub daba_dq: DMatrix<f64>,
+    /// `∂[ẍ_b; q̈]/∂[ẋ_b; q̇] = −H⁻¹ ∂[F_b; τ]/∂[ẋ_b; q̇]`.
+    pub daba_dv: DMatrix<f64>,
+    /// `∂[ẍ_b; q̈]/∂[F_b; τ] = H⁻¹`.
+    pub daba_dtau: DMatrix<f64>,
+    /// `∂τ*/∂q` of the reduced inverse dynamics `τ* = H*(q) q̈ + c*(q, q̇)` (paper eq. 5), the
+    /// base twist `J_bm q̇` and the base acceleration of zero base wrench following `q`
+    /// ([`reduced_inverse_derivatives`]).
+    pub dtau_star_dq: DMatrix<f64>,
+    /// `∂τ*/∂q̇`.
+    pub dtau_star_dqd: DMatrix<f64>,
+    /// `∂q̈*/∂q = −H*⁻¹ ∂τ*/∂q` at `q̈* = H*⁻¹(τ − c*)` ([`reduced_forward_derivatives`]).
+    pub dqdd_star_dq: DMatrix<f64>,
+    /// `∂q̈*/∂q̇ = −H*⁻¹ ∂τ*/∂q̇`.
+    pub dqdd_star_dqd: DMatrix<f64>,
+    /// `∂q̈*/∂τ = H*⁻¹`.
+    pub dqdd_star_dtau: DMatrix<f64>,
+    /// `∂(J_bm(q) q̇)/∂q` (6×n): the joint dependence of the zero-momentum base twist
+    /// `ẋ_b = [v_o; ω]` (Σ_I) at fixed `q̇` and base attitude (paper eq. 4).
+    pub dbase_twist_dq: DMatrix<f64>,
+}
+
+impl Derivatives {
+    pub(crate) fn new(n: usize) -> Self {
+        let nn = 6 + n;
+        let full = || DMatrix::zeros(nn, nn);
+        let red = || DMatrix::zeros(n, n);
+        Self {
+            drnea_dq: full(),
+            drnea_dv: full(),
+            mass: full(),
+            daba_dq: full(),
+            daba_dv: full(),
+            daba_dtau: full(),
+            dtau_star_dq: red(),
+            dtau_star_dqd: red(),
+            dqdd_star_dq: red(),
+            dqdd_star_dqd: red(),
+            dqdd_star_dtau: red(),
+            dbase_twist_dq: DMatrix::zeros(6, n),
+        }
+    }
+}
+
+/// Per-body scratch of the derivative recursions (allocated by [`Data::new`]).
+#[derive(Debug, Clone)]
+pub(crate) struct DerivScratch {
+    /// `E^C_k` (composite after the backward pass).
+    pub ec: Vec<Mat6>,
+    /// Composite momenta `h^C_k = Σ_{i ⪰ k} I_i v_i`.
+    pub hc: Vec<Force>,
+    /// `u_j`, `y_j`.
+    pub u: Vec<Motion>,
+    pub y: Vec<Motion>,
+    /// `E^Cᵀ_k S_k` as a force (pairs with motions).
+    pub qk: Vec<Force>,
+    /// `I^C_k S_k`.
+    pub pk: Vec<Force>,
+    /// `A^q_j`, `A^v_j`, and `M^q_j = S_j ×* h^C_j + I^C_j u_j` (the momentum's joint derivative).
+    pub aq: Vec<Force>,
+    pub av: Vec<Force>,
+    pub mq: Vec<Force>,
+    /// Held-base joint blocks `∂τ/∂q`, `∂τ/∂q̇` (n×n).
+    pub dq: DMatrix<f64>,
+    pub dv: DMatrix<f64>,
+    /// `∂v_0/∂q` at zero momentum, base coordinates (6×n).
+    pub vq: DMatrix<f64>,
+    /// Cholesky factor of `H` ((6+n)×(6+n)).
+    pub l: DMatrix<f64>,
+}
+
+impl DerivScratch {
+    pub(crate) fn new(nb: usize) -> Self {
+        let n = nb.saturating_sub(1);
+        Self {
+            ec: vec![Mat6::zeros(); nb],
+            hc: vec![Force::zero(); nb],
+            u: vec![Motion::zero(); nb],
+            y: vec![Motion::zero(); nb],
+            qk: vec![Force::zero(); nb],
+            pk: vec![Force::zero(); nb],
+            aq: vec![Force::zero(); nb],
+            av: vec![Force::zero(); nb],
+            mq: vec![Force::zero(); nb],
+            dq: DMatrix::zeros(n, n),
+            dv: DMatrix::zeros(n, n),
+            vq: DMatrix::zeros(6, n),
+            l: DMatrix::zeros(6 + n, 6 + n),
+        }
+    }
+}
+
+/// `H̄(h)` with `H̄(h)·u = u ×* h` (linear first): `[[0, −[h_l]×], [−[h_l]×, −[h_a]×]]`.
+#[inline]
+fn hbar(h: &Force) -> Mat6 {
+    let hl = skew(&h.lin);
+    let ha = skew(&h.ang);
+    let mut m = Mat6::zeros();
+    m.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-hl));
+    m.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-hl));
+    m.fixed_view_mut::<3, 3>(3, 3).copy_from(&(-ha));
+    m
+}
+
+#[inline]
+fn mat6_mul_motion(m: &Mat6, x: &Motion) -> Force {
+    let v = m * x.to_vector();
+    Force {
+        lin: Vec3::new(v[0], v[1], v[2]),
+        ang: Vec3::new(v[3], v[4], v[5]),
+    }
+}
+
+#[inline]
+fn mat6_tr_mul_motion(m: &Mat6, x: &Motion) -> Force {
+    let v = m.tr_mul(&x.to_vector());
+    Force {
+        lin: Vec3::new(v[0], v[1], v[2]),
+        ang: Vec3::new(v[3], v[4], v[5]),
+    }
+}
+
+/// The held-base derivative core, in base coordinates, after `base_pass`, `inertia_pass`,
+/// `velocity_pass`, `rnea_base` (so `b_a` and the composite forces `b_f` are those of the state)
+/// and `crba_base` (`b_ic`, `b_hbm`): fills the scratch vectors and the n×n blocks `dq`, `dv`
+/// (module documentation).
+pub(crate) fn held_base_core(data: &mut Data) {
+    let nb = data.nb;
+    let d = &mut data.der;
+    for i in 0..nb {
+        let v = data.b_v[i];
+        let ii = data.b_i[i];
+        let im = ii.to_matrix();
+        let h = ii.mul(&v);
+        d.ec[i] = v.crf() * im - im * v.crm() + hbar(&h);
+        d.hc[i] = h;
+    }
+    for i in (1..nb).rev() {
+        let p = data.consts[i].parent;
+        let (e, h) = (d.ec[i], d.hc[i]);
+        d.ec[p] += e;
+        d.hc[p] += h;
+    }
+    for j in 1..nb {
+        let p = data.consts[j].parent;
+        let (vl, al, s) = (data.b_v[p], data.b_a[p], data.b_s[j]);
+        let u = vl.cross_motion(&s);
+        let y = al.cross_motion(&s) - u.cross_motion(&vl);
+        let ic = &data.b_ic[j];
+        let ec = &d.ec[j];
+        d.u[j] = u;
+        d.y[j] = y;
+        d.pk[j] = ic.mul(&s);
+        d.qk[j] = mat6_tr_mul_motion(ec, &s);
+        d.aq[j] = ic.mul(&y) + mat6_mul_motion(ec, &u) + s.cross_force(&data.b_f[j]);
+        d.av[j] = ic.mul(&u) * 2.0 + mat6_mul_motion(ec, &s);
+        d.mq[j] = s.cross_force(&d.hc[j]) + ic.mul(&u);
+    }
+    d.dq.fill(0.0);
+    d.dv.fill(0.0);
+    for k in 1..nb {
+        let (pk, qk) = (d.pk[k], d.qk[k]);
+        let mut j = k;
+        while j != 0 {
+            let (u, y, s) = (d.u[j], d.y[j], data.b_s[j]);
+            d.dq[(k - 1, j - 1)] = pk.dot(&y) + qk.dot(&u);
+            d.dv[(k - 1, j - 1)] = 2.0 * pk.dot(&u) + qk.dot(&s);
+            if j != k {
+                d.dq[(j - 1, k - 1)] = s.dot(&d.aq[k]);
+                d.dv[(j - 1, k - 1)] = s.dot(&d.av[k]);
+            }
+            j = data.consts[j].parent;
+        }
+    }
+}
+
+/// `out = −a·b` for square matrices of one size, column by column (nalgebra's `gemm` packs
+/// through `matrixmultiply`, which allocates; these are at most (6+n)² with n ≤ a few tens).
+fn neg_mul_into(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    let n = a.nrows();
+    for j in 0..b.ncols() {
+        let bj = b.column(j);
+        let mut oj = out.column_mut(j);
+        oj.fill(0.0);
+        for k in 0..n {
+            let f = -bj[k];
+            if f != 0.0 {
+                for (o, x) in oj.iter_mut().zip(a.column(k).iter()) {
+                    *o += f * x;
+                }
+            }
+        }
+    }
+}
+
+/// Writes the 6-vector `f` (rotated by `r` in both halves) into rows `0..6` of column `c`.
+#[inline]
+fn put_rotated(m: &mut DMatrix<f64>, c: usize, r: &Mat3, f: &Force) {
+    let (l, a) = (r * f.lin, r * f.ang);
+    for k in 0..3 {
+        m[(k, c)] = l[k];
+        m[(k + 3, c)] = a[k];
+    }
+}
+
+/// The inverse dynamics `[F_b; τ] = rnea(base_pose, q, ẋ_b, q̇, ẍ_b, q̈)` of [`crate::rnea`] and
+/// its analytical derivatives (module documentation; docs/theory.md): fills `data.base_wrench`,
+/// `data.tau` and, in [`Data::deriv`], `drnea_dq`, `drnea_dv` and `mass` (= `H`, paper eq. 1,
+/// the derivative with respect to `[ẍ_b; q̈]`). Base columns: the left tangent `[δp; δθ]` of the
+/// base pose in Σ_I and the base twist `[v_o; ω]` in Σ_I (docs/conventions.md, "Derivatives").
+///
+/// The base enters the base-coordinate recursion through `v_0 = R̄ᵀ ẋ_b` and
+/// `a_0 = [Rᵀ(a_o + v_o × ω); Rᵀ ω̇]`, so its columns are `∂/∂v_0 = [E^C; S_kᵀE^C_k]`,
+/// `∂/∂a_0 = [I^C_0; S_kᵀ I^C_k]` chained with `∂v_0/∂ẋ_b = R̄ᵀ`,
+/// `∂a_0/∂ẋ_b = [Rᵀ[−[ω]×, [v_o]×]; 0]`, `∂v_0/∂δθ = [Rᵀ[v_o]×; Rᵀ[ω]×]`,
+/// `∂a_0/∂δθ = [Rᵀ[a_o + v_o × ω]×; Rᵀ[ω̇]×]`, and the base wrench rows rotate back,
+/// `∂F_b/∂δθ` gaining `−[[F_b,lin]×; [F_b,ang]×]`.
+#[allow(clippy::too_many_arguments)]
+pub fn rnea_derivatives(
+    model: &Model,
+    data: &mut Data,
+    base_pose: &Transform,
+    q: &[f64],
+    base_twist: &Motion,
+    qd: &[f64],
+    base_acc: &Motion,
+    qdd: &[f64],
+) -> Result<(), DynamicsError> {
+    let n = check_state(model, data, base_pose, q, qd)?;
+    check_vec("qdd", qdd, n)?;
+    check_finite6("base_twist", &base_twist.lin, &base_twist.ang)?;
+    check_finite6("base_acc", &base_acc.lin, &base_acc.ang)?;
+    rnea_derivatives_unchecked(data, base_pose, q, base_twist, qd, base_acc, qdd);
+    Ok(())
+}
+
+fn rnea_derivatives_unchecked(
+    data: &mut Data,
+    base_pose: &Transform,
+    q: &[f64],
+    base_twist: &Motion,
+    qd: &[f64],
+    base_acc: &Motion,
+    qdd: &[f64],
+) {
+    let n = data.nb - 1;
+    data.base_pose = *base_pose;
+    base_pass(data, q);
+    inertia_pass(data);
+    let v0 = to_base(base_pose, base_twist);
+    velocity_pass(data, &v0, qd);
+    let a0 = base_spatial_acc(base_pose, &v0, base_acc);
+    let mut tau = std::mem::take(&mut data.tau);
+    rnea_base(data, &a0, qd, Some(qdd), tau.as_mut_slice());
+    data.tau = tau;
+    data.base_wrench = wrench_to_world(base_pose, &data.b_f[0]);
+    crba_base(data);
+    crba_outputs(data);
+    held_base_core(data);
+
+    let r = base_pose.rot;
+    let rt = r.transpose();
+    let (vo, w) = (base_twist.lin, base_twist.ang);
+    let (ao, wd) = (base_acc.lin, base_acc.ang);
+    // ∂v0/∂ẋ_b = R̄ᵀ, ∂a0/∂ẋ_b = [Rᵀ[−[ω]×, [v_o]×]; 0]; ∂v0/∂δθ, ∂a0/∂δθ (6×3 each).
+    let da_lin_dvo = -(rt * skew(&w));
+    let da_lin_dw = rt * skew(&vo);
+    let dv_dth = (rt * skew(&vo), rt * skew(&w));
+    let da_dth = (rt * skew(&(ao + vo.cross(&w))), rt * skew(&wd));
+    // Column c of ∂v0/∂x and ∂a0/∂x for the six base velocity inputs and the three δθ inputs.
+    let base_cols = |c: usize| -> (Motion, Motion) {
+        let col3 = |m: &Mat3, k: usize| Vec3::new(m[(0, k)], m[(1, k)], m[(2, k)]);
+        match c {
+            0..=2 => (
+                Motion {
+                    lin: col3(&rt, c),
+                    ang: Vec3::zeros(),
+                },
+                Motion {
+                    lin: col3(&da_lin_dvo, c),
+                    ang: Vec3::zeros(),
+                },
+            ),
+            3..=5 => (
+                Motion {
+                    lin: Vec3::zeros(),
+                    ang: col3(&rt, c - 3),
+                },
+                Motion {
+                    lin: col3(&da_lin_dw, c - 3),
+                    ang: Vec3::zeros(),
+                },
+            ),
+            _ => {
+                let k = c - 6;
+                (
+                    Motion {
+                        lin: col3(&dv_dth.0, k),
+                        ang: col3(&dv_dth.1, k),
+                    },
+                    Motion {
+                        lin: col3(&da_dth.0, k),
+                        ang: col3(&da_dth.1, k),
+                    },
+                )
+            }
+        }
+    };
+    let fb = data.base_wrench;
+    let d = &data.der;
+    let out = &mut data.deriv;
+    // Base input columns: 0..6 velocity (into drnea_dv), 6..9 attitude (into drnea_dq 3..6).
+    for c in 0..9 {
+        let (dv0, da0) = base_cols(c);
+        // The base has no `v × S q̇` term of its own, so a change `δv_0` moves every body's
+        // acceleration by `δv_0 × (v_i − v_0)`, not by `−v_i × δv_0` as `E^C` assumes:
+        // the difference `v_0 × δv_0` acts as a base acceleration.
+        let da0 = da0 + v0.cross_motion(&dv0);
+        let f0 = mat6_mul_motion(&d.ec[0], &dv0) + data.b_ic[0].mul(&da0);
+        let (m, col) = if c < 6 {
+            (&mut out.drnea_dv, c)
+        } else {
+            (&mut out.drnea_dq, c - 3)
+        };
+        put_rotated(m, col, &r, &f0);
+        for k in 1..=n {
+            m[(5 + k, col)] = d.qk[k].dot(&dv0) + d.pk[k].dot(&da0);
+        }
+    }
+    // −[F_b]× of the rotated output, per half.
+    let (fl, fa) = (skew(&fb.lin), skew(&fb.ang));
+    for a in 0..3 {
+        for b in 0..3 {
+            out.drnea_dq[(a, 3 + b)] -= fl[(a, b)];
+            out.drnea_dq[(3 + a, 3 + b)] -= fa[(a, b)];
+        }
+    }
+    for c in 0..3 {
+        for k in 0..6 + n {
+            out.drnea_dq[(k, c)] = 0.0;
+        }
+    }
+    // Joint columns.
+    for j in 1..=n {
+        put_rotated(&mut out.drnea_dq, 5 + j, &r, &d.aq[j]);
+        put_rotated(&mut out.drnea_dv, 5 + j, &r, &d.av[j]);
+        for k in 1..=n {
+            out.drnea_dq[(5 + k, 5 + j)] = d.dq[(k - 1, j - 1)];
+            out.drnea_dv[(5 + k, 5 + j)] = d.dv[(k - 1, j - 1)];
+        }
+    }
+    // ∂/∂[ẍ_b; q̈] = H.
+    let ff = &data.ff;
+    out.mass.view_mut((0, 0), (6, 6)).copy_from(&ff.h_b);
+    out.mass.view_mut((0, 6), (6, n)).copy_from(&ff.h_bm);
+    out.mass.view_mut((6, 0), (n, 6)).tr_copy_from(&ff.h_bm);
+    out.mass.view_mut((6, 6), (n, n)).copy_from(&ff.h_m);
+}
+
+/// The forward dynamics `[ẍ_b; q̈]` of [`crate::aba`] (in `data.base_acc`, `data.qdd`) and its
+/// analytical derivatives in [`Data::deriv`]: `daba_dq = −H⁻¹ ∂[F_b; τ]/∂[δp; δθ; q]`,
+/// `daba_dv = −H⁻¹ ∂[F_b; τ]/∂[ẋ_b; q̇]` (the RNEA derivatives of [`rnea_derivatives`] at the
+/// computed accelerations, which it also leaves in `drnea_dq`, `drnea_dv`, `mass`) and
+/// `daba_dtau = H⁻¹` (differentiating `rnea(q, v, aba(q, v, τ)) = τ`; the approach of
+/// Carpentier & Mansard 2018, §IV). `H⁻¹` comes from a Cholesky factorization of `H`.
+#[allow(clippy::too_many_arguments)]
+pub fn aba_derivatives(
+    model: &Model,
+    data: &mut Data,
+    base_pose: &Transform,
+    q: &[f64],
+    base_twist: &Motion,
+    qd: &[f64],
+    tau: &[f64],
+    base_wrench: &Force,
+) -> Result<(), DynamicsError> {
+    let n = check_state(model, data, base_pose, q, qd)?;
+    check_vec("tau", tau, n)?;
+    check_finite6("base_twist", &base_twist.lin, &base_twist.ang)?;
+    check_finite6("base_wrench", &base_wrench.lin, &base_wrench.ang)?;
+    aba_unchecked(data, base_pose, q, base_twist, qd, tau, base_wrench)?;
+    let acc = data.base_acc;
+    let qdd = std::mem::take(&mut data.qdd);
+    rnea_derivatives_unchecked(data, base_pose, q, base_twist, qd, &acc, qdd.as_slice());
+    data.qdd = qdd;
+    let out = &mut data.deriv;
+    if !cholesky_into(&out.mass, &mut data.der.l) {
+        return Err(DynamicsError::NotPositiveDefinite {
+            what: "H (the mass matrix of paper eq. 1)",
+            body: 0,
+        });
+    }
+    out.daba_dtau.fill_with_identity();
+    cholesky_solve_columns(&data.der.l, &mut out.daba_dtau);
+    neg_mul_into(&out.daba_dtau, &out.drnea_dq, &mut out.daba_dq);
+    neg_mul_into(&out.daba_dtau, &out.drnea_dv, &mut out.daba_dv);
+    Ok(())
+}
+
+/// The reduced part after `ff_reduced` (kinematics, CRBA, `J_bm`, zero-momentum velocities and
+/// `H*` of the state): runs the RNEA at `q̈` with the base acceleration of zero base wrench
+/// (`a_0 = −I^C_0⁻¹ F_0(a_0 = 0)`), leaving `τ*` in `data.tau`, and the derivatives
+/// `dtau_star_dq`, `dtau_star_dqd`, `dbase_twist_dq`.
+fn reduced_core(
+    data: &mut Data,
+    base_pose: &Transform,
+    qd: &[f64],
+    qdd: &[f64],
+) -> Result<(), DynamicsError> {
+    let n = data.nb - 1;
+    let solver = data.b_ic[0]
+        .solver()
+        .ok_or(DynamicsError::NotPositiveDefinite {
+            what: "H_b (the system's composite inertia)",
+            body: 0,
+        })?;
+    let mut tau = std::mem::take(&mut data.tau);
+    rnea_base(data, &Motion::zero(), qd, Some(qdd), tau.as_mut_slice());
+    let f0 = data.b_f[0];
+    let (al, aa) = solver.solve(&f0.lin, &f0.ang);
+    let a0 = Motion { lin: -al, ang: -aa };
+    rnea_base(data, &a0, qd, Some(qdd), tau.as_mut_slice());
+    data.tau = tau;
+    held_base_core(data);
+    let d = &mut data.der;
+    // V_q = ∂v_0/∂q = −I^C_0⁻¹ M^q (zero momentum held), base coordinates.
+    for j in 1..=n {
+        let (l, a) = solver.solve(&d.mq[j].lin, &d.mq[j].ang);
+        for k in 0..3 {
+            d.vq[(k, j - 1)] = -l[k];
+            d.vq[(k + 3, j - 1)] = -a[k];
+        }
+    }
+    // dτ*/dx = [∂τ/∂x + Qᵀ V_x] + J_bmᵀ [∂F_0/∂x + E^C_0 V_x], x = q (V_q) or q̇ (V = J_bm).
+    // (The base term I^C_k crm(v_0) V_x of rnea_derivatives acts as a base acceleration, which
+    // the zero-wrench elimination absorbs: Pᵀ + J_bmᵀ I^C_0 = 0.)
+    let out = &mut data.deriv;
+    let jbm = &data.b_jbm;
+    let col6 = |m: &DMatrix<f64>, j: usize| {
+        let c = m.column(j);
+        Motion {
+            lin: Vec3::new(c[0], c[1], c[2]),
+            ang: Vec3::new(c[3], c[4], c[5]),
+        }
+    };
+    let as_force = |m: Motion| Force {
+        lin: m.lin,
+        ang: m.ang,
+    };
+    for j in 0..n {
+        for (vx, fx, held, dst) in [
+            (col6(&d.vq, j), d.aq[j + 1], &d.dq, &mut out.dtau_star_dq),
+            (col6(jbm, j), d.av[j + 1], &d.dv, &mut out.dtau_star_dqd),
+        ] {
+            let fb = fx + mat6_mul_motion(&d.ec[0], &vx);
+            for k in 0..n {
+                let jk = col6(jbm, k);
+                dst[(k, j)] = held[(k, j)] + d.qk[k + 1].dot(&vx) + jk.dot(&fb);
+            }
+        }
+        put_rotated(
+            &mut out.dbase_twist_dq,
+            j,
+            &base_pose.rot,
+            &as_force(col6(&d.vq, j)),
+        );
+    }
+    Ok(())
+}
+
+/// The reduced inverse dynamics `τ* = H*(q) q̈ + c*(q, q̇)` of paper eq. 5 (in `data.tau`; the
+/// base twist is `J_bm q̇`, the base wrench zero) and its derivatives `dtau_star_dq`,
+/// `dtau_star_dqd` (`∂τ*/∂q̈ = H*`, in `data.ff.h_star`) and `dbase_twist_dq = ∂(J_bm q̇)/∂q`,
+/// in [`Data::deriv`]. With the held-base derivatives of the module documentation and the base
+/// eliminated (`v_0 = J_bm q̇` from zero momentum, `a_0` from zero base wrench):
+/// `dτ*/dx = ∂τ/∂x + Qᵀ V_x + J_bmᵀ (∂F_0/∂x + E^C_0 V_x)`, `V_q̇ = J_bm`,
+/// `V_q = −I^C_0⁻¹ (S_j ×* h^C_j + I^C_j u_j)_j` (base coordinates; docs/theory.md). The base
+/// pose enters only the Σ_I axes of `dbase_twist_dq`.
+pub fn reduced_inverse_derivatives(
+    model: &Model,
+    data: &mut Data,
+    base_pose: &Transform,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+) -> Result<(), DynamicsError> {
+    let n = check_state(model, data, base_pose, q, qd)?;
+    check_vec("qdd", qdd, n)?;
+    ff_reduced(data, base_pose, q, qd)?;
+    reduced_core(data, base_pose, qd, qdd)
+}
+
+/// The reduced forward dynamics `q̈* = H*⁻¹(τ − c*)` of paper eq. 5-6 (in `data.qdd`, as
+/// [`crate::reduced_forward_dynamics`] computes it) and its derivatives in [`Data::deriv`]:
+/// `dqdd_star_dq = −H*⁻¹ ∂τ*/∂q`, `dqdd_star_dqd = −H*⁻¹ ∂τ*/∂q̇` (at `q̈ = q̈*`),
+/// `dqdd_star_dtau = H*⁻¹`, with `dtau_star_dq`, `dtau_star_dqd` and `dbase_twist_dq` of
+/// [`reduced_inverse_derivatives`] at the same state.
+pub fn reduced_forward_derivatives(
+    model: &Model,
+    data: &mut Data,
+    base_pose: &Transform,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+) -> Result<(), DynamicsError> {
+    let n = check_state(model, data, base_pose, q, qd)?;
+    check_vec("tau", tau, n)?;
+    reduced_unchecked(data, base_pose, q, qd, tau)?;
+    let qdd = std::mem::take(&mut data.qdd);
+    let r = reduced_core(data, base_pose, qd, qdd.as_slice());
+    data.qdd = qdd;
+    r?;
+    let out = &mut data.deriv;
+    out.dqdd_star_dtau.fill_with_identity();
+    cholesky_solve_columns(&data.red_l, &mut out.dqdd_star_dtau);
+    neg_mul_into(
+        &out.dqdd_star_dtau,
+        &out.dtau_star_dq,
+        &mut out.dqdd_star_dq,
+    );
+    neg_mul_into(
+        &out.dqdd_star_dtau,
+        &out.dtau_star_dqd,
+        &mut out.dqdd_star_dqd,
+    );
+    Ok(())
+}
