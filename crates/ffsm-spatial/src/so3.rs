@@ -184,6 +184,33 @@ pub fn left_jacobian_inv(phi: &Vec3) -> Mat3 {
     Mat3::identity() - w * 0.5 + w * w * g
 }
 
+/// `(dγ/dθ)/θ` of the inverse-Jacobian coefficient `γ` of [`left_jacobian_inv`], so that
+/// `∂γ/∂φ = ((dγ/dθ)/θ)·φᵀ`: `−2/θ⁴ + 1/(4θ² sin²(θ/2)) + cot(θ/2)/(2θ³)`, and below
+/// `θ = 0.1` (where that form cancels) its series `1/360 + θ²/7560 + θ⁴/201600`.
+#[inline]
+fn jacobian_inv_coeff_slope(phi: &Vec3) -> f64 {
+    let t2 = phi.norm_squared();
+    let theta = t2.sqrt();
+    if theta < 0.1 {
+        1.0 / 360.0 + t2 / 7560.0 + t2 * t2 / 201_600.0
+    } else {
+        let (s, c) = (0.5 * theta).sin_cos();
+        -2.0 / (t2 * t2) + 1.0 / (4.0 * t2 * s * s) + c / (s * 2.0 * t2 * theta)
+    }
+}
+
+/// The derivative of `J_l⁻¹(φ)·x` with respect to `φ` (3×3), for a fixed `x`: with
+/// `J_l⁻¹(φ) = 1 − ½[φ]× + γ(θ)[φ]×²`,
+/// `∂/∂φ = ½[x]× − γ([φ × x]× + [φ]×[x]×) + ((dγ/dθ)/θ)·(φ × (φ × x))·φᵀ`.
+/// It is what a tangent of the RKMK attitude increment `Θ` needs, `Θ̇ = J_l(Θ)⁻¹ ω`
+/// (Munthe-Kaas 1998): `δΘ̇ = J_l⁻¹(Θ) δω + (∂/∂Θ)(J_l⁻¹(Θ) ω) δΘ`.
+pub fn left_jacobian_inv_derivative(phi: &Vec3, x: &Vec3) -> Mat3 {
+    let g = jacobian_inv_coeff(phi);
+    let gs = jacobian_inv_coeff_slope(phi);
+    let px = phi.cross(x);
+    skew(x) * 0.5 - (skew(&px) + skew(phi) * skew(x)) * g + phi.cross(&px) * phi.transpose() * gs
+}
+
 /// Inverse right Jacobian, `J_r⁻¹(φ) = 1 + ½[φ]× + γ[φ]×²` (see
 /// [`left_jacobian_inv`]); defined for `θ < 2π`.
 pub fn right_jacobian_inv(phi: &Vec3) -> Mat3 {

@@ -211,3 +211,30 @@ fn to_rpy_reconstructs_any_rotation_including_gimbal_lock() {
         )
     });
 }
+
+#[test]
+fn left_jacobian_inv_derivative_matches_central_differences() {
+    // Arguments on both sides of the series switch of the coefficient slope (θ = 0.1), tiny and
+    // large; x of unit scale.
+    let arg = prop_oneof![rot_vec_near_zero(), rot_vec(0.2), rot_vec(3.0),];
+    let x = (-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64).prop_map(|(a, b, c)| Vec3::new(a, b, c));
+    check("jl_inv_derivative_fd", (arg, x), |(phi, x)| {
+        let h = 1e-4;
+        let mut fd = Mat3::zeros();
+        for i in 0..3 {
+            let mut d = Vec3::zeros();
+            d[i] = h;
+            let f = |p: Vec3| so3::left_jacobian_inv(&p) * x;
+            // fourth-order central differences: truncation O(h⁴), rounding O(ε/h)
+            let c = (8.0 * (f(phi + d) - f(phi - d)) - (f(phi + 2.0 * d) - f(phi - 2.0 * d)))
+                / (12.0 * h);
+            fd.set_column(i, &c);
+        }
+        ensure_abs!(
+            "∂(J_l⁻¹(φ)x)/∂φ vs FD",
+            so3::left_jacobian_inv_derivative(&phi, &x),
+            fd,
+            1e-10
+        )
+    });
+}
