@@ -564,6 +564,17 @@ pub fn reduced_forward_derivatives(
 ) -> Result<(), DynamicsError> {
     let n = check_state(model, data, base_pose, q, qd)?;
     check_vec("tau", tau, n)?;
+    reduced_forward_derivatives_unchecked(data, base_pose, q, qd, tau)
+}
+
+/// [`reduced_forward_derivatives`] without the argument checks (the simulator checks once).
+pub(crate) fn reduced_forward_derivatives_unchecked(
+    data: &mut Data,
+    base_pose: &Transform,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+) -> Result<(), DynamicsError> {
     reduced_unchecked(data, base_pose, q, qd, tau)?;
     let qdd = std::mem::take(&mut data.qdd);
     let r = reduced_core(data, base_pose, qd, qdd.as_slice());

@@ -65,6 +65,7 @@ mod model;
 mod payload;
 mod placements;
 mod rnea;
+mod sensitivity;
 mod simulate;
 mod urdf;
 
@@ -92,4 +93,5 @@ pub use kinematics::{
 pub use model::{AppliedPayload, Body, Frame, Joint, JointKind, JointLimits, Model};
 pub use payload::{Payload, PayloadInertia};
 pub use rnea::{nonlinear_effects, rnea};
+pub use sensitivity::StepJacobian;
 pub use simulate::{FloatingState, ReducedSimulator, ReducedState, Simulator};

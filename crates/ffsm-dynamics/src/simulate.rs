@@ -9,8 +9,10 @@
 //! round-off) and inherits RK4's fourth order; the tests measure the order.
 
 use crate::aba::aba_unchecked;
+use crate::derivatives::reduced_forward_derivatives_unchecked;
 use crate::free_floating::{base_twist_for_momentum, momentum, reduced_unchecked};
 use crate::kinematics::{check_data, check_finite6, check_vec};
+use crate::sensitivity::StepJacobian;
 use crate::{Data, DynamicsError, Model};
 use ffsm_spatial::{Force, Motion, Transform, Vec3, quat, so3};
 use nalgebra::{DVector, UnitQuaternion, Vector3};
@@ -176,9 +178,13 @@ impl ExtraState for () {
 trait StageDynamics {
     /// The state beyond `(p, R, q, q̇)` and its derivative.
     type Extra: ExtraState;
+    /// Whether [`StageDynamics::derivative`] can also leave the stage derivative's own
+    /// derivatives in `data.deriv` (what a step's tangent needs).
+    const HAS_DERIVATIVES: bool;
     /// Evaluates the derivative at base pose `pose`, joint state `(q, q̇)` and extra state
     /// `extra` under `tau`: returns the base twist `ẋ_b = [ṗ; ω]` (Σ_I axes) and the extra
-    /// state's derivative, with `q̈` left in `data.qdd`.
+    /// state's derivative, with `q̈` left in `data.qdd`; with `derivatives` (only asked of a
+    /// model with [`StageDynamics::HAS_DERIVATIVES`]) also their derivatives in `data.deriv`.
     fn derivative(
         data: &mut Data,
         pose: &Transform,
@@ -186,6 +192,7 @@ trait StageDynamics {
         qd: &[f64],
         extra: &Self::Extra,
         tau: &[f64],
+        derivatives: bool,
     ) -> Result<(Motion, Self::Extra), DynamicsError>;
 }
 
@@ -195,6 +202,7 @@ struct FullDynamics;
 
 impl StageDynamics for FullDynamics {
     type Extra = Motion;
+    const HAS_DERIVATIVES: bool = false;
     #[inline]
     fn derivative(
         data: &mut Data,
@@ -203,6 +211,7 @@ impl StageDynamics for FullDynamics {
         qd: &[f64],
         x: &Motion,
         tau: &[f64],
+        _: bool,
     ) -> Result<(Motion, Motion), DynamicsError> {
         aba_unchecked(data, pose, q, x, qd, tau, &Force::zero())?;
         Ok((*x, data.base_acc))
@@ -215,6 +224,7 @@ struct ReducedDynamics;
 
 impl StageDynamics for ReducedDynamics {
     type Extra = ();
+    const HAS_DERIVATIVES: bool = true;
     #[inline]
     fn derivative(
         data: &mut Data,
@@ -223,8 +233,13 @@ impl StageDynamics for ReducedDynamics {
         qd: &[f64],
         _: &(),
         tau: &[f64],
+        derivatives: bool,
     ) -> Result<(Motion, ()), DynamicsError> {
-        reduced_unchecked(data, pose, q, qd, tau)?;
+        if derivatives {
+            reduced_forward_derivatives_unchecked(data, pose, q, qd, tau)?;
+        } else {
+            reduced_unchecked(data, pose, q, qd, tau)?;
+        }
         Ok((data.ff.base_twist, ()))
     }
 }
@@ -270,13 +285,17 @@ impl Rkmk4 {
     /// `c = [0, ½, ½, 1]`, weights `[1, 2, 2, 1] / 6`) for `p`, the extra state, `q`, `q̇`, and
     /// RKMK for the attitude (`R = exp([Θ]×) R₀`, `Θ̇ = dexp⁻¹_Θ(ω)`). The state is checked
     /// finite before the step, at every later stage (before the model sees it) and after.
+    /// With `jac`, the step's forward-mode derivative rides along (the stage tangents of
+    /// `crate::sensitivity`), for a model with [`StageDynamics::HAS_DERIVATIVES`].
     fn step<D: StageDynamics>(
         &mut self,
         model: &Model,
         state: StepState<'_, D::Extra>,
         tau: &[f64],
         dt: f64,
+        mut jac: Option<&mut StepJacobian>,
     ) -> Result<(), DynamicsError> {
+        debug_assert!(jac.is_none() || D::HAS_DERIVATIVES);
         check_data(model, &self.data)?;
         if dt.is_nan() || dt <= 0.0 || !dt.is_finite() {
             return Err(DynamicsError::BadTimeStep { dt });
@@ -319,8 +338,13 @@ impl Rkmk4 {
                 self.qd.as_slice(),
                 &x,
                 tau,
+                jac.is_some(),
             )
             .map_err(|e| add_time(e, t))?;
+            if let Some(j) = jac.as_deref_mut() {
+                j.t.stage_inputs(s, h, &theta);
+                j.t.stage_slopes(s, &theta, &twist, &self.data);
+            }
             dp[s] = twist.lin;
             dth[s] = dexp_inv(&theta, &twist.ang);
             dx[s] = xdot;
@@ -331,6 +355,9 @@ impl Rkmk4 {
         let comb3 = |k: &[Vec3; 4]| (k[0] + k[1] * 2.0 + k[2] * 2.0 + k[3]) * w;
         *state.p = p0 + comb3(&dp);
         *state.r = rotate_left(&comb3(&dth), &r0);
+        if let Some(j) = jac {
+            j.t.finish(w, &comb3(&dth), &mut j.dstate, &mut j.dtau);
+        }
         *state.extra = x0.combine(&dx, w);
         for (k, a) in [(0usize, w), (1, 2.0 * w), (2, 2.0 * w), (3, w)] {
             state.q.axpy(a, &self.kq[k], 1.0);
@@ -384,7 +411,7 @@ impl Simulator {
             q: &mut state.q,
             qd: &mut state.qd,
         };
-        self.rk.step::<FullDynamics>(model, s, tau, dt)
+        self.rk.step::<FullDynamics>(model, s, tau, dt, None)
     }
 
     /// Momentum `[p; L]` of a state about the Σ_I origin (Σ_I axes).
@@ -465,7 +492,37 @@ impl ReducedSimulator {
             q: &mut state.q,
             qd: &mut state.qd,
         };
-        self.rk.step::<ReducedDynamics>(model, s, tau, dt)
+        self.rk.step::<ReducedDynamics>(model, s, tau, dt, None)
+    }
+
+    /// [`ReducedSimulator::step`] (the same arithmetic, the same new state) with the step's
+    /// Jacobians in `jac`: `∂x₁/∂x₀` and `∂x₁/∂τ` for the state `x = (p, R, q, q̇)` in the
+    /// tangent `[δp; δθ; δq; δq̇]` (left perturbation of the base pose in Σ_I), the forward-mode
+    /// derivative of the RKMK4 stages (`crate::sensitivity`). Errors as [`ReducedSimulator::step`],
+    /// and [`DynamicsError::DataModelMismatch`] when `jac` was made for another model.
+    pub fn step_with_jacobian(
+        &mut self,
+        model: &Model,
+        state: &mut ReducedState,
+        tau: &[f64],
+        dt: f64,
+        jac: &mut StepJacobian,
+    ) -> Result<(), DynamicsError> {
+        if jac.dtau.ncols() != model.nq() {
+            return Err(DynamicsError::DataModelMismatch {
+                data_bodies: jac.dtau.ncols() + 1,
+                model_bodies: model.nq() + 1,
+            });
+        }
+        let s = StepState {
+            p: &mut state.base_position,
+            r: &mut state.base_orientation,
+            extra: &mut (),
+            q: &mut state.q,
+            qd: &mut state.qd,
+        };
+        self.rk
+            .step::<ReducedDynamics>(model, s, tau, dt, Some(jac))
     }
 
     /// The simulator's workspace.

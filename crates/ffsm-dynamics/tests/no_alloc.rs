@@ -120,9 +120,11 @@ fn exercise(m: &Model, ee: usize) {
     ));
     no_alloc!(reduced_inverse_derivatives(m, &mut d, &pose, &q, &qd, &tau));
     no_alloc!(reduced_forward_derivatives(m, &mut d, &pose, &q, &qd, &tau));
+    let mut jac = StepJacobian::new(m);
     for _ in 0..10 {
         no_alloc!(sim.step(m, &mut fstate, &tau, 0.01));
         no_alloc!(rsim.step(m, &mut rstate, &tau, 0.01));
+        no_alloc!(rsim.step_with_jacobian(m, &mut rstate, &tau, 0.01, &mut jac));
     }
     no_alloc!(sim.momentum(m, &fstate));
     assert!(
