@@ -185,35 +185,31 @@ fn mat6_tr_mul_motion(m: &Mat6, x: &Motion) -> Force {
 /// (module documentation).
 pub(crate) fn held_base_core(data: &mut Data) {
     let nb = data.nb;
+    momentum_terms(data);
     let d = &mut data.der;
     for i in 0..nb {
         let v = data.b_v[i];
-        let ii = data.b_i[i];
-        let im = ii.to_matrix();
-        let h = ii.mul(&v);
+        let im = data.b_i[i].to_matrix();
+        let h = data.b_i[i].mul(&v);
         d.ec[i] = v.crf() * im - im * v.crm() + hbar(&h);
-        d.hc[i] = h;
     }
     for i in (1..nb).rev() {
         let p = data.consts[i].parent;
-        let (e, h) = (d.ec[i], d.hc[i]);
+        let e = d.ec[i];
         d.ec[p] += e;
-        d.hc[p] += h;
     }
     for j in 1..nb {
         let p = data.consts[j].parent;
         let (vl, al, s) = (data.b_v[p], data.b_a[p], data.b_s[j]);
-        let u = vl.cross_motion(&s);
+        let u = d.u[j];
         let y = al.cross_motion(&s) - u.cross_motion(&vl);
         let ic = &data.b_ic[j];
         let ec = &d.ec[j];
-        d.u[j] = u;
         d.y[j] = y;
         d.pk[j] = ic.mul(&s);
         d.qk[j] = mat6_tr_mul_motion(ec, &s);
         d.aq[j] = ic.mul(&y) + mat6_mul_motion(ec, &u) + s.cross_force(&data.b_f[j]);
         d.av[j] = ic.mul(&u) * 2.0 + mat6_mul_motion(ec, &s);
-        d.mq[j] = s.cross_force(&d.hc[j]) + ic.mul(&u);
     }
     d.dq.fill(0.0);
     d.dv.fill(0.0);
@@ -250,6 +246,88 @@ fn neg_mul_into(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
             }
         }
     }
+}
+
+/// The momentum's joint derivative at held velocities, after `velocity_pass` and `crba_base`:
+/// the composite momenta `h^C_k = Σ_{i ⪰ k} I_i v_i`, `u_j = v_λ(j) × S_j` and
+/// `M^q_j = ∂(Σ_i I_i v_i)/∂q_j = S_j ×* h^C_j + I^C_j u_j` (base coordinates).
+fn momentum_terms(data: &mut Data) {
+    let nb = data.nb;
+    let d = &mut data.der;
+    for i in 0..nb {
+        d.hc[i] = data.b_i[i].mul(&data.b_v[i]);
+    }
+    for i in (1..nb).rev() {
+        let p = data.consts[i].parent;
+        let h = d.hc[i];
+        d.hc[p] += h;
+    }
+    for j in 1..nb {
+        let p = data.consts[j].parent;
+        let s = data.b_s[j];
+        let u = data.b_v[p].cross_motion(&s);
+        d.u[j] = u;
+        d.mq[j] = s.cross_force(&d.hc[j]) + data.b_ic[j].mul(&u);
+    }
+}
+
+/// `V_q = ∂v_0/∂q = −I^C_0⁻¹ M^q` (the zero-momentum base twist's joint derivative, base
+/// coordinates, into `der.vq`) and its Σ_I form `dbase_twist_dq = R̄ V_q`, after
+/// [`momentum_terms`] at zero momentum.
+fn twist_dq(data: &mut Data, base_pose: &Transform) -> Result<(), DynamicsError> {
+    let n = data.nb - 1;
+    let solver = data.b_ic[0]
+        .solver()
+        .ok_or(DynamicsError::NotPositiveDefinite {
+            what: "H_b (the system's composite inertia)",
+            body: 0,
+        })?;
+    let d = &mut data.der;
+    for j in 1..=n {
+        let (l, a) = solver.solve(&d.mq[j].lin, &d.mq[j].ang);
+        for k in 0..3 {
+            d.vq[(k, j - 1)] = -l[k];
+            d.vq[(k + 3, j - 1)] = -a[k];
+        }
+        let (l, a) = (base_pose.rot * (-l), base_pose.rot * (-a));
+        for k in 0..3 {
+            data.deriv.dbase_twist_dq[(k, j - 1)] = l[k];
+            data.deriv.dbase_twist_dq[(k + 3, j - 1)] = a[k];
+        }
+    }
+    Ok(())
+}
+
+/// The zero-momentum base twist `ẋ_b = J_bm(q) q̇` (paper eq. 4; `data.ff.base_twist`, with
+/// `data.ff.j_bm` its `q̇`-derivative) and its joint derivative
+/// `data.deriv.dbase_twist_dq = ∂(J_bm q̇)/∂q` (6×n, Σ_I, at a fixed base attitude):
+/// `∂ẋ_b/∂q = −R̄ I^C_0⁻¹ (S_j ×* h^C_j + I^C_j u_j)_j`, differentiating zero momentum
+/// `Σ_i I_i v_i = 0` (docs/theory.md). Cheaper than [`reduced_inverse_derivatives`] when only
+/// the base motion is wanted (a joint path's base attitude, [`crate::PathSensitivity`]).
+pub fn zero_momentum_twist_derivatives(
+    model: &Model,
+    data: &mut Data,
+    base_pose: &Transform,
+    q: &[f64],
+    qd: &[f64],
+) -> Result<(), DynamicsError> {
+    check_state(model, data, base_pose, q, qd)?;
+    zero_momentum_twist_derivatives_unchecked(data, base_pose, q, qd)
+}
+
+pub(crate) fn zero_momentum_twist_derivatives_unchecked(
+    data: &mut Data,
+    base_pose: &Transform,
+    q: &[f64],
+    qd: &[f64],
+) -> Result<(), DynamicsError> {
+    let v0 = ff_reduced(data, base_pose, q, qd)?;
+    data.ff.base_twist = Motion {
+        lin: base_pose.rot * v0.lin,
+        ang: base_pose.rot * v0.ang,
+    };
+    momentum_terms(data);
+    twist_dq(data, base_pose)
 }
 
 /// Writes the 6-vector `f` (rotated by `r` in both halves) into rows `0..6` of column `c`.
@@ -481,15 +559,8 @@ fn reduced_core(
     rnea_base(data, &a0, qd, Some(qdd), tau.as_mut_slice());
     data.tau = tau;
     held_base_core(data);
+    twist_dq(data, base_pose)?;
     let d = &mut data.der;
-    // V_q = ∂v_0/∂q = −I^C_0⁻¹ M^q (zero momentum held), base coordinates.
-    for j in 1..=n {
-        let (l, a) = solver.solve(&d.mq[j].lin, &d.mq[j].ang);
-        for k in 0..3 {
-            d.vq[(k, j - 1)] = -l[k];
-            d.vq[(k + 3, j - 1)] = -a[k];
-        }
-    }
     // dτ*/dx = [∂τ/∂x + Qᵀ V_x] + J_bmᵀ [∂F_0/∂x + E^C_0 V_x], x = q (V_q) or q̇ (V = J_bm).
     // (The base term I^C_k crm(v_0) V_x of rnea_derivatives acts as a base acceleration, which
     // the zero-wrench elimination absorbs: Pᵀ + J_bmᵀ I^C_0 = 0.)
@@ -502,10 +573,6 @@ fn reduced_core(
             ang: Vec3::new(c[3], c[4], c[5]),
         }
     };
-    let as_force = |m: Motion| Force {
-        lin: m.lin,
-        ang: m.ang,
-    };
     for j in 0..n {
         for (vx, fx, held, dst) in [
             (col6(&d.vq, j), d.aq[j + 1], &d.dq, &mut out.dtau_star_dq),
@@ -517,12 +584,6 @@ fn reduced_core(
                 dst[(k, j)] = held[(k, j)] + d.qk[k + 1].dot(&vx) + jk.dot(&fb);
             }
         }
-        put_rotated(
-            &mut out.dbase_twist_dq,
-            j,
-            &base_pose.rot,
-            &as_force(col6(&d.vq, j)),
-        );
     }
     Ok(())
 }

@@ -79,7 +79,7 @@ pub use crba::crba;
 pub use data::{Data, FreeFloatingTerms};
 pub use derivatives::{
     Derivatives, aba_derivatives, reduced_forward_derivatives, reduced_inverse_derivatives,
-    rnea_derivatives,
+    rnea_derivatives, zero_momentum_twist_derivatives,
 };
 pub use dynamics_error::DynamicsError;
 pub use error::ModelError;
@@ -93,5 +93,5 @@ pub use kinematics::{
 pub use model::{AppliedPayload, Body, Frame, Joint, JointKind, JointLimits, Model};
 pub use payload::{Payload, PayloadInertia};
 pub use rnea::{nonlinear_effects, rnea};
-pub use sensitivity::StepJacobian;
+pub use sensitivity::{PathSensitivity, StepJacobian};
 pub use simulate::{FloatingState, ReducedSimulator, ReducedState, Simulator};

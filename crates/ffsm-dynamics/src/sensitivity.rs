@@ -10,9 +10,11 @@
 //! `Θ̇ = J_l(Θ)⁻¹ ω`) carries its tangent through `δθ = J_l(Θ) δΘ + exp([Θ]×) δθ₀` and
 //! `δΘ̇ = J_l(Θ)⁻¹ δω + ∂(J_l(Θ)⁻¹ ω)/∂Θ · δΘ` ([`ffsm_spatial::so3::left_jacobian_inv_derivative`]).
 
-use crate::{Data, Model};
-use ffsm_spatial::{Mat3, Motion, Vec3, skew, so3};
-use nalgebra::DMatrix;
+use crate::derivatives::zero_momentum_twist_derivatives_unchecked;
+use crate::kinematics::{check_data, check_pose};
+use crate::{Data, DynamicsError, Model};
+use ffsm_spatial::{Mat3, Motion, Transform, Vec3, skew, so3};
+use nalgebra::{DMatrix, Matrix6};
 
 /// The Jacobians of one step of [`crate::ReducedSimulator`] (filled by
 /// [`crate::ReducedSimulator::step_with_jacobian`]), for a model with `n` joints. State tangent
@@ -264,5 +266,359 @@ pub(crate) fn mat3_times(m: &Mat3, b: &DMatrix<f64>, out: &mut DMatrix<f64>, bet
 fn add_scaled(y: &mut DMatrix<f64>, a: f64, x: &DMatrix<f64>) {
     for (yi, xi) in y.iter_mut().zip(x.iter()) {
         *yi += a * xi;
+    }
+}
+
+/// The base motion a joint path induces at zero momentum and the end-effector poses along it,
+/// with their derivatives with respect to the path (filled by [`PathSensitivity::compute`]).
+///
+/// The path is given at the nodes `t_i = t₀ + i·h/2`, `i = 0..=2K` (joint positions and rates,
+/// columns of `n×(2K+1)` matrices): the nodes are the stage times of `K` RKMK4 steps of `h`,
+/// each step `k` reading nodes `2k, 2k+1, 2k+1, 2k+2`, the base twist at a stage
+/// `ẋ_b = J_bm(q_i) q̇_i` at the stage's base pose (the scheme of the reduced simulator with
+/// the joint motion prescribed). Outputs at the step nodes `k = 0..=K` (times `t₀ + k h`).
+///
+/// The derivatives are kept in their sparse, exact form: per step the 6×(6+6n) Jacobian
+/// `∂P_{k+1}/∂[P_k; z_{2k}; z_{2k+1}; z_{2k+2}]` of the base pose's left tangent (`P = [δp; δθ]`,
+/// Σ_I) with `z_i = [q_i; q̇_i]`, and per step node the end-effector pose's Jacobians
+/// `δX_e = J_b δP + J_m δq` (`J_b = [[1, −[r]×], [0, 1]]`, `r` the base-to-end-effector vector;
+/// `J_m` the frame Jacobian in Σ_I, paper eq. 3). A joint change at one node thus moves the
+/// end effector at every later node through the base attitude; [`PathSensitivity::propagate`]
+/// chains them for given path directions.
+#[derive(Debug, Clone)]
+pub struct PathSensitivity {
+    /// Base poses `ᴵM_b` at the step nodes (K+1).
+    pub base_poses: Vec<Transform>,
+    /// End-effector poses `ᴵM_e` at the step nodes (K+1).
+    pub ee_poses: Vec<Transform>,
+    /// Per step, `∂P_{k+1}/∂[P_k; z_{2k}; z_{2k+1}; z_{2k+2}]` (6×(6+6n)).
+    pub step: Vec<DMatrix<f64>>,
+    /// Per step node, `J_b` (6×6) of the end-effector pose (paper eq. 3).
+    pub ee_base: Vec<Matrix6<f64>>,
+    /// Per step node, `J_m` (6×n) of the end-effector pose (paper eq. 3).
+    pub ee_joint: Vec<DMatrix<f64>>,
+    n: usize,
+    /// Stage scratch: `δΘ_s`, `δθ_s` (3×(6+6n)), slopes' tangents `δk^p`, `δk^Θ`, twist tangent.
+    dtheta: DMatrix<f64>,
+    dth_world: DMatrix<f64>,
+    ddp: [DMatrix<f64>; 4],
+    ddth: [DMatrix<f64>; 4],
+    dtw: DMatrix<f64>,
+}
+
+impl PathSensitivity {
+    /// Buffers for `model` and `steps` RKMK4 steps (allocated once; [`PathSensitivity::compute`]
+    /// reuses them for any path of that many steps).
+    pub fn new(model: &Model, steps: usize) -> Self {
+        let n = model.nq();
+        let nc = 6 + 6 * n;
+        let m = |r: usize| DMatrix::zeros(r, nc);
+        Self {
+            base_poses: vec![Transform::identity(); steps + 1],
+            ee_poses: vec![Transform::identity(); steps + 1],
+            step: vec![DMatrix::zeros(6, nc); steps],
+            ee_base: vec![Matrix6::identity(); steps + 1],
+            ee_joint: vec![DMatrix::zeros(6, n); steps + 1],
+            n,
+            dtheta: m(3),
+            dth_world: m(3),
+            ddp: [m(3), m(3), m(3), m(3)],
+            ddth: [m(3), m(3), m(3), m(3)],
+            dtw: m(6),
+        }
+    }
+
+    /// Number of RKMK4 steps `K` these buffers hold.
+    pub fn steps(&self) -> usize {
+        self.step.len()
+    }
+
+    /// Integrates the base from `base_pose0` along the path (`q`, `qd`: n×(2K+1) node values,
+    /// node spacing `h/2`), the end-effector frame `ee_frame` at the step nodes, and every
+    /// Jacobian of the type documentation. Errors: a path of another size or a non-finite
+    /// entry ([`DynamicsError::DimensionMismatch`], [`DynamicsError::NonFinite`] naming the
+    /// node), a bad step ([`DynamicsError::BadTimeStep`]), a frame out of range, and the
+    /// dynamics' own errors.
+    #[allow(clippy::too_many_arguments)]
+    pub fn compute(
+        &mut self,
+        model: &Model,
+        data: &mut Data,
+        base_pose0: &Transform,
+        h: f64,
+        q: &DMatrix<f64>,
+        qd: &DMatrix<f64>,
+        ee_frame: usize,
+    ) -> Result<(), DynamicsError> {
+        let (n, k_steps) = (self.n, self.steps());
+        check_data(model, data)?;
+        if n != model.nq() {
+            return Err(DynamicsError::DataModelMismatch {
+                data_bodies: n + 1,
+                model_bodies: model.nq() + 1,
+            });
+        }
+        if h.is_nan() || h <= 0.0 || !h.is_finite() {
+            return Err(DynamicsError::BadTimeStep { dt: h });
+        }
+        for (what, m) in [("path q", q), ("path qd", qd)] {
+            if m.nrows() != n || m.ncols() != 2 * k_steps + 1 {
+                return Err(DynamicsError::DimensionMismatch {
+                    what,
+                    expected: n * (2 * k_steps + 1),
+                    got: m.nrows() * m.ncols(),
+                });
+            }
+            if let Some(index) = m.iter().position(|v| !v.is_finite()) {
+                return Err(DynamicsError::NonFinite {
+                    what,
+                    index,
+                    time: Some((index / n.max(1)) as f64 * 0.5 * h),
+                });
+            }
+        }
+        let mut pose = *base_pose0;
+        check_pose(&pose)?;
+        let c = [0.0, 0.5, 0.5, 1.0];
+        let node_of = [0usize, 1, 1, 2];
+        for k in 0..=k_steps {
+            self.base_poses[k] = pose;
+            // end effector at the step node 2k
+            let i = 2 * k;
+            crate::free_floating_terms(
+                model,
+                data,
+                &pose,
+                q.column(i).as_slice(),
+                qd.column(i).as_slice(),
+                ee_frame,
+            )?;
+            self.ee_poses[k] = data.ff.ee_pose;
+            self.ee_base[k] = data.ff.j_b;
+            self.ee_joint[k].copy_from(&data.ff.j_m);
+            if k == k_steps {
+                break;
+            }
+            let r0 = pose.rot;
+            let p0 = pose.trans;
+            let mut dp = [Vec3::zeros(); 4];
+            let mut dth = [Vec3::zeros(); 4];
+            for s in 0..4 {
+                let hs = c[s] * h;
+                let theta = if s == 0 {
+                    Vec3::zeros()
+                } else {
+                    dth[s - 1] * hs
+                };
+                let p = if s == 0 { p0 } else { p0 + dp[s - 1] * hs };
+                let ps = Transform::new(so3::exp(&theta) * r0, p);
+                let node = i + node_of[s];
+                zero_momentum_twist_derivatives_unchecked(
+                    data,
+                    &ps,
+                    q.column(node).as_slice(),
+                    qd.column(node).as_slice(),
+                )?;
+                let tw = data.ff.base_twist;
+                dp[s] = tw.lin;
+                dth[s] = so3::left_jacobian_inv(&theta) * tw.ang;
+                self.stage_tangent(s, hs, &theta, &tw, data, node_of[s]);
+            }
+            let w = h / 6.0;
+            let comb = |v: &[Vec3; 4]| (v[0] + v[1] * 2.0 + v[2] * 2.0 + v[3]) * w;
+            let theta = comb(&dth);
+            self.finish_step(k, w, &theta);
+            pose = Transform::new(so3::exp(&theta) * r0, p0 + comb(&dp));
+            check_pose(&pose).map_err(|e| match e {
+                DynamicsError::NonFinite { what, index, .. } => DynamicsError::NonFinite {
+                    what,
+                    index,
+                    time: Some((k + 1) as f64 * h),
+                },
+                other => other,
+            })?;
+        }
+        Ok(())
+    }
+
+    /// One stage's slope tangents (columns `[δP_k (6); δz_{2k} (2n); δz_{2k+1}; δz_{2k+2}]`):
+    /// `δΘ_s = h_s δk^Θ_{s−1}`, `δθ_s = J_l(Θ_s) δΘ_s + exp([Θ_s]×) δθ_k`,
+    /// `δẋ_b = [∂(J_bm q̇)/∂q | J_bm] δz_node − [[v_o]×; [ω]×] δθ_s`, `δk^p = δv_o`,
+    /// `δk^Θ = J_l(Θ_s)⁻¹ δω + ∂(J_l⁻¹ω)/∂Θ δΘ_s`.
+    fn stage_tangent(
+        &mut self,
+        s: usize,
+        hs: f64,
+        theta: &Vec3,
+        tw: &Motion,
+        data: &Data,
+        node: usize,
+    ) {
+        let n = self.n;
+        let nc = 6 + 6 * n;
+        if s == 0 {
+            self.dtheta.fill(0.0);
+        } else {
+            self.dtheta.copy_from(&self.ddth[s - 1]);
+            self.dtheta.scale_mut(hs);
+        }
+        let jl = so3::left_jacobian(theta);
+        let r = so3::exp(theta);
+        mat3_times(&jl, &self.dtheta, &mut self.dth_world, 0.0);
+        for cc in 0..3 {
+            for a in 0..3 {
+                self.dth_world[(a, 3 + cc)] += r[(a, cc)];
+            }
+        }
+        self.dtw.fill(0.0);
+        let off = 6 + 2 * n * node;
+        for j in 0..n {
+            for k in 0..6 {
+                self.dtw[(k, off + j)] = data.deriv.dbase_twist_dq[(k, j)];
+                self.dtw[(k, off + n + j)] = data.ff.j_bm[(k, j)];
+            }
+        }
+        let (vx, wx) = (skew(&tw.lin), skew(&tw.ang));
+        for cc in 0..nc {
+            let t = Vec3::new(
+                self.dth_world[(0, cc)],
+                self.dth_world[(1, cc)],
+                self.dth_world[(2, cc)],
+            );
+            let (a, b) = (vx * t, wx * t);
+            for k in 0..3 {
+                self.dtw[(k, cc)] -= a[k];
+                self.dtw[(k + 3, cc)] -= b[k];
+            }
+        }
+        let jli = so3::left_jacobian_inv(theta);
+        let djli = so3::left_jacobian_inv_derivative(theta, &tw.ang);
+        for cc in 0..nc {
+            let dw = Vec3::new(self.dtw[(3, cc)], self.dtw[(4, cc)], self.dtw[(5, cc)]);
+            let dt = Vec3::new(
+                self.dtheta[(0, cc)],
+                self.dtheta[(1, cc)],
+                self.dtheta[(2, cc)],
+            );
+            let v = jli * dw + djli * dt;
+            for k in 0..3 {
+                self.ddp[s][(k, cc)] = self.dtw[(k, cc)];
+                self.ddth[s][(k, cc)] = v[k];
+            }
+        }
+    }
+
+    /// The step's Jacobian: `δp_{k+1} = δp_k + w Σ b_s δk^p_s`, `δΘ = w Σ b_s δk^Θ_s`,
+    /// `δθ_{k+1} = J_l(Θ) δΘ + exp([Θ]×) δθ_k`.
+    fn finish_step(&mut self, k: usize, w: f64, theta: &Vec3) {
+        let weights = [w, 2.0 * w, 2.0 * w, w];
+        self.dtheta.fill(0.0);
+        let out = &mut self.step[k];
+        out.fill(0.0);
+        for (s, ws) in weights.iter().enumerate() {
+            add_scaled(&mut self.dtheta, *ws, &self.ddth[s]);
+            for cc in 0..out.ncols() {
+                for a in 0..3 {
+                    out[(a, cc)] += ws * self.ddp[s][(a, cc)];
+                }
+            }
+        }
+        for a in 0..3 {
+            out[(a, a)] += 1.0;
+        }
+        let jl = so3::left_jacobian(theta);
+        let r = so3::exp(theta);
+        mat3_times(&jl, &self.dtheta, &mut self.dth_world, 0.0);
+        for cc in 0..out.ncols() {
+            for a in 0..3 {
+                out[(3 + a, cc)] = self.dth_world[(a, cc)]
+                    + if (3..6).contains(&cc) {
+                        r[(a, cc - 3)]
+                    } else {
+                        0.0
+                    };
+            }
+        }
+    }
+
+    /// The end-effector pose tangents `δX_e` (6×m, left tangent in Σ_I: `[δp_e; δθ_e]`) at every
+    /// step node for `m` path directions: `dz[i]` (2n×m) is the direction's `[δq_i; δq̇_i]` at
+    /// node `i` (2K+1 of them) and `dp0` (6×m) the base pose's initial tangent (zero for a
+    /// fixed start). Chains the step Jacobians forward; `out` holds K+1 matrices of 6×m.
+    /// Errors: [`DynamicsError::DimensionMismatch`] when a size does not fit.
+    pub fn propagate(
+        &self,
+        dz: &[DMatrix<f64>],
+        dp0: &DMatrix<f64>,
+        out: &mut [DMatrix<f64>],
+    ) -> Result<(), DynamicsError> {
+        let (n, k_steps) = (self.n, self.steps());
+        let m = dp0.ncols();
+        let bad = |what, expected: usize, got: usize| DynamicsError::DimensionMismatch {
+            what,
+            expected,
+            got,
+        };
+        if dz.len() != 2 * k_steps + 1 {
+            return Err(bad("path directions (nodes)", 2 * k_steps + 1, dz.len()));
+        }
+        if let Some(z) = dz.iter().find(|z| z.nrows() != 2 * n || z.ncols() != m) {
+            return Err(bad(
+                "path direction (2n × m)",
+                2 * n * m,
+                z.nrows() * z.ncols(),
+            ));
+        }
+        if dp0.nrows() != 6 {
+            return Err(bad("initial base tangent rows", 6, dp0.nrows()));
+        }
+        if out.len() != k_steps + 1 || out.iter().any(|o| o.nrows() != 6 || o.ncols() != m) {
+            return Err(bad(
+                "output tangents (K+1 of 6 × m)",
+                k_steps + 1,
+                out.len(),
+            ));
+        }
+        let mut p = dp0.clone();
+        let mut next = DMatrix::zeros(6, m);
+        for k in 0..=k_steps {
+            // δX_e = J_b δP + J_m δq
+            let jb = &self.ee_base[k];
+            let jm = &self.ee_joint[k];
+            let o = &mut out[k];
+            for c in 0..m {
+                for a in 0..6 {
+                    let mut v = 0.0;
+                    for b in 0..6 {
+                        v += jb[(a, b)] * p[(b, c)];
+                    }
+                    for j in 0..n {
+                        v += jm[(a, j)] * dz[2 * k][(j, c)];
+                    }
+                    o[(a, c)] = v;
+                }
+            }
+            if k == k_steps {
+                break;
+            }
+            let st = &self.step[k];
+            for c in 0..m {
+                for a in 0..6 {
+                    let mut v = 0.0;
+                    for b in 0..6 {
+                        v += st[(a, b)] * p[(b, c)];
+                    }
+                    for (slot, node) in [(0usize, 2 * k), (1, 2 * k + 1), (2, 2 * k + 2)] {
+                        let off = 6 + 2 * n * slot;
+                        for j in 0..2 * n {
+                            v += st[(a, off + j)] * dz[node][(j, c)];
+                        }
+                    }
+                    next[(a, c)] = v;
+                }
+            }
+            std::mem::swap(&mut p, &mut next);
+        }
+        Ok(())
     }
 }

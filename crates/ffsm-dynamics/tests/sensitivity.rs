@@ -161,3 +161,96 @@ fn a_jacobian_for_another_model_is_refused() {
         "{err}"
     );
 }
+
+/// A smooth random joint path on `2K+1` nodes of spacing `h/2`, and a random direction.
+fn path(n: usize, k: usize, h: f64, seed: &[f64]) -> (DMatrix<f64>, DMatrix<f64>) {
+    let nodes = 2 * k + 1;
+    let (mut q, mut qd) = (DMatrix::zeros(n, nodes), DMatrix::zeros(n, nodes));
+    for j in 0..n {
+        let (a, w, ph) = (seed[j % seed.len()], 1.0 + 0.3 * j as f64, 0.7 * j as f64);
+        for i in 0..nodes {
+            let t = i as f64 * 0.5 * h;
+            q[(j, i)] = a + 0.4 * (w * t + ph).sin();
+            qd[(j, i)] = 0.4 * w * (w * t + ph).cos();
+        }
+    }
+    (q, qd)
+}
+
+fn check_path(m: &Model, s: &State) -> Result<(), TestCaseError> {
+    let n = m.nq();
+    let (k, h) = (6usize, 0.1);
+    let ee = m.frames().len() - 1;
+    let (q, qd) = path(n, k, h, &s.q);
+    let mut d = Data::new(m);
+    let mut ps = PathSensitivity::new(m, k);
+    ps.compute(m, &mut d, &s.pose, h, &q, &qd, ee).unwrap();
+    // directions: one per node column pattern, m = 3 of them
+    let md = 3;
+    let dz: Vec<DMatrix<f64>> = (0..2 * k + 1)
+        .map(|i| {
+            DMatrix::from_fn(2 * n, md, |r, c| {
+                ((r * 7 + c * 3 + i * 5) % 11) as f64 / 11.0 - 0.5
+            })
+        })
+        .collect();
+    let dp0 = DMatrix::from_fn(6, md, |r, c| if r == c { 0.3 } else { 0.0 });
+    let mut out = vec![DMatrix::zeros(6, md); k + 1];
+    ps.propagate(&dz, &dp0, &mut out).unwrap();
+    let mut w = PathSensitivity::new(m, k);
+    let mut wd = Data::new(m);
+    let eh = 1e-4;
+    for c in 0..md {
+        let mut ee_at = |e: f64| {
+            let (mut q2, mut qd2) = (q.clone(), qd.clone());
+            for i in 0..2 * k + 1 {
+                for j in 0..n {
+                    q2[(j, i)] += e * dz[i][(j, c)];
+                    qd2[(j, i)] += e * dz[i][(n + j, c)];
+                }
+            }
+            let dpc = dp0.column(c);
+            let p0 = ffsm_spatial::Transform::new(
+                rotate(&(Vec3::new(dpc[3], dpc[4], dpc[5]) * e), &s.pose.rot),
+                s.pose.trans + Vec3::new(dpc[0], dpc[1], dpc[2]) * e,
+            );
+            w.compute(m, &mut wd, &p0, h, &q2, &qd2, ee).unwrap();
+            w.ee_poses.clone()
+        };
+        let (p1, m1, p2, m2) = (ee_at(eh), ee_at(-eh), ee_at(2.0 * eh), ee_at(-2.0 * eh));
+        let mut fd = DMatrix::zeros(6, k + 1);
+        let mut an = DMatrix::zeros(6, k + 1);
+        for kk in 0..=k {
+            let base = &ps.ee_poses[kk];
+            let tan = |x: &ffsm_spatial::Transform| {
+                let mut v = DVector::zeros(6);
+                v.rows_mut(0, 3).copy_from(&(x.trans - base.trans));
+                v.rows_mut(3, 3)
+                    .copy_from(&so3::log(&(x.rot * base.rot.transpose())));
+                v
+            };
+            let col =
+                (8.0 * (tan(&p1[kk]) - tan(&m1[kk])) - (tan(&p2[kk]) - tan(&m2[kk]))) / (12.0 * eh);
+            fd.set_column(kk, &col);
+            an.set_column(kk, &out[kk].column(c));
+        }
+        let e = rel_err(&an, &fd);
+        prop_assert!(e <= 1e-6, "direction {c}: relative error {e:e}\n{an}\n{fd}");
+    }
+    Ok(())
+}
+
+#[test]
+fn path_sensitivities_match_finite_differences_on_random_trees() {
+    run("path_sensitivity", 16, model_and_state(1..=6), |(m, s)| {
+        check_path(&m, &s)
+    });
+}
+
+#[test]
+fn path_sensitivities_match_finite_differences_on_ffsm7_with_payload() {
+    let m = ffsm7();
+    run("ffsm7_path_sensitivity", 4, state(m.nq()), |s| {
+        check_path(&m, &s)
+    });
+}
