@@ -34,10 +34,10 @@ use crate::free_floating::{ff_reduced, reduced_unchecked};
 use crate::kinematics::{
     base_pass, check_finite6, check_state, check_vec, inertia_pass, to_base, velocity_pass,
 };
-use crate::linalg::{cholesky_into, cholesky_solve_columns};
+use crate::linalg::{cholesky_into, cholesky_solve_columns, neg_mul_into};
 use crate::rnea::{base_spatial_acc, rnea_base, wrench_to_world};
 use crate::{Data, DynamicsError, Model, aba::aba_unchecked};
-use ffsm_spatial::{Force, Mat3, Mat6, Motion, Transform, Vec3, skew};
+use ffsm_spatial::{Force, Mat3, Motion, Transform, Vec3, skew};
 use nalgebra::DMatrix;
 
 /// The outputs of the derivative algorithms (in [`Data::deriv`]), each sized once by
@@ -104,8 +104,10 @@ impl Derivatives {
 /// Per-body scratch of the derivative recursions (allocated by [`Data::new`]).
 #[derive(Debug, Clone)]
 pub(crate) struct DerivScratch {
-    /// `E^C_k` (composite after the backward pass).
-    pub ec: Vec<Mat6>,
+    /// The angular block `E22^C_k` of `E^C_k` (composite after the backward pass); the linear
+    /// block row is `−2[P_l]×` with `P_l` the composite linear momentum `hc[k].lin`
+    /// ([`e_mul`]).
+    pub e22: Vec<Mat3>,
     /// Composite momenta `h^C_k = Σ_{i ⪰ k} I_i v_i`.
     pub hc: Vec<Force>,
     /// `u_j`, `y_j`.
@@ -132,7 +134,7 @@ impl DerivScratch {
     pub(crate) fn new(nb: usize) -> Self {
         let n = nb.saturating_sub(1);
         Self {
-            ec: vec![Mat6::zeros(); nb],
+            e22: vec![Mat3::zeros(); nb],
             hc: vec![Force::zero(); nb],
             u: vec![Motion::zero(); nb],
             y: vec![Motion::zero(); nb],
@@ -149,33 +151,41 @@ impl DerivScratch {
     }
 }
 
-/// `H̄(h)` with `H̄(h)·u = u ×* h` (linear first): `[[0, −[h_l]×], [−[h_l]×, −[h_a]×]]`.
+/// The angular block of `E_i = crf(v)·I − I·crm(v) + H̄(I v)` for one body (base coordinates,
+/// `I = [[m, −[h]×], [[h]×, I_o]]`, `v = [v_l; ω]`, momentum `p = I v`). Written out blockwise,
+/// `E_i = [[0, −2[p_l]×], [0, E22]]` with
+/// `E22 = −([v_l]×[h]× + [h]×[v_l]×) + [ω]×I_o − I_o[ω]× − [p_a]×`
+/// (`[v]×[h]× + [h]×[v]× = h v_lᵀ + v_l hᵀ − 2(v_l·h)·1`): `E_i x` depends on the angular
+/// part of `x` only, and composites add block by block.
 #[inline]
-fn hbar(h: &Force) -> Mat6 {
-    let hl = skew(&h.lin);
-    let ha = skew(&h.ang);
-    let mut m = Mat6::zeros();
-    m.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-hl));
-    m.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-hl));
-    m.fixed_view_mut::<3, 3>(3, 3).copy_from(&(-ha));
-    m
+fn e22_of(ii: &crate::data::RigidInertia, v: &Motion, p: &Force) -> Mat3 {
+    let (vl, w, h) = (v.lin, v.ang, ii.h);
+    let wx = skew(&w);
+    let comm = wx * ii.io - ii.io * wx;
+    let sym = h * vl.transpose() + vl * h.transpose();
+    let d = 2.0 * vl.dot(&h);
+    let mut e = comm - sym - skew(&p.ang);
+    for k in 0..3 {
+        e[(k, k)] += d;
+    }
+    e
 }
 
+/// `E^C x = [−2 P_l × x_a; E22^C x_a]` (see [`e22_of`]).
 #[inline]
-fn mat6_mul_motion(m: &Mat6, x: &Motion) -> Force {
-    let v = m * x.to_vector();
+fn e_mul(e22: &Mat3, pl: &Vec3, x: &Motion) -> Force {
     Force {
-        lin: Vec3::new(v[0], v[1], v[2]),
-        ang: Vec3::new(v[3], v[4], v[5]),
+        lin: -2.0 * pl.cross(&x.ang),
+        ang: e22 * x.ang,
     }
 }
 
+/// `E^Cᵀ s = [0; 2 P_l × s_l + E22^Cᵀ s_a]`, as a force (it pairs with motions).
 #[inline]
-fn mat6_tr_mul_motion(m: &Mat6, x: &Motion) -> Force {
-    let v = m.tr_mul(&x.to_vector());
+fn e_tr_mul(e22: &Mat3, pl: &Vec3, s: &Motion) -> Force {
     Force {
-        lin: Vec3::new(v[0], v[1], v[2]),
-        ang: Vec3::new(v[3], v[4], v[5]),
+        lin: Vec3::zeros(),
+        ang: 2.0 * pl.cross(&s.lin) + e22.tr_mul(&s.ang),
     }
 }
 
@@ -189,14 +199,13 @@ pub(crate) fn held_base_core(data: &mut Data) {
     let d = &mut data.der;
     for i in 0..nb {
         let v = data.b_v[i];
-        let im = data.b_i[i].to_matrix();
-        let h = data.b_i[i].mul(&v);
-        d.ec[i] = v.crf() * im - im * v.crm() + hbar(&h);
+        let p = data.b_i[i].mul(&v);
+        d.e22[i] = e22_of(&data.b_i[i], &v, &p);
     }
     for i in (1..nb).rev() {
         let p = data.consts[i].parent;
-        let e = d.ec[i];
-        d.ec[p] += e;
+        let e = d.e22[i];
+        d.e22[p] += e;
     }
     for j in 1..nb {
         let p = data.consts[j].parent;
@@ -204,12 +213,12 @@ pub(crate) fn held_base_core(data: &mut Data) {
         let u = d.u[j];
         let y = al.cross_motion(&s) - u.cross_motion(&vl);
         let ic = &data.b_ic[j];
-        let ec = &d.ec[j];
+        let (e22, pl) = (&d.e22[j], &d.hc[j].lin);
         d.y[j] = y;
         d.pk[j] = ic.mul(&s);
-        d.qk[j] = mat6_tr_mul_motion(ec, &s);
-        d.aq[j] = ic.mul(&y) + mat6_mul_motion(ec, &u) + s.cross_force(&data.b_f[j]);
-        d.av[j] = ic.mul(&u) * 2.0 + mat6_mul_motion(ec, &s);
+        d.qk[j] = e_tr_mul(e22, pl, &s);
+        d.aq[j] = ic.mul(&y) + e_mul(e22, pl, &u) + s.cross_force(&data.b_f[j]);
+        d.av[j] = ic.mul(&u) * 2.0 + e_mul(e22, pl, &s);
     }
     d.dq.fill(0.0);
     d.dv.fill(0.0);
@@ -225,25 +234,6 @@ pub(crate) fn held_base_core(data: &mut Data) {
                 d.dv[(j - 1, k - 1)] = s.dot(&d.av[k]);
             }
             j = data.consts[j].parent;
-        }
-    }
-}
-
-/// `out = −a·b` for square matrices of one size, column by column (nalgebra's `gemm` packs
-/// through `matrixmultiply`, which allocates; these are at most (6+n)² with n ≤ a few tens).
-fn neg_mul_into(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
-    let n = a.nrows();
-    for j in 0..b.ncols() {
-        let bj = b.column(j);
-        let mut oj = out.column_mut(j);
-        oj.fill(0.0);
-        for k in 0..n {
-            let f = -bj[k];
-            if f != 0.0 {
-                for (o, x) in oj.iter_mut().zip(a.column(k).iter()) {
-                    *o += f * x;
-                }
-            }
         }
     }
 }
@@ -453,7 +443,7 @@ fn rnea_derivatives_unchecked(
         // acceleration by `δv_0 × (v_i − v_0)`, not by `−v_i × δv_0` as `E^C` assumes:
         // the difference `v_0 × δv_0` acts as a base acceleration.
         let da0 = da0 + v0.cross_motion(&dv0);
-        let f0 = mat6_mul_motion(&d.ec[0], &dv0) + data.b_ic[0].mul(&da0);
+        let f0 = e_mul(&d.e22[0], &d.hc[0].lin, &dv0) + data.b_ic[0].mul(&da0);
         let (m, col) = if c < 6 {
             (&mut out.drnea_dv, c)
         } else {
@@ -578,7 +568,7 @@ fn reduced_core(
             (col6(&d.vq, j), d.aq[j + 1], &d.dq, &mut out.dtau_star_dq),
             (col6(jbm, j), d.av[j + 1], &d.dv, &mut out.dtau_star_dqd),
         ] {
-            let fb = fx + mat6_mul_motion(&d.ec[0], &vx);
+            let fb = fx + e_mul(&d.e22[0], &d.hc[0].lin, &vx);
             for k in 0..n {
                 let jk = col6(jbm, k);
                 dst[(k, j)] = held[(k, j)] + d.qk[k + 1].dot(&vx) + jk.dot(&fb);

@@ -55,23 +55,53 @@ pub(crate) fn cholesky_solve(l: &DMatrix<f64>, b: &mut DVector<f64>) {
 }
 
 /// Solves `L Lᵀ X = B` in place for every column of `b` (LAPACK DPOTRS 'L' with many right-hand
-/// sides), `l` from [`cholesky_into`].
+/// sides), `l` from [`cholesky_into`]: column-oriented forward substitution (an axpy with the
+/// contiguous column of `L`, skipping a right-hand side's leading zeros) and a backward
+/// substitution by dot products with the same columns.
 pub(crate) fn cholesky_solve_columns(l: &DMatrix<f64>, b: &mut DMatrix<f64>) {
     let n = l.nrows();
-    for mut col in b.column_iter_mut() {
-        for i in 0..n {
-            let mut s = col[i];
-            for k in 0..i {
-                s -= l[(i, k)] * col[k];
+    let ls = l.as_slice();
+    for x in b.as_mut_slice().chunks_exact_mut(n) {
+        let first = x.iter().position(|v| *v != 0.0).unwrap_or(n);
+        for i in first..n {
+            let col = &ls[i * n..(i + 1) * n];
+            let xi = x[i] / col[i];
+            x[i] = xi;
+            for (xk, lk) in x[i + 1..].iter_mut().zip(&col[i + 1..]) {
+                *xk -= xi * lk;
             }
-            col[i] = s / l[(i, i)];
         }
         for i in (0..n).rev() {
-            let mut s = col[i];
-            for k in (i + 1)..n {
-                s -= l[(k, i)] * col[k];
+            let col = &ls[i * n..(i + 1) * n];
+            let dot: f64 = x[i + 1..]
+                .iter()
+                .zip(&col[i + 1..])
+                .map(|(a, b)| a * b)
+                .sum();
+            x[i] = (x[i] - dot) / col[i];
+        }
+    }
+}
+
+/// `out = −a·b` (`a` n×n, `b` and `out` n×m, column-major): each output column accumulates the
+/// contiguous columns of `a` (an axpy the compiler vectorizes), skipping zero entries of `b`
+/// (the translation columns of the floating-base derivatives are zero). nalgebra's `gemm` would
+/// pack through `matrixmultiply`, which allocates.
+pub(crate) fn neg_mul_into(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    let n = a.nrows();
+    let av = a.as_slice();
+    for (bj, oj) in b
+        .as_slice()
+        .chunks_exact(n)
+        .zip(out.as_mut_slice().chunks_exact_mut(n))
+    {
+        oj.fill(0.0);
+        for (k, &f) in bj.iter().enumerate() {
+            if f != 0.0 {
+                for (o, x) in oj.iter_mut().zip(&av[k * n..(k + 1) * n]) {
+                    *o -= f * x;
+                }
             }
-            col[i] = s / l[(i, i)];
         }
     }
 }
