@@ -45,7 +45,22 @@ enum Command {
     #[command(after_help = concat!(
         "Example:\n  ffsm inspect --robot robots/ffsm7.urdf --payload robots/ffsm7.payload.ron \\\n",
         "      --q=-0.35,0,-0.17,-2.44,1.92,2.71,1.22 --qd 0.01,0,0,0,0,0,0 --json\n\n",
-        "Angles in radians (degrees only in the human-readable table, labelled).\n",
+        "Angles in radians (degrees only in the human-readable table, labelled).\n\n",
+        "--derivatives (docs/conventions.md, \"Derivatives\") adds the analytical derivatives at\n",
+        "this state (base twist J_bm qd); row = output, column = input:\n",
+        "  dtau_star_dq, dtau_star_dqd    reduced inverse dynamics tau* = H* qdd + c*, at qdd = --qdd\n",
+        "  dqdd_star_dq, dqdd_star_dqd,   reduced forward dynamics qdd* = H*^-1 (tau - c*), at\n",
+        "  dqdd_star_dtau                 tau = --tau\n",
+        "  dbase_twist_dq                 d(J_bm qd)/dq (6 x n)\n",
+        "  drnea_dq, drnea_dv             floating-base RNEA at qdd = --qdd and the base acceleration\n",
+        "                                 of zero base wrench, rnea_base_acc = -H_b^-1 (H_bm qdd + c_b)\n",
+        "  daba_dq, daba_dv, daba_dtau    floating-base ABA at tau = --tau and zero base wrench\n",
+        "The floating-base ones are (6+n) x (6+n): rows [F_b; tau] (RNEA) or [xdd_b; qdd] (ABA),\n",
+        "columns [dp; dtheta; q] (_dq), [v_o; omega; qd] (_dv) or [F_b; tau] (_dtau). Base wrench,\n",
+        "twist and acceleration in inertial axes; (dp, dtheta) perturbs the base pose on the left\n",
+        "in the inertial frame, p + dp, exp([dtheta]x) R (the dp columns are zero: no gravity).\n",
+        "Example:\n  ffsm inspect --robot robots/ffsm7.urdf --q=-0.35,0,-0.17,-2.44,1.92,2.71,1.22 \\\n",
+        "      --qd 0.01,0,0,0,0,0,0 --derivatives --qdd 0.1,0,0,0,0,0,0 --tau 5,0,0,0,0,0,0 --json\n\n",
         "Exit codes: 0 success, 2 usage error, 3 input file error, 4 numerical failure."
     ))]
     Inspect(InspectArgs),
@@ -175,6 +190,28 @@ pub struct InspectArgs {
     /// Print JSON (matrices as row-major nested arrays) instead of tables.
     #[arg(long)]
     pub json: bool,
+    /// Also print the analytical derivatives of the reduced and floating-base dynamics at this
+    /// state (keys and layout below and in docs/conventions.md, "Derivatives").
+    #[arg(long)]
+    pub derivatives: bool,
+    /// Joint accelerations of the inverse-dynamics derivatives (dtau_star_*, drnea_*), n
+    /// comma-separated values (rad/s² or m/s²); default zero. Needs --derivatives.
+    #[arg(
+        long,
+        value_name = "QDD1,...,QDDN",
+        allow_hyphen_values = true,
+        requires = "derivatives"
+    )]
+    pub qdd: Option<String>,
+    /// Joint forces of the forward-dynamics derivatives (dqdd_star_*, daba_*), n comma-separated
+    /// values (N·m or N); default zero. Needs --derivatives.
+    #[arg(
+        long,
+        value_name = "T1,...,TN",
+        allow_hyphen_values = true,
+        requires = "derivatives"
+    )]
+    pub tau: Option<String>,
 }
 
 /// Flags of `ffsm simulate`.

@@ -108,6 +108,36 @@ pub fn text_matrix<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(
     s
 }
 
+/// Formats a matrix as an aligned table: a header line of the column labels, then one line per
+/// row led by its label, each entry `{:>width$.4e}` (width 12, or one more than the longest
+/// column label). Labels are counted in characters, so `δθ_x` or `ω_z` align like ASCII.
+pub fn text_matrix_labelled<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(
+    m: &Matrix<f64, R, C, S>,
+    rows: &[String],
+    cols: &[String],
+    indent: &str,
+) -> String {
+    let w = cols
+        .iter()
+        .map(|c| c.chars().count() + 1)
+        .fold(12, usize::max);
+    let lw = rows.iter().map(|r| r.chars().count()).fold(0, usize::max);
+    let mut s = format!("{indent}{:lw$}", "");
+    for c in cols {
+        s.push_str(&format!("{c:>w$}"));
+    }
+    s.push('\n');
+    for i in 0..m.nrows() {
+        let label = rows.get(i).map_or("", String::as_str);
+        s.push_str(&format!("{indent}{label:<lw$}"));
+        for j in 0..m.ncols() {
+            s.push_str(&format!("{:>w$.4e}", m[(i, j)]));
+        }
+        s.push('\n');
+    }
+    s
+}
+
 /// Formats a vector as one aligned line.
 pub fn text_vector(v: &[f64]) -> String {
     v.iter().map(|x| format!("{x:>12.4e}")).collect::<String>()
@@ -126,6 +156,28 @@ mod tests {
             json_vector(&Vector3::new(1.0, -2.0, 0.5)).to_string(),
             "[1.0,-2.0,0.5]"
         );
+    }
+
+    #[test]
+    fn labelled_matrix_aligns_labels_and_entries() {
+        let m = Matrix2x3::new(1.0, -2.0, 3.0, 4.0, 5.0, 6.0);
+        let rows = ["F_x".to_string(), "elbow".to_string()];
+        let cols = [
+            "δθ_x".to_string(),
+            "v_x".to_string(),
+            "a_long_joint_name".to_string(),
+        ];
+        let t = text_matrix_labelled(&m, &rows, &cols, "  ");
+        let lines: Vec<&str> = t.lines().collect();
+        assert_eq!(lines.len(), 3);
+        // Every line has the same width in characters: 2 indent + 5 label + 3 × 18.
+        for l in &lines {
+            assert_eq!(l.chars().count(), 2 + 5 + 3 * 18, "{l:?}");
+        }
+        assert!(lines[0].ends_with(" a_long_joint_name"));
+        assert!(lines[1].starts_with("  F_x  "));
+        assert!(lines[1].contains("-2.0000e0"));
+        assert!(lines[2].starts_with("  elbow"));
     }
 
     #[test]
