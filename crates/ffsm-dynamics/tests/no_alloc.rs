@@ -120,6 +120,11 @@ fn exercise(m: &Model, ee: usize) {
     ));
     no_alloc!(reduced_inverse_derivatives(m, &mut d, &pose, &q, &qd, &tau));
     no_alloc!(reduced_forward_derivatives(m, &mut d, &pose, &q, &qd, &tau));
+    let (k, h) = (3usize, 0.05);
+    let qp = DMatrix::from_fn(n, 2 * k + 1, |j, i| q[j] + 0.01 * i as f64);
+    let qdp = DMatrix::from_fn(n, 2 * k + 1, |j, _| qd[j]);
+    let mut path = PathSensitivity::new(m, k);
+    no_alloc!(path.compute(m, &mut d, &pose, h, &qp, &qdp, ee));
     let mut jac = StepJacobian::new(m);
     for _ in 0..10 {
         no_alloc!(sim.step(m, &mut fstate, &tau, 0.01));
