@@ -534,7 +534,6 @@ fn reduced_core(
     qd: &[f64],
     qdd: &[f64],
 ) -> Result<(), DynamicsError> {
-    let n = data.nb - 1;
     let solver = data.b_ic[0]
         .solver()
         .ok_or(DynamicsError::NotPositiveDefinite {
@@ -548,6 +547,14 @@ fn reduced_core(
     let a0 = Motion { lin: -al, ang: -aa };
     rnea_base(data, &a0, qd, Some(qdd), tau.as_mut_slice());
     data.tau = tau;
+    reduced_assemble(data, base_pose)
+}
+
+/// The reduced derivatives from the RNEA state of the zero-wrench motion (`b_a`, `b_f` of
+/// `rnea_base` at `v_0 = J_bm q̇` and the zero-wrench `a_0`): the held-base core, `V_q`, and
+/// `dτ*/dx` for `x = q, q̇`.
+fn reduced_assemble(data: &mut Data, base_pose: &Transform) -> Result<(), DynamicsError> {
+    let n = data.nb - 1;
     held_base_core(data);
     twist_dq(data, base_pose)?;
     let d = &mut data.der;
@@ -626,11 +633,32 @@ pub(crate) fn reduced_forward_derivatives_unchecked(
     qd: &[f64],
     tau: &[f64],
 ) -> Result<(), DynamicsError> {
+    // q̈* exactly as the reduced simulator computes it (the same bits), leaving the bias c_b of
+    // ff_core (at the base acceleration a_c of zero classical ẍ_b, q̈ = 0) in b_f[0]
     reduced_unchecked(data, base_pose, q, qd, tau)?;
+    let solver = data.b_ic[0]
+        .solver()
+        .ok_or(DynamicsError::NotPositiveDefinite {
+            what: "H_b (the system's composite inertia)",
+            body: 0,
+        })?;
+    // F_0 is affine in a_0 and q̈: F_0 = c_b + P q̈ + I^C_0 (a_0 − a_c), so the base acceleration
+    // of zero base wrench at q̈* needs no further pass
+    let v0 = data.b_v[0];
+    let ac = base_spatial_acc(base_pose, &v0, &Motion::zero());
+    let cb = data.b_f[0];
+    let pq = crate::free_floating::mul6(&data.b_hbm, data.qdd.as_slice());
+    let (al, aa) = solver.solve(&(cb.lin + pq.lin), &(cb.ang + pq.ang));
+    let a0 = Motion {
+        lin: ac.lin - al,
+        ang: ac.ang - aa,
+    };
     let qdd = std::mem::take(&mut data.qdd);
-    let r = reduced_core(data, base_pose, qd, qdd.as_slice());
+    let mut t = std::mem::take(&mut data.tau);
+    rnea_base(data, &a0, qd, Some(qdd.as_slice()), t.as_mut_slice());
     data.qdd = qdd;
-    r?;
+    data.tau = t;
+    reduced_assemble(data, base_pose)?;
     let out = &mut data.deriv;
     out.dqdd_star_dtau.fill_with_identity();
     cholesky_solve_columns(&data.red_l, &mut out.dqdd_star_dtau);

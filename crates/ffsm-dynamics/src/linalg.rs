@@ -73,35 +73,60 @@ pub(crate) fn cholesky_solve_columns(l: &DMatrix<f64>, b: &mut DMatrix<f64>) {
         }
         for i in (0..n).rev() {
             let col = &ls[i * n..(i + 1) * n];
-            let dot: f64 = x[i + 1..]
-                .iter()
-                .zip(&col[i + 1..])
-                .map(|(a, b)| a * b)
-                .sum();
-            x[i] = (x[i] - dot) / col[i];
+            x[i] = (x[i] - dot(&x[i + 1..], &col[i + 1..])) / col[i];
         }
     }
 }
 
-/// `out = −a·b` (`a` n×n, `b` and `out` n×m, column-major): each output column accumulates the
-/// contiguous columns of `a` (an axpy the compiler vectorizes), skipping zero entries of `b`
-/// (the translation columns of the floating-base derivatives are zero). nalgebra's `gemm` would
-/// pack through `matrixmultiply`, which allocates.
+/// `Σ a_k b_k` with four partial sums (independent chains the compiler can keep in vector
+/// lanes; a single running sum must be added in order).
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let (ac, bc) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ac
+        .remainder()
+        .iter()
+        .zip(bc.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ac.zip(bc) {
+        for l in 0..4 {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+/// `out = −a·b` (`a` n×n, `b` and `out` n×m, column-major): each output column in blocks of
+/// four rows whose partial sums stay in registers while the contiguous columns of `a` stream by.
+/// nalgebra's `gemm` would pack through `matrixmultiply`, which allocates.
 pub(crate) fn neg_mul_into(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     let n = a.nrows();
     let av = a.as_slice();
+    let rows4 = n / 4 * 4;
     for (bj, oj) in b
         .as_slice()
         .chunks_exact(n)
         .zip(out.as_mut_slice().chunks_exact_mut(n))
     {
-        oj.fill(0.0);
-        for (k, &f) in bj.iter().enumerate() {
-            if f != 0.0 {
-                for (o, x) in oj.iter_mut().zip(&av[k * n..(k + 1) * n]) {
-                    *o -= f * x;
+        // four rows at a time, the partial sums in registers
+        for r in (0..rows4).step_by(4) {
+            let mut acc = [0.0f64; 4];
+            for (k, &f) in bj.iter().enumerate() {
+                let ak = &av[k * n + r..k * n + r + 4];
+                for l in 0..4 {
+                    acc[l] -= f * ak[l];
                 }
             }
+            oj[r..r + 4].copy_from_slice(&acc);
+        }
+        for r in rows4..n {
+            let mut acc = 0.0;
+            for (k, &f) in bj.iter().enumerate() {
+                acc -= f * av[k * n + r];
+            }
+            oj[r] = acc;
         }
     }
 }
