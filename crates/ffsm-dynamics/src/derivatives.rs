@@ -30,7 +30,7 @@
 //! perturbation in Σ_I (docs/conventions.md, "Derivatives"): `p ← p + δp`, `R ← exp([δθ]×) R`.
 
 use crate::crba::{crba_base, crba_outputs};
-use crate::free_floating::{ff_reduced, reduced_unchecked};
+use crate::free_floating::{ff_reduced, jbm_base, reduced_unchecked};
 use crate::kinematics::{
     base_pass, check_finite6, check_state, check_vec, inertia_pass, to_base, velocity_pass,
 };
@@ -126,8 +126,12 @@ pub(crate) struct DerivScratch {
     pub dv: DMatrix<f64>,
     /// `∂v_0/∂q` at zero momentum, base coordinates (6×n).
     pub vq: DMatrix<f64>,
-    /// Cholesky factor of `H` ((6+n)×(6+n)).
-    pub l: DMatrix<f64>,
+    /// `H*`, its Cholesky factor and inverse (n×n), and `J_bm H*⁻¹` (6×n), base coordinates,
+    /// for `H⁻¹` by blocks.
+    pub hs: DMatrix<f64>,
+    pub ls: DMatrix<f64>,
+    pub hsinv: DMatrix<f64>,
+    pub k6: DMatrix<f64>,
 }
 
 impl DerivScratch {
@@ -146,7 +150,10 @@ impl DerivScratch {
             dq: DMatrix::zeros(n, n),
             dv: DMatrix::zeros(n, n),
             vq: DMatrix::zeros(6, n),
-            l: DMatrix::zeros(6 + n, 6 + n),
+            hs: DMatrix::zeros(n, n),
+            ls: DMatrix::zeros(n, n),
+            hsinv: DMatrix::zeros(n, n),
+            k6: DMatrix::zeros(6, n),
         }
     }
 }
@@ -489,7 +496,7 @@ fn rnea_derivatives_unchecked(
 /// `daba_dv = −H⁻¹ ∂[F_b; τ]/∂[ẋ_b; q̇]` (the RNEA derivatives of [`rnea_derivatives`] at the
 /// computed accelerations, which it also leaves in `drnea_dq`, `drnea_dv`, `mass`) and
 /// `daba_dtau = H⁻¹` (differentiating `rnea(q, v, aba(q, v, τ)) = τ`; the approach of
-/// Carpentier & Mansard 2018, §IV). `H⁻¹` comes from a Cholesky factorization of `H`.
+/// Carpentier & Mansard 2018, §IV). `H⁻¹` comes by blocks through `H*` (paper eq. 5).
 #[allow(clippy::too_many_arguments)]
 pub fn aba_derivatives(
     model: &Model,
@@ -510,17 +517,96 @@ pub fn aba_derivatives(
     let qdd = std::mem::take(&mut data.qdd);
     rnea_derivatives_unchecked(data, base_pose, q, base_twist, qd, &acc, qdd.as_slice());
     data.qdd = qdd;
+    mass_inverse(data, base_pose)?;
     let out = &mut data.deriv;
-    if !cholesky_into(&out.mass, &mut data.der.l) {
+    neg_mul_into(&out.daba_dtau, &out.drnea_dq, &mut out.daba_dq);
+    neg_mul_into(&out.daba_dtau, &out.drnea_dv, &mut out.daba_dv);
+    Ok(())
+}
+
+/// `H⁻¹` into `deriv.daba_dtau` by the floating base's block structure, after `crba_base`: with
+/// `J = J_bm = −H_b⁻¹ H_bm` and `H* = H_m + H_bmᵀ J` (paper eq. 4-5),
+/// `H⁻¹ = [[H_b⁻¹ + J H*⁻¹ Jᵀ, J H*⁻¹], [H*⁻¹ Jᵀ, H*⁻¹]]`, formed in base coordinates (`H_b⁻¹`
+/// by the inertia's centre-of-mass solve, `H*⁻¹` by an n×n Cholesky factorization) and rotated to
+/// Σ_I by `diag(R̄, 1)`: a third of the work of factorizing the (6+n)×(6+n) `H`.
+fn mass_inverse(data: &mut Data, base_pose: &Transform) -> Result<(), DynamicsError> {
+    let n = data.nb - 1;
+    jbm_base(data)?;
+    let solver = data.b_ic[0]
+        .solver()
+        .ok_or(DynamicsError::NotPositiveDefinite {
+            what: "H_b (the system's composite inertia)",
+            body: 0,
+        })?;
+    let d = &mut data.der;
+    let (p, j) = (&data.b_hbm, &data.b_jbm);
+    for c in 0..n {
+        for r in 0..=c {
+            let mut v = data.ff.h_m[(r, c)];
+            for k in 0..6 {
+                v += p[(k, r)] * j[(k, c)];
+            }
+            d.hs[(r, c)] = v;
+            d.hs[(c, r)] = v;
+        }
+    }
+    if !cholesky_into(&d.hs, &mut d.ls) {
         return Err(DynamicsError::NotPositiveDefinite {
-            what: "H (the mass matrix of paper eq. 1)",
+            what: "H* (generalized inertia, paper eq. 5)",
             body: 0,
         });
     }
-    out.daba_dtau.fill_with_identity();
-    cholesky_solve_columns(&data.der.l, &mut out.daba_dtau);
-    neg_mul_into(&out.daba_dtau, &out.drnea_dq, &mut out.daba_dq);
-    neg_mul_into(&out.daba_dtau, &out.drnea_dv, &mut out.daba_dv);
+    d.hsinv.fill_with_identity();
+    cholesky_solve_columns(&d.ls, &mut d.hsinv);
+    // K = J H*⁻¹ (6×n, base coordinates)
+    for c in 0..n {
+        for r in 0..6 {
+            let mut v = 0.0;
+            for k in 0..n {
+                v += j[(r, k)] * d.hsinv[(k, c)];
+            }
+            d.k6[(r, c)] = v;
+        }
+    }
+    // top-left H_b⁻¹ + K Jᵀ (base coordinates)
+    let mut tl = nalgebra::Matrix6::<f64>::zeros();
+    for c in 0..6 {
+        let mut e = [0.0; 6];
+        e[c] = 1.0;
+        let (l, a) = solver.solve(&Vec3::new(e[0], e[1], e[2]), &Vec3::new(e[3], e[4], e[5]));
+        for k in 0..3 {
+            tl[(k, c)] = l[k];
+            tl[(k + 3, c)] = a[k];
+        }
+        for r in 0..6 {
+            let mut v = 0.0;
+            for k in 0..n {
+                v += d.k6[(r, k)] * j[(c, k)];
+            }
+            tl[(r, c)] += v;
+        }
+    }
+    let rm = base_pose.rot;
+    let mut rb = nalgebra::Matrix6::<f64>::zeros();
+    rb.fixed_view_mut::<3, 3>(0, 0).copy_from(&rm);
+    rb.fixed_view_mut::<3, 3>(3, 3).copy_from(&rm);
+    let tlw = rb * tl * rb.transpose();
+    let out = &mut data.deriv.daba_dtau;
+    out.view_mut((0, 0), (6, 6)).copy_from(&tlw);
+    for c in 0..n {
+        let col = d.k6.column(c);
+        let (l, a) = (
+            rm * Vec3::new(col[0], col[1], col[2]),
+            rm * Vec3::new(col[3], col[4], col[5]),
+        );
+        for k in 0..3 {
+            out[(k, 6 + c)] = l[k];
+            out[(k + 3, 6 + c)] = a[k];
+            out[(6 + c, k)] = l[k];
+            out[(6 + c, k + 3)] = a[k];
+        }
+    }
+    out.view_mut((6, 6), (n, n)).copy_from(&d.hsinv);
     Ok(())
 }
 
