@@ -29,7 +29,7 @@
 //! with the base treated as a six-column joint. The base pose's tangent is the left
 //! perturbation in Σ_I (docs/conventions.md, "Derivatives"): `p ← p + δp`, `R ← exp([δθ]×) R`.
 
-use crate::crba::{crba_base, crba_outputs};
+use crate::crba::crba_outputs;
 use crate::free_floating::{ff_reduced, jbm_base, reduced_unchecked};
 use crate::kinematics::{
     base_pass, check_finite6, check_state, check_vec, inertia_pass, to_base, velocity_pass,
@@ -200,7 +200,7 @@ fn e_tr_mul(e22: &Mat3, pl: &Vec3, s: &Motion) -> Force {
 /// `velocity_pass`, `rnea_base` (so `b_a` and the composite forces `b_f` are those of the state)
 /// and `crba_base` (`b_ic`, `b_hbm`): fills the scratch vectors and the n×n blocks `dq`, `dv`
 /// (module documentation).
-pub(crate) fn held_base_core(data: &mut Data) {
+pub(crate) fn held_base_core(data: &mut Data, fill_mass: bool) {
     let nb = data.nb;
     momentum_terms(data);
     let d = &mut data.der;
@@ -229,13 +229,27 @@ pub(crate) fn held_base_core(data: &mut Data) {
     }
     d.dq.fill(0.0);
     d.dv.fill(0.0);
+    if fill_mass {
+        data.ff.h_m.fill(0.0);
+    }
     for k in 1..nb {
         let (pk, qk) = (d.pk[k], d.qk[k]);
+        if fill_mass {
+            // the CRBA's column: H_bm[:, k] = I^C_k S_k, H_m[k, j] = S_j·I^C_k S_k (j ⪯ k)
+            let col = &mut data.b_hbm.as_mut_slice()[6 * (k - 1)..6 * k];
+            col[..3].copy_from_slice(pk.lin.as_slice());
+            col[3..].copy_from_slice(pk.ang.as_slice());
+        }
         let mut j = k;
         while j != 0 {
             let (u, y, s) = (d.u[j], d.y[j], data.b_s[j]);
             d.dq[(k - 1, j - 1)] = pk.dot(&y) + qk.dot(&u);
             d.dv[(k - 1, j - 1)] = 2.0 * pk.dot(&u) + qk.dot(&s);
+            if fill_mass {
+                let h = s.dot(&pk);
+                data.ff.h_m[(k - 1, j - 1)] = h;
+                data.ff.h_m[(j - 1, k - 1)] = h;
+            }
             if j != k {
                 d.dq[(j - 1, k - 1)] = s.dot(&d.aq[k]);
                 d.dv[(j - 1, k - 1)] = s.dot(&d.av[k]);
@@ -364,10 +378,13 @@ pub fn rnea_derivatives(
     check_vec("qdd", qdd, n)?;
     check_finite6("base_twist", &base_twist.lin, &base_twist.ang)?;
     check_finite6("base_acc", &base_acc.lin, &base_acc.ang)?;
-    rnea_derivatives_unchecked(data, base_pose, q, base_twist, qd, base_acc, qdd);
+    rnea_derivatives_unchecked(data, base_pose, q, base_twist, qd, base_acc, qdd, false);
     Ok(())
 }
 
+/// `kinematics_done`: the placements, axes, inertias and velocities of this state are already in
+/// `data` (after the ABA at the same `(base_pose, q, ẋ_b, q̇)`).
+#[allow(clippy::too_many_arguments)]
 fn rnea_derivatives_unchecked(
     data: &mut Data,
     base_pose: &Transform,
@@ -376,21 +393,30 @@ fn rnea_derivatives_unchecked(
     qd: &[f64],
     base_acc: &Motion,
     qdd: &[f64],
+    kinematics_done: bool,
 ) {
     let n = data.nb - 1;
-    data.base_pose = *base_pose;
-    base_pass(data, q);
-    inertia_pass(data);
     let v0 = to_base(base_pose, base_twist);
-    velocity_pass(data, &v0, qd);
+    if !kinematics_done {
+        data.base_pose = *base_pose;
+        base_pass(data, q);
+        inertia_pass(data);
+        velocity_pass(data, &v0, qd);
+    }
     let a0 = base_spatial_acc(base_pose, &v0, base_acc);
     let mut tau = std::mem::take(&mut data.tau);
     rnea_base(data, &a0, qd, Some(qdd), tau.as_mut_slice());
     data.tau = tau;
     data.base_wrench = wrench_to_world(base_pose, &data.b_f[0]);
-    crba_base(data);
+    // composite inertias (the CRBA's, whose H_bm and H_m columns the core fills on the way)
+    data.b_ic.copy_from_slice(&data.b_i);
+    for i in (1..data.nb).rev() {
+        let p = data.consts[i].parent;
+        let ci = data.b_ic[i];
+        data.b_ic[p].add_assign(&ci);
+    }
+    held_base_core(data, true);
     crba_outputs(data);
-    held_base_core(data);
 
     let r = base_pose.rot;
     let rt = r.transpose();
@@ -515,7 +541,16 @@ pub fn aba_derivatives(
     aba_unchecked(data, base_pose, q, base_twist, qd, tau, base_wrench)?;
     let acc = data.base_acc;
     let qdd = std::mem::take(&mut data.qdd);
-    rnea_derivatives_unchecked(data, base_pose, q, base_twist, qd, &acc, qdd.as_slice());
+    rnea_derivatives_unchecked(
+        data,
+        base_pose,
+        q,
+        base_twist,
+        qd,
+        &acc,
+        qdd.as_slice(),
+        true,
+    );
     data.qdd = qdd;
     mass_inverse(data, base_pose)?;
     let out = &mut data.deriv;
@@ -641,7 +676,7 @@ fn reduced_core(
 /// `dτ*/dx` for `x = q, q̇`.
 fn reduced_assemble(data: &mut Data, base_pose: &Transform) -> Result<(), DynamicsError> {
     let n = data.nb - 1;
-    held_base_core(data);
+    held_base_core(data, false);
     twist_dq(data, base_pose)?;
     let d = &mut data.der;
     // dτ*/dx = [∂τ/∂x + Qᵀ V_x] + J_bmᵀ [∂F_0/∂x + E^C_0 V_x], x = q (V_q) or q̇ (V = J_bm).
