@@ -1,4 +1,4 @@
-//! `cargo xtask crosscheck`: compares `ffsm inspect --json` (xtask/py/pin_inspect.py) and `ffsm simulate` (xtask/py/pin_simulate.py) with Pinocchio.
+//! `cargo xtask crosscheck`: compares `ffsm inspect --json` (xtask/py/pin_inspect.py), `ffsm simulate` (xtask/py/pin_simulate.py) and ffsm-dynamics' RNEA / ABA derivatives (xtask/py/pin_derivatives.py) with Pinocchio.
 //!
 //! **Inspect part.**
 //! For each of N states (random joint angles, joint rates and base pose, from a seeded
@@ -18,7 +18,14 @@
 //! same states, (ii) re-integrates the schedule with the scheme of
 //! `ffsm_dynamics::Simulator` (RK4 / RKMK on SO(3)) with Pinocchio's ABA in every stage
 //! and compares row by row, (iii) integrates a scheme-independent fine-step RK4 reference
-//! and measures ffsm's error and its observed order in `dt`. See docs/crosscheck.md.
+//! and measures ffsm's error and its observed order in `dt`.
+//!
+//! **Derivatives part** (module [`derivatives`]). `rnea_derivatives` and `aba_derivatives`
+//! at seeded random states of ffsm7, sat6 and dual6 (or of `--robot`) against Pinocchio's
+//! analytical derivatives mapped into ffsm's conventions, with a finite-difference self-check
+//! of the mapping. See docs/crosscheck.md.
+
+mod derivatives;
 
 use crate::proc::join;
 use ffsm_report::csv::{Precision, TorqueSchedule, TorquesLayout, TrajLayout};
@@ -59,11 +66,16 @@ pub enum CrosscheckError {
 
 const USAGE: &str =
     "cargo xtask crosscheck [--robot URDF] [--payload RON | --no-payload] [--ee FRAME]
-                        [--part inspect|simulate|all] [--states N] [--seed S] [--tol TOL]
+                        [--part inspect|simulate|derivatives|all] [--states N] [--seed S]
+                        [--tol TOL] [--glue-tol TOL]
                         [--dts DT1,DT2,...] [--duration T] [--segment S] [--torque LO,HI]
                         [--sim-tol TOL] [--ref-substeps M]
   defaults: --robot robots/ffsm7.urdf, --payload <robot>.payload.ron if it exists, --ee ee,
-            --part all, --states 20, --seed 1, --tol 1e-9 (inspect and simulate (i)),
+            --part all, --states 20, --seed 1,
+            --tol 1e-9 (inspect, simulate (i) and derivatives),
+            --glue-tol 1e-6 (derivatives: the mapping's finite-difference self-check),
+  derivatives without --robot: ffsm7 (with --payload or its own), then robots/sat6.urdf and
+            robots/dual6.urdf with their own payload RON (none with --no-payload),
             --dts 0.2,0.1,0.05,0.01,0.005, --duration 4, --segment 0.8 (torque held per segment),
             --torque 5,20 (N·m, magnitude range, random sign, capped at the URDF effort),
             --sim-tol 1e-9 (simulate (ii)), --ref-substeps 8 (reference step = min dt / M)";
@@ -94,12 +106,17 @@ const KEYS: [&str; 20] = [
 
 struct Opts {
     robot: PathBuf,
+    /// `--robot` was given (the derivatives part then runs on that robot only).
+    robot_given: bool,
     payload: Option<PathBuf>,
+    /// `--no-payload` was given.
+    no_payload: bool,
     ee: String,
     part: Part,
     states: usize,
     seed: u64,
     tol: f64,
+    glue_tol: f64,
     dts: Vec<f64>,
     duration: f64,
     segment: f64,
@@ -112,18 +129,29 @@ struct Opts {
 enum Part {
     Inspect,
     Simulate,
+    Derivatives,
     All,
+}
+
+impl Part {
+    /// Whether this selection includes part `p`.
+    fn has(self, p: Part) -> bool {
+        self == Part::All || self == p
+    }
 }
 
 fn parse_opts(root: &Path, args: &[String]) -> Result<Opts, CrosscheckError> {
     let mut o = Opts {
         robot: root.join("robots/ffsm7.urdf"),
+        robot_given: false,
         payload: None,
+        no_payload: false,
         ee: "ee".into(),
         part: Part::All,
         states: 20,
         seed: 1,
         tol: 1e-9,
+        glue_tol: 1e-6,
         dts: vec![0.2, 0.1, 0.05, 0.01, 0.005],
         duration: 4.0,
         segment: 0.8,
@@ -141,12 +169,18 @@ fn parse_opts(root: &Path, args: &[String]) -> Result<Opts, CrosscheckError> {
         };
         let bad = |a: &str, v: &str| CrosscheckError::Usage(format!("{a}: bad value {v:?}"));
         match a.as_str() {
-            "--robot" => o.robot = PathBuf::from(val()?),
+            "--robot" => {
+                o.robot = PathBuf::from(val()?);
+                o.robot_given = true;
+            }
             "--payload" => {
                 o.payload = Some(PathBuf::from(val()?));
                 payload_given = true;
             }
-            "--no-payload" => payload_given = true,
+            "--no-payload" => {
+                payload_given = true;
+                o.no_payload = true;
+            }
             "--ee" => o.ee = val()?,
             "--states" => {
                 let v = val()?;
@@ -163,6 +197,10 @@ fn parse_opts(root: &Path, args: &[String]) -> Result<Opts, CrosscheckError> {
                 let v = val()?;
                 o.tol = v.parse().map_err(|_| bad(a, &v))?;
             }
+            "--glue-tol" => {
+                let v = val()?;
+                o.glue_tol = v.parse().map_err(|_| bad(a, &v))?;
+            }
             "--sim-tol" => {
                 let v = val()?;
                 o.sim_tol = v.parse().map_err(|_| bad(a, &v))?;
@@ -172,6 +210,7 @@ fn parse_opts(root: &Path, args: &[String]) -> Result<Opts, CrosscheckError> {
                 o.part = match v.as_str() {
                     "inspect" => Part::Inspect,
                     "simulate" => Part::Simulate,
+                    "derivatives" => Part::Derivatives,
                     "all" => Part::All,
                     _ => return Err(bad(a, &v)),
                 };
@@ -374,32 +413,43 @@ pub fn run(args: &[String]) -> Result<(), CrosscheckError> {
         .map(Path::to_path_buf)
         .unwrap_or_default();
     let o = parse_opts(&root, args)?;
-    let ffsm = crate::proc::build_ffsm(&root, "crosscheck")?;
-    let py = python(&root)?;
-    let dir = root.join("target/crosscheck");
-    std::fs::create_dir_all(&dir).map_err(|e| CrosscheckError::Io(dir.clone(), e))?;
-    let model = load_model(&o)?;
-    // A first call at q = 0 tells the joint names and the payload as ffsm applied it.
-    let probe = parse_json(
-        &run_cmd(
-            &mut inspect_cmd(
-                &ffsm,
-                &o,
-                &[format!("--q={}", join(&vec![0.0; model.nq()]))],
-            ),
-            "ffsm inspect",
-        )?,
-        "ffsm inspect",
-    )?;
     let mut failed = 0;
-    if o.part != Part::Simulate {
-        failed += inspect_part(&o, &ffsm, &py, &root, &dir, &probe, model.nq())?;
+    // The inspect and simulate parts drive the `ffsm` binary; the derivatives part calls
+    // ffsm-dynamics in process.
+    if o.part.has(Part::Inspect) || o.part.has(Part::Simulate) {
+        let ffsm = crate::proc::build_ffsm(&root, "crosscheck")?;
+        let py = python(&root)?;
+        let dir = crosscheck_dir(&root)?;
+        let model = load_robot(&o.robot, o.payload.as_deref())?;
+        // A first call at q = 0 tells the joint names and the payload as ffsm applied it.
+        let probe = parse_json(
+            &run_cmd(
+                &mut inspect_cmd(
+                    &ffsm,
+                    &o,
+                    &[format!("--q={}", join(&vec![0.0; model.nq()]))],
+                ),
+                "ffsm inspect",
+            )?,
+            "ffsm inspect",
+        )?;
+        if o.part.has(Part::Inspect) {
+            failed += inspect_part(&o, &ffsm, &py, &root, &dir, &probe, model.nq())?;
+        }
+        if o.part.has(Part::Simulate) {
+            if o.part == Part::All {
+                println!();
+            }
+            failed += simulate_part(&o, &ffsm, &py, &root, &dir, &probe, &model)?;
+        }
     }
-    if o.part != Part::Inspect {
+    if o.part.has(Part::Derivatives) {
         if o.part == Part::All {
             println!();
         }
-        failed += simulate_part(&o, &ffsm, &py, &root, &dir, &probe, &model)?;
+        let py = python(&root)?;
+        let dir = crosscheck_dir(&root)?;
+        failed += derivatives::part(&o, &py, &root, &dir)?;
     }
     if failed > 0 {
         return Err(CrosscheckError::Exceeded(failed));
@@ -407,19 +457,44 @@ pub fn run(args: &[String]) -> Result<(), CrosscheckError> {
     Ok(())
 }
 
-/// The robot model with the payload merged, as `ffsm` loads it.
-fn load_model(o: &Opts) -> Result<ffsm_dynamics::Model, CrosscheckError> {
+/// `target/crosscheck/`, created if missing: the requests and intermediate files.
+fn crosscheck_dir(root: &Path) -> Result<PathBuf, CrosscheckError> {
+    let dir = root.join("target/crosscheck");
+    std::fs::create_dir_all(&dir).map_err(|e| CrosscheckError::Io(dir.clone(), e))?;
+    Ok(dir)
+}
+
+/// The robot model of `robot` with the payload merged, as `ffsm` loads it.
+fn load_robot(
+    robot: &Path,
+    payload: Option<&Path>,
+) -> Result<ffsm_dynamics::Model, CrosscheckError> {
     let err = |p: &Path, e: &dyn std::fmt::Display| CrosscheckError::Output {
         what: format!("loading {}", p.display()),
         detail: e.to_string(),
     };
-    let model = ffsm_dynamics::Model::from_urdf_file(&o.robot).map_err(|e| err(&o.robot, &e))?;
-    match &o.payload {
+    let model = ffsm_dynamics::Model::from_urdf_file(robot).map_err(|e| err(robot, &e))?;
+    match payload {
         None => Ok(model),
         Some(p) => ffsm_dynamics::Payload::from_ron_file(p)
             .and_then(|pl| model.with_payload(&pl))
             .map_err(|e| err(p, &e)),
     }
+}
+
+/// The payload as `model` applied it, in the form of `ffsm inspect --json`'s `payload` key
+/// (docs/conventions.md): the receiving body's link name, mass, centre of mass and inertia
+/// about it in that body's frame; `null` without a payload.
+fn payload_json(model: &ffsm_dynamics::Model) -> Value {
+    model.payload().map_or(Value::Null, |p| {
+        let i = &p.inertia;
+        json!({
+            "link": model.bodies()[p.body].name,
+            "mass": p.mass,
+            "com": [p.com.x, p.com.y, p.com.z],
+            "inertia": (0..3).map(|r| [i[(r, 0)], i[(r, 1)], i[(r, 2)]]).collect::<Vec<_>>(),
+        })
+    })
 }
 
 fn inspect_cmd(ffsm: &Path, o: &Opts, extra: &[String]) -> Command {
