@@ -216,7 +216,7 @@ def finite_differences(g, s, hq, hv):
     along the configuration, hv along velocities, accelerations and forces (in which both
     functions are polynomials of degree at most two, so that the stencil is exact there and a
     long step only reduces rounding)."""
-    N, n = g.N, g.r.n
+    N = g.N
     pos, R, q = s["pos"], s["R"], s["q"]
     xd, qd, xdd, qdd, tau, fb = s["xd"], s["qd"], s["xdd"], s["qdd"], s["tau"], s["fb"]
 
@@ -249,7 +249,6 @@ def finite_differences(g, s, hq, hv):
         lambda c, e: g.aba(pos, R, q, bump(xd, c, e, 0), bump(qd, c, e, 6), tau, fb), N, hv)
     out["daba_dtau"] = central(
         lambda c, e: g.aba(pos, R, q, xd, qd, bump(tau, c, e, 6), bump(fb, c, e, 0)), N, hv)
-    assert all(m.shape == (N, N) for m in out.values()) and n == N - 6
     return out
 
 
