@@ -74,11 +74,11 @@ const USAGE: &str =
             --part all, --states 20, --seed 1,
             --tol 1e-9 (inspect, simulate (i) and derivatives),
             --glue-tol 1e-6 (derivatives: the mapping's finite-difference self-check),
-  derivatives without --robot: ffsm7 (with --payload or its own), then robots/sat6.urdf and
-            robots/dual6.urdf with their own payload RON (none with --no-payload),
             --dts 0.2,0.1,0.05,0.01,0.005, --duration 4, --segment 0.8 (torque held per segment),
             --torque 5,20 (N·m, magnitude range, random sign, capped at the URDF effort),
-            --sim-tol 1e-9 (simulate (ii)), --ref-substeps 8 (reference step = min dt / M)";
+            --sim-tol 1e-9 (simulate (ii)), --ref-substeps 8 (reference step = min dt / M)
+  derivatives without --robot: ffsm7 (with --payload or its own), then robots/sat6.urdf and
+            robots/dual6.urdf with their own payload RON (none with --no-payload)";
 
 /// The quantities compared, in printing order (every inspect key Pinocchio can give).
 const KEYS: [&str; 20] = [
