@@ -8,39 +8,60 @@ use nalgebra::DMatrix;
 
 /// CRBA core in base coordinates, after `base_pass` and `inertia_pass`:
 /// composite inertias `b_ic`, `H_bm` (base coordinates) in `b_hbm`, and `H_m` in `ff.h_m`.
+///
+/// `H_m` is written through its flat column-major slice, entry `(i, j)` at `j·n + i`; entries of
+/// joints on different branches are zeroed by clearing the matrix first, which a serial chain
+/// (every entry written, its ancestors the contiguous range `1..=i`) skips. Walking the ancestors
+/// of every pair to find the unrelated entries, as before, was O(n²·depth): with it and the
+/// bounds-checked 2-D indexing, [`crba`] on a random chain of n = 30 took 77 k instructions per
+/// call, 39 k without (callgrind).
 #[inline]
 pub(crate) fn crba_base(data: &mut Data) {
     let nb = data.nb;
+    let n = nb - 1;
     data.b_ic.copy_from_slice(&data.b_i);
+    let hm = data.ff.h_m.as_mut_slice();
+    if !data.chain {
+        hm.fill(0.0);
+    }
+    let hbm = data.b_hbm.as_mut_slice();
     for i in (1..nb).rev() {
         let f = data.b_ic[i].mul(&data.b_s[i]);
-        {
-            let mut col = data.b_hbm.column_mut(i - 1);
-            col[0] = f.lin.x;
-            col[1] = f.lin.y;
-            col[2] = f.lin.z;
-            col[3] = f.ang.x;
-            col[4] = f.ang.y;
-            col[5] = f.ang.z;
-        }
-        let mut j = i;
-        while j != 0 {
-            let hij = data.b_s[j].dot(&f);
-            data.ff.h_m[(i - 1, j - 1)] = hij;
-            data.ff.h_m[(j - 1, i - 1)] = hij;
-            j = data.consts[j].parent;
+        let ii = i - 1;
+        let col = &mut hbm[6 * ii..6 * i];
+        col[..3].copy_from_slice(f.lin.as_slice());
+        col[3..].copy_from_slice(f.ang.as_slice());
+        if data.chain {
+            // the ancestors are 1..=i: column i of the upper triangle, contiguous
+            let col = &mut hm[ii * n..ii * n + i];
+            for (h, s) in col.iter_mut().zip(&data.b_s[1..=i]) {
+                *h = s.dot(&f);
+            }
+        } else {
+            let mut j = i;
+            while j != 0 {
+                let hij = data.b_s[j].dot(&f);
+                let jj = j - 1;
+                hm[jj * n + ii] = hij;
+                hm[ii * n + jj] = hij;
+                j = data.consts[j].parent;
+            }
         }
         let p = data.consts[i].parent;
         let ci = data.b_ic[i];
         data.b_ic[p].add_assign(&ci);
     }
-    // Entries of H_m between joints on different branches are zero.
-    for i in 1..nb {
-        for j in 1..i {
-            if !is_ancestor(data, j, i) {
-                data.ff.h_m[(i - 1, j - 1)] = 0.0;
-                data.ff.h_m[(j - 1, i - 1)] = 0.0;
-            }
+    if data.chain {
+        mirror_upper(hm, n);
+    }
+}
+
+/// Copies the strict upper triangle of the n×n column-major `m` onto its lower triangle.
+#[inline]
+pub(crate) fn mirror_upper(m: &mut [f64], n: usize) {
+    for c in 0..n {
+        for r in c + 1..n {
+            m[c * n + r] = m[r * n + c];
         }
     }
 }

@@ -207,6 +207,9 @@ pub struct Data {
     pub(crate) nb: usize,
     pub(crate) nframes: usize,
     pub(crate) consts: Vec<BodyConst>,
+    /// Every body's parent is the body before it (a serial chain: no two joints on different
+    /// branches, so the dense joint-space matrices have no structural zeros to clear).
+    pub(crate) chain: bool,
     /// The base pose `ᴵM_b` the last kinematics pass used.
     pub(crate) base_pose: Transform,
     /// `ᵇM_i`: body placements in the base frame.
@@ -302,9 +305,15 @@ impl Data {
                     inertia: b.inertia,
                 }
             })
-            .collect();
+            .collect::<Vec<BodyConst>>();
+        let chain = consts
+            .iter()
+            .enumerate()
+            .skip(1)
+            .all(|(i, c)| c.parent == i - 1);
         Data {
             nb,
+            chain,
             nframes: model.frames.len(),
             consts,
             base_pose: Transform::identity(),

@@ -34,7 +34,7 @@ use crate::free_floating::{ff_reduced, jbm_base, reduced_unchecked};
 use crate::kinematics::{
     base_pass, check_finite6, check_state, check_vec, inertia_pass, to_base, velocity_pass,
 };
-use crate::linalg::{cholesky_into, cholesky_solve_columns, neg_mul_into};
+use crate::linalg::{cholesky_into, neg_mul_into, spd_inverse_into};
 use crate::rnea::{base_spatial_acc, rnea_base, wrench_to_world};
 use crate::{Data, DynamicsError, Model, aba::aba_unchecked};
 use ffsm_spatial::{Force, Mat3, Motion, Transform, Vec3, skew};
@@ -227,32 +227,44 @@ pub(crate) fn held_base_core(data: &mut Data, fill_mass: bool) {
         d.aq[j] = ic.mul(&y) + e_mul(e22, pl, &u) + s.cross_force(&data.b_f[j]);
         d.av[j] = ic.mul(&u) * 2.0 + e_mul(e22, pl, &s);
     }
-    d.dq.fill(0.0);
-    d.dv.fill(0.0);
-    if fill_mass {
-        data.ff.h_m.fill(0.0);
+    // Entries of joints on different branches stay zero (cleared unless the model is a serial
+    // chain, where every entry is written). Flat column-major slices: entry
+    // (k, j) at j·n + k (the bounds-checked 2-D indexing of DMatrix cost a third of the pairs).
+    let n = nb - 1;
+    let (dq, dv) = (d.dq.as_mut_slice(), d.dv.as_mut_slice());
+    let hm = data.ff.h_m.as_mut_slice();
+    if !data.chain {
+        dq.fill(0.0);
+        dv.fill(0.0);
+        if fill_mass {
+            hm.fill(0.0);
+        }
     }
     for k in 1..nb {
-        let (pk, qk) = (d.pk[k], d.qk[k]);
+        let (pk, qa) = (d.pk[k], d.qk[k].ang);
+        let (aqk, avk) = (d.aq[k], d.av[k]);
+        let kk = k - 1;
         if fill_mass {
             // the CRBA's column: H_bm[:, k] = I^C_k S_k, H_m[k, j] = S_j·I^C_k S_k (j ⪯ k)
-            let col = &mut data.b_hbm.as_mut_slice()[6 * (k - 1)..6 * k];
+            let col = &mut data.b_hbm.as_mut_slice()[6 * kk..6 * k];
             col[..3].copy_from_slice(pk.lin.as_slice());
             col[3..].copy_from_slice(pk.ang.as_slice());
         }
         let mut j = k;
         while j != 0 {
+            let jj = j - 1;
             let (u, y, s) = (d.u[j], d.y[j], data.b_s[j]);
-            d.dq[(k - 1, j - 1)] = pk.dot(&y) + qk.dot(&u);
-            d.dv[(k - 1, j - 1)] = 2.0 * pk.dot(&u) + qk.dot(&s);
+            // E^Cᵀ_k S_k has no linear part (e_tr_mul)
+            dq[jj * n + kk] = pk.dot(&y) + qa.dot(&u.ang);
+            dv[jj * n + kk] = 2.0 * pk.dot(&u) + qa.dot(&s.ang);
             if fill_mass {
                 let h = s.dot(&pk);
-                data.ff.h_m[(k - 1, j - 1)] = h;
-                data.ff.h_m[(j - 1, k - 1)] = h;
+                hm[jj * n + kk] = h;
+                hm[kk * n + jj] = h;
             }
             if j != k {
-                d.dq[(j - 1, k - 1)] = s.dot(&d.aq[k]);
-                d.dv[(j - 1, k - 1)] = s.dot(&d.av[k]);
+                dq[kk * n + jj] = s.dot(&aqk);
+                dv[kk * n + jj] = s.dot(&avk);
             }
             j = data.consts[j].parent;
         }
@@ -554,8 +566,8 @@ pub fn aba_derivatives(
     data.qdd = qdd;
     mass_inverse(data, base_pose)?;
     let out = &mut data.deriv;
-    neg_mul_into(&out.daba_dtau, &out.drnea_dq, &mut out.daba_dq);
-    neg_mul_into(&out.daba_dtau, &out.drnea_dv, &mut out.daba_dv);
+    neg_mul_into(&out.daba_dtau, &out.drnea_dq, &mut out.daba_dq, 3);
+    neg_mul_into(&out.daba_dtau, &out.drnea_dv, &mut out.daba_dv, 0);
     Ok(())
 }
 
@@ -591,8 +603,7 @@ fn mass_inverse(data: &mut Data, base_pose: &Transform) -> Result<(), DynamicsEr
             body: 0,
         });
     }
-    d.hsinv.fill_with_identity();
-    cholesky_solve_columns(&d.ls, &mut d.hsinv);
+    spd_inverse_into(&d.ls, &mut d.hs, &mut d.hsinv);
     // K = J H*⁻¹ (6×n, base coordinates)
     for c in 0..n {
         for r in 0..6 {
@@ -781,17 +792,18 @@ pub(crate) fn reduced_forward_derivatives_unchecked(
     data.tau = t;
     reduced_assemble(data, base_pose)?;
     let out = &mut data.deriv;
-    out.dqdd_star_dtau.fill_with_identity();
-    cholesky_solve_columns(&data.red_l, &mut out.dqdd_star_dtau);
+    spd_inverse_into(&data.red_l, &mut data.der.hs, &mut out.dqdd_star_dtau);
     neg_mul_into(
         &out.dqdd_star_dtau,
         &out.dtau_star_dq,
         &mut out.dqdd_star_dq,
+        0,
     );
     neg_mul_into(
         &out.dqdd_star_dtau,
         &out.dtau_star_dqd,
         &mut out.dqdd_star_dqd,
+        0,
     );
     Ok(())
 }

@@ -13,23 +13,37 @@ use nalgebra::{DMatrix, DVector};
 /// ffsm7 H*: 240–247 ns against 319–334 ns (two runs, 2026-12-18).
 pub(crate) fn cholesky_into(a: &DMatrix<f64>, l: &mut DMatrix<f64>) -> bool {
     let n = a.nrows();
-    l.copy_from(a);
+    l.as_mut_slice().copy_from_slice(a.as_slice());
+    // Left-looking by columns: column j (rows j..n) loses l_jk · (column k) for k = 0..j, an
+    // axpy with contiguous columns, two columns k at a time. Every entry receives the same
+    // subtractions in the same order (k ascending) as the dot-product form
+    // `l_ij = (a_ij − Σ_k l_ik l_jk) / l_jj`, so the factor is the same to the bit.
+    let ls = l.as_mut_slice();
     for j in 0..n {
-        let mut d = l[(j, j)];
-        for k in 0..j {
-            d -= l[(j, k)] * l[(j, k)];
+        let (left, right) = ls.split_at_mut(j * n);
+        let colj = &mut right[j..n];
+        let mut pairs = left.chunks_exact(2 * n);
+        for two in &mut pairs {
+            let (c0, c1) = two.split_at(n);
+            let (l0, l1) = (c0[j], c1[j]);
+            for ((x, a0), a1) in colj.iter_mut().zip(&c0[j..]).zip(&c1[j..]) {
+                *x = (*x - a0 * l0) - a1 * l1;
+            }
         }
+        if let Some(colk) = pairs.remainder().get(..n) {
+            let ljk = colk[j];
+            for (x, lk) in colj.iter_mut().zip(&colk[j..]) {
+                *x -= lk * ljk;
+            }
+        }
+        let d = colj[0];
         if d.is_nan() || d <= 0.0 || !d.is_finite() {
             return false;
         }
         let d = d.sqrt();
-        l[(j, j)] = d;
-        for i in (j + 1)..n {
-            let mut s = l[(i, j)];
-            for k in 0..j {
-                s -= l[(i, k)] * l[(j, k)];
-            }
-            l[(i, j)] = s / d;
+        colj[0] = d;
+        for x in &mut colj[1..] {
+            *x /= d;
         }
     }
     true
@@ -54,30 +68,6 @@ pub(crate) fn cholesky_solve(l: &DMatrix<f64>, b: &mut DVector<f64>) {
     }
 }
 
-/// Solves `L Lᵀ X = B` in place for every column of `b` (LAPACK DPOTRS 'L' with many right-hand
-/// sides), `l` from [`cholesky_into`]: column-oriented forward substitution (an axpy with the
-/// contiguous column of `L`, skipping a right-hand side's leading zeros) and a backward
-/// substitution by dot products with the same columns.
-pub(crate) fn cholesky_solve_columns(l: &DMatrix<f64>, b: &mut DMatrix<f64>) {
-    let n = l.nrows();
-    let ls = l.as_slice();
-    for x in b.as_mut_slice().chunks_exact_mut(n) {
-        let first = x.iter().position(|v| *v != 0.0).unwrap_or(n);
-        for i in first..n {
-            let col = &ls[i * n..(i + 1) * n];
-            let xi = x[i] / col[i];
-            x[i] = xi;
-            for (xk, lk) in x[i + 1..].iter_mut().zip(&col[i + 1..]) {
-                *xk -= xi * lk;
-            }
-        }
-        for i in (0..n).rev() {
-            let col = &ls[i * n..(i + 1) * n];
-            x[i] = (x[i] - dot(&x[i + 1..], &col[i + 1..])) / col[i];
-        }
-    }
-}
-
 /// `Σ a_k b_k` with four partial sums (independent chains the compiler can keep in vector
 /// lanes; a single running sum must be added in order).
 #[inline]
@@ -98,35 +88,106 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
-/// `out = −a·b` (`a` n×n, `b` and `out` n×m, column-major): each output column in blocks of
-/// four rows whose partial sums stay in registers while the contiguous columns of `a` stream by.
-/// nalgebra's `gemm` would pack through `matrixmultiply`, which allocates.
-pub(crate) fn neg_mul_into(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+/// `out = −a·b` (`a` n×n, `b` and `out` n×m, column-major), the columns `0..c0` of `out` set
+/// to zero instead (for a `b` whose leading columns are known to be zero). Register-blocked:
+/// each 4×4 block of `out` keeps its sixteen partial sums in registers while `k` runs over the
+/// contiguous columns of `a` (two vector loads of `a` and four broadcasts of `b` per sixteen
+/// multiply-adds); edge blocks use the same kernel at their size. nalgebra's `gemm` would pack
+/// through `matrixmultiply`, which allocates.
+pub(crate) fn neg_mul_into(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>, c0: usize) {
     let n = a.nrows();
-    let av = a.as_slice();
-    let rows4 = n / 4 * 4;
-    for (bj, oj) in b
-        .as_slice()
-        .chunks_exact(n)
-        .zip(out.as_mut_slice().chunks_exact_mut(n))
-    {
-        // four rows at a time, the partial sums in registers
-        for r in (0..rows4).step_by(4) {
-            let mut acc = [0.0f64; 4];
-            for (k, &f) in bj.iter().enumerate() {
-                let ak = &av[k * n + r..k * n + r + 4];
-                for l in 0..4 {
-                    acc[l] -= f * ak[l];
-                }
+    let m = b.ncols();
+    let (av, bv) = (a.as_slice(), b.as_slice());
+    let ov = out.as_mut_slice();
+    let c0 = c0.min(m);
+    ov[..c0 * n].fill(0.0);
+    let mut c = c0;
+    while c < m {
+        let cw = (m - c).min(4);
+        let mut r = 0;
+        while r < n {
+            let rw = (n - r).min(4);
+            let at = (av, bv, &mut *ov, n, r, c);
+            match (rw, cw) {
+                (4, 4) => block::<4, 4>(at),
+                (4, 3) => block::<4, 3>(at),
+                (4, 2) => block::<4, 2>(at),
+                (4, _) => block::<4, 1>(at),
+                (3, 4) => block::<3, 4>(at),
+                (3, 3) => block::<3, 3>(at),
+                (3, 2) => block::<3, 2>(at),
+                (3, _) => block::<3, 1>(at),
+                (2, 4) => block::<2, 4>(at),
+                (2, 3) => block::<2, 3>(at),
+                (2, 2) => block::<2, 2>(at),
+                (2, _) => block::<2, 1>(at),
+                (_, 4) => block::<1, 4>(at),
+                (_, 3) => block::<1, 3>(at),
+                (_, 2) => block::<1, 2>(at),
+                _ => block::<1, 1>(at),
             }
-            oj[r..r + 4].copy_from_slice(&acc);
+            r += rw;
         }
-        for r in rows4..n {
-            let mut acc = 0.0;
-            for (k, &f) in bj.iter().enumerate() {
-                acc -= f * av[k * n + r];
+        c += cw;
+    }
+}
+
+/// One `R×C` block of [`neg_mul_into`] at rows `r..r+R`, columns `c..c+C`.
+#[inline(always)]
+fn block<const R: usize, const C: usize>(
+    (av, bv, ov, n, r, c): (&[f64], &[f64], &mut [f64], usize, usize, usize),
+) {
+    let mut acc = [[0.0f64; R]; C];
+    let bc: [&[f64]; C] = std::array::from_fn(|j| &bv[(c + j) * n..(c + j) * n + n]);
+    if r + R > n {
+        return;
+    }
+    for (acol, k) in av.chunks_exact(n).zip(0..n) {
+        let a = &acol[r..r + R];
+        for j in 0..C {
+            let f = bc[j][k];
+            for l in 0..R {
+                acc[j][l] -= f * a[l];
             }
-            oj[r] = acc;
+        }
+    }
+    for j in 0..C {
+        ov[(c + j) * n + r..(c + j) * n + r + R].copy_from_slice(&acc[j]);
+    }
+}
+
+/// `S = (L Lᵀ)⁻¹` into `s` (n×n, both triangles) with `l` from [`cholesky_into`], through
+/// `W = L⁻¹` (lower triangular, into `w`): column `j` of `W` by forward substitution from
+/// `e_j` (axpys with the contiguous columns of `L`, rows `j..n` only), then
+/// `S[r, c] = Σ_{k ≥ max(r, c)} W[k, r] W[k, c]`, dot products of contiguous columns of `W`, the
+/// lower triangle mirrored: n³/3 multiply-adds against the 2n³/3 of solving `L Lᵀ X = 1`
+/// column by column.
+pub(crate) fn spd_inverse_into(l: &DMatrix<f64>, w: &mut DMatrix<f64>, s: &mut DMatrix<f64>) {
+    let n = l.nrows();
+    let ls = l.as_slice();
+    let ws = w.as_mut_slice();
+    for (j, x) in ws.chunks_exact_mut(n).enumerate() {
+        x[..j].fill(0.0);
+        x[j] = 1.0;
+        x[j + 1..].fill(0.0);
+        for i in j..n {
+            let col = &ls[i * n..(i + 1) * n];
+            let xi = x[i] / col[i];
+            x[i] = xi;
+            for (xk, lk) in x[i + 1..].iter_mut().zip(&col[i + 1..]) {
+                *xk -= xi * lk;
+            }
+        }
+    }
+    let ws = w.as_slice();
+    let ss = s.as_mut_slice();
+    for c in 0..n {
+        let wc = &ws[c * n..(c + 1) * n];
+        for r in c..n {
+            let wr = &ws[r * n..(r + 1) * n];
+            let v = dot(&wr[r..], &wc[r..]);
+            ss[c * n + r] = v;
+            ss[r * n + c] = v;
         }
     }
 }
