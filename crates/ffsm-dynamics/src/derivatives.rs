@@ -353,14 +353,12 @@ pub(crate) fn zero_momentum_twist_derivatives_unchecked(
     twist_dq(data, base_pose)
 }
 
-/// Writes the 6-vector `f` (rotated by `r` in both halves) into rows `0..6` of column `c`.
+/// Writes the 6-vector `f`, rotated by `r` in both halves, into the first six entries of `col`.
 #[inline]
-fn put_rotated(m: &mut DMatrix<f64>, c: usize, r: &Mat3, f: &Force) {
+fn put_rotated(col: &mut [f64], r: &Mat3, f: &Force) {
     let (l, a) = (r * f.lin, r * f.ang);
-    for k in 0..3 {
-        m[(k, c)] = l[k];
-        m[(k + 3, c)] = a[k];
-    }
+    col[..3].copy_from_slice(l.as_slice());
+    col[3..6].copy_from_slice(a.as_slice());
 }
 
 /// The inverse dynamics `[F_b; τ] = rnea(base_pose, q, ẋ_b, q̇, ẍ_b, q̈)` of [`crate::rnea`] and
@@ -481,6 +479,9 @@ fn rnea_derivatives_unchecked(
     let fb = data.base_wrench;
     let d = &data.der;
     let out = &mut data.deriv;
+    // Flat column-major slices, column c of a (6+n)×(6+n) matrix at c·(6+n).
+    let nn = 6 + n;
+    let (dq_out, dv_out) = (out.drnea_dq.as_mut_slice(), out.drnea_dv.as_mut_slice());
     // Base input columns: 0..6 velocity (into drnea_dv), 6..9 attitude (into drnea_dq 3..6).
     for c in 0..9 {
         let (dv0, da0) = base_cols(c);
@@ -489,44 +490,55 @@ fn rnea_derivatives_unchecked(
         // the difference `v_0 × δv_0` acts as a base acceleration.
         let da0 = da0 + v0.cross_motion(&dv0);
         let f0 = e_mul(&d.e22[0], &d.hc[0].lin, &dv0) + data.b_ic[0].mul(&da0);
-        let (m, col) = if c < 6 {
-            (&mut out.drnea_dv, c)
+        let col = if c < 6 {
+            &mut dv_out[c * nn..(c + 1) * nn]
         } else {
-            (&mut out.drnea_dq, c - 3)
+            &mut dq_out[(c - 3) * nn..(c - 2) * nn]
         };
-        put_rotated(m, col, &r, &f0);
-        for k in 1..=n {
-            m[(5 + k, col)] = d.qk[k].dot(&dv0) + d.pk[k].dot(&da0);
+        put_rotated(col, &r, &f0);
+        // E^Cᵀ_k S_k has no linear part (e_tr_mul)
+        for ((o, q), p) in col[6..].iter_mut().zip(&d.qk[1..]).zip(&d.pk[1..]) {
+            *o = q.ang.dot(&dv0.ang) + p.dot(&da0);
         }
     }
     // −[F_b]× of the rotated output, per half.
     let (fl, fa) = (skew(&fb.lin), skew(&fb.ang));
-    for a in 0..3 {
-        for b in 0..3 {
-            out.drnea_dq[(a, 3 + b)] -= fl[(a, b)];
-            out.drnea_dq[(3 + a, 3 + b)] -= fa[(a, b)];
+    for b in 0..3 {
+        let col = &mut dq_out[(3 + b) * nn..(4 + b) * nn];
+        for a in 0..3 {
+            col[a] -= fl[(a, b)];
+            col[3 + a] -= fa[(a, b)];
         }
     }
-    for c in 0..3 {
-        for k in 0..6 + n {
-            out.drnea_dq[(k, c)] = 0.0;
-        }
-    }
-    // Joint columns.
+    dq_out[..3 * nn].fill(0.0);
+    // Joint columns: the base rows rotated, the joint rows the held-base n×n blocks.
+    let (dq_held, dv_held) = (d.dq.as_slice(), d.dv.as_slice());
     for j in 1..=n {
-        put_rotated(&mut out.drnea_dq, 5 + j, &r, &d.aq[j]);
-        put_rotated(&mut out.drnea_dv, 5 + j, &r, &d.av[j]);
-        for k in 1..=n {
-            out.drnea_dq[(5 + k, 5 + j)] = d.dq[(k - 1, j - 1)];
-            out.drnea_dv[(5 + k, 5 + j)] = d.dv[(k - 1, j - 1)];
-        }
+        let (cq, cv) = (
+            &mut dq_out[(5 + j) * nn..(6 + j) * nn],
+            &mut dv_out[(5 + j) * nn..(6 + j) * nn],
+        );
+        put_rotated(cq, &r, &d.aq[j]);
+        put_rotated(cv, &r, &d.av[j]);
+        cq[6..].copy_from_slice(&dq_held[(j - 1) * n..j * n]);
+        cv[6..].copy_from_slice(&dv_held[(j - 1) * n..j * n]);
     }
     // ∂/∂[ẍ_b; q̈] = H.
     let ff = &data.ff;
-    out.mass.view_mut((0, 0), (6, 6)).copy_from(&ff.h_b);
-    out.mass.view_mut((0, 6), (6, n)).copy_from(&ff.h_bm);
-    out.mass.view_mut((6, 0), (n, 6)).tr_copy_from(&ff.h_bm);
-    out.mass.view_mut((6, 6), (n, n)).copy_from(&ff.h_m);
+    let (hbm, hm) = (ff.h_bm.as_slice(), ff.h_m.as_slice());
+    let mass = out.mass.as_mut_slice();
+    for c in 0..6 {
+        let col = &mut mass[c * nn..(c + 1) * nn];
+        col[..6].copy_from_slice(ff.h_b.column(c).as_slice());
+        for (o, bm) in col[6..].iter_mut().zip(hbm.chunks_exact(6)) {
+            *o = bm[c];
+        }
+    }
+    for j in 0..n {
+        let col = &mut mass[(6 + j) * nn..(7 + j) * nn];
+        col[..6].copy_from_slice(&hbm[6 * j..6 * j + 6]);
+        col[6..].copy_from_slice(&hm[j * n..(j + 1) * n]);
+    }
 }
 
 /// The forward dynamics `[ẍ_b; q̈]` of [`crate::aba`] (in `data.base_acc`, `data.qdd`) and its
@@ -586,15 +598,17 @@ fn mass_inverse(data: &mut Data, base_pose: &Transform) -> Result<(), DynamicsEr
             body: 0,
         })?;
     let d = &mut data.der;
-    let (p, j) = (&data.b_hbm, &data.b_jbm);
-    for c in 0..n {
-        for r in 0..=c {
-            let mut v = data.ff.h_m[(r, c)];
+    // flat column-major slices (6×n: entry (k, c) at 6c + k; n×n: (r, c) at nc + r)
+    let (p, j) = (data.b_hbm.as_slice(), data.b_jbm.as_slice());
+    let (hm, hs) = (data.ff.h_m.as_slice(), d.hs.as_mut_slice());
+    for (c, jc) in j.chunks_exact(6).enumerate() {
+        for (r, pr) in p.chunks_exact(6).enumerate().take(c + 1) {
+            let mut v = hm[c * n + r];
             for k in 0..6 {
-                v += p[(k, r)] * j[(k, c)];
+                v += pr[k] * jc[k];
             }
-            d.hs[(r, c)] = v;
-            d.hs[(c, r)] = v;
+            hs[c * n + r] = v;
+            hs[r * n + c] = v;
         }
     }
     if !cholesky_into(&d.hs, &mut d.ls) {
@@ -604,15 +618,19 @@ fn mass_inverse(data: &mut Data, base_pose: &Transform) -> Result<(), DynamicsEr
         });
     }
     spd_inverse_into(&d.ls, &mut d.hs, &mut d.hsinv);
-    // K = J H*⁻¹ (6×n, base coordinates)
-    for c in 0..n {
-        for r in 0..6 {
-            let mut v = 0.0;
-            for k in 0..n {
-                v += j[(r, k)] * d.hsinv[(k, c)];
+    // K = J H*⁻¹ (6×n, base coordinates): column c = Σ_k J[:, k] H*⁻¹[k, c]
+    let k6 = d.k6.as_mut_slice();
+    for (kc, sc) in k6
+        .chunks_exact_mut(6)
+        .zip(d.hsinv.as_slice().chunks_exact(n))
+    {
+        let mut acc = [0.0f64; 6];
+        for (jk, s) in j.chunks_exact(6).zip(sc) {
+            for r in 0..6 {
+                acc[r] += jk[r] * s;
             }
-            d.k6[(r, c)] = v;
         }
+        kc.copy_from_slice(&acc);
     }
     // top-left H_b⁻¹ + K Jᵀ (base coordinates)
     let mut tl = nalgebra::Matrix6::<f64>::zeros();
@@ -620,39 +638,45 @@ fn mass_inverse(data: &mut Data, base_pose: &Transform) -> Result<(), DynamicsEr
         let mut e = [0.0; 6];
         e[c] = 1.0;
         let (l, a) = solver.solve(&Vec3::new(e[0], e[1], e[2]), &Vec3::new(e[3], e[4], e[5]));
-        for k in 0..3 {
-            tl[(k, c)] = l[k];
-            tl[(k + 3, c)] = a[k];
-        }
-        for r in 0..6 {
-            let mut v = 0.0;
-            for k in 0..n {
-                v += d.k6[(r, k)] * j[(c, k)];
+        let mut col = [l[0], l[1], l[2], a[0], a[1], a[2]];
+        for (kk, jk) in k6.chunks_exact(6).zip(j.chunks_exact(6)) {
+            for r in 0..6 {
+                col[r] += kk[r] * jk[c];
             }
-            tl[(r, c)] += v;
         }
+        tl.column_mut(c).copy_from_slice(&col);
     }
     let rm = base_pose.rot;
     let mut rb = nalgebra::Matrix6::<f64>::zeros();
     rb.fixed_view_mut::<3, 3>(0, 0).copy_from(&rm);
     rb.fixed_view_mut::<3, 3>(3, 3).copy_from(&rm);
     let tlw = rb * tl * rb.transpose();
-    let out = &mut data.deriv.daba_dtau;
-    out.view_mut((0, 0), (6, 6)).copy_from(&tlw);
-    for c in 0..n {
-        let col = d.k6.column(c);
+    let nn = 6 + n;
+    let out = data.deriv.daba_dtau.as_mut_slice();
+    for c in 0..6 {
+        out[c * nn..c * nn + 6].copy_from_slice(tlw.column(c).as_slice());
+    }
+    let (top, bottom) = out.split_at_mut(6 * nn);
+    for ((kc, oc), sc) in
+        d.k6.as_slice()
+            .chunks_exact(6)
+            .zip(bottom.chunks_exact_mut(nn))
+            .zip(d.hsinv.as_slice().chunks_exact(n))
+    {
         let (l, a) = (
-            rm * Vec3::new(col[0], col[1], col[2]),
-            rm * Vec3::new(col[3], col[4], col[5]),
+            rm * Vec3::new(kc[0], kc[1], kc[2]),
+            rm * Vec3::new(kc[3], kc[4], kc[5]),
         );
-        for k in 0..3 {
-            out[(k, 6 + c)] = l[k];
-            out[(k + 3, 6 + c)] = a[k];
-            out[(6 + c, k)] = l[k];
-            out[(6 + c, k + 3)] = a[k];
+        oc[..3].copy_from_slice(l.as_slice());
+        oc[3..6].copy_from_slice(a.as_slice());
+        oc[6..].copy_from_slice(sc);
+    }
+    // the symmetric lower-left block: row 6 + c, columns 0..6
+    for (r, col) in top.chunks_exact_mut(nn).enumerate() {
+        for (c, oc) in bottom.chunks_exact(nn).enumerate() {
+            col[6 + c] = oc[r];
         }
     }
-    out.view_mut((6, 6), (n, n)).copy_from(&d.hsinv);
     Ok(())
 }
 

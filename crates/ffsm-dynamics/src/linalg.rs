@@ -167,25 +167,31 @@ pub(crate) fn spd_inverse_into(l: &DMatrix<f64>, w: &mut DMatrix<f64>, s: &mut D
     let ls = l.as_slice();
     let ws = w.as_mut_slice();
     for (j, x) in ws.chunks_exact_mut(n).enumerate() {
-        x[..j].fill(0.0);
+        x.fill(0.0);
         x[j] = 1.0;
-        x[j + 1..].fill(0.0);
-        for i in j..n {
-            let col = &ls[i * n..(i + 1) * n];
-            let xi = x[i] / col[i];
-            x[i] = xi;
-            for (xk, lk) in x[i + 1..].iter_mut().zip(&col[i + 1..]) {
-                *xk -= xi * lk;
+        // two substitution steps per sweep over the remaining rows (half the passes)
+        let mut i = j;
+        while i + 1 < n {
+            let (c0, c1) = (&ls[i * n..(i + 1) * n], &ls[(i + 1) * n..(i + 2) * n]);
+            let x0 = x[i] / c0[i];
+            let x1 = (x[i + 1] - x0 * c0[i + 1]) / c1[i + 1];
+            x[i] = x0;
+            x[i + 1] = x1;
+            for ((xk, a0), a1) in x[i + 2..].iter_mut().zip(&c0[i + 2..]).zip(&c1[i + 2..]) {
+                *xk = (*xk - x0 * a0) - x1 * a1;
             }
+            i += 2;
+        }
+        if i < n {
+            x[i] /= ls[i * n + i];
         }
     }
     let ws = w.as_slice();
     let ss = s.as_mut_slice();
-    for c in 0..n {
-        let wc = &ws[c * n..(c + 1) * n];
-        for r in c..n {
-            let wr = &ws[r * n..(r + 1) * n];
-            let v = dot(&wr[r..], &wc[r..]);
+    for r in 0..n {
+        let wr = &ws[r * n + r..(r + 1) * n];
+        for c in 0..=r {
+            let v = dot(wr, &ws[c * n + r..(c + 1) * n]);
             ss[c * n + r] = v;
             ss[r * n + c] = v;
         }
