@@ -32,11 +32,16 @@ pub(crate) fn crba_base(data: &mut Data) {
         col[..3].copy_from_slice(f.lin.as_slice());
         col[3..].copy_from_slice(f.ang.as_slice());
         if data.chain {
-            // the ancestors are 1..=i: column i of the upper triangle, contiguous
-            let col = &mut hm[ii * n..ii * n + i];
-            for (h, s) in col.iter_mut().zip(&data.b_s[1..=i]) {
-                *h = s.dot(&f);
+            // the ancestors are 1..=i: column i of the upper triangle (contiguous) and row i of
+            // the lower one (stride n, in the columns before)
+            let (left, right) = hm.split_at_mut(ii * n);
+            let row = left[ii..].chunks_mut(n);
+            for ((h, l), s) in right[..ii].iter_mut().zip(row).zip(&data.b_s[1..i]) {
+                let hij = s.dot(&f);
+                *h = hij;
+                l[0] = hij;
             }
+            right[ii] = data.b_s[i].dot(&f);
         } else {
             let mut j = i;
             while j != 0 {
@@ -50,19 +55,6 @@ pub(crate) fn crba_base(data: &mut Data) {
         let p = data.consts[i].parent;
         let ci = data.b_ic[i];
         data.b_ic[p].add_assign(&ci);
-    }
-    if data.chain {
-        mirror_upper(hm, n);
-    }
-}
-
-/// Copies the strict upper triangle of the n×n column-major `m` onto its lower triangle.
-#[inline]
-pub(crate) fn mirror_upper(m: &mut [f64], n: usize) {
-    for c in 0..n {
-        for r in c + 1..n {
-            m[c * n + r] = m[r * n + c];
-        }
     }
 }
 
@@ -82,17 +74,15 @@ pub(crate) fn rotate_columns(
     src: &DMatrix<f64>,
     dst: &mut DMatrix<f64>,
 ) {
-    for j in 0..src.ncols() {
-        let s = src.column(j);
+    for (s, d) in src
+        .as_slice()
+        .chunks_exact(6)
+        .zip(dst.as_mut_slice().chunks_exact_mut(6))
+    {
         let lin = rot * nalgebra::Vector3::new(s[0], s[1], s[2]);
         let ang = rot * nalgebra::Vector3::new(s[3], s[4], s[5]);
-        let mut d = dst.column_mut(j);
-        d[0] = lin.x;
-        d[1] = lin.y;
-        d[2] = lin.z;
-        d[3] = ang.x;
-        d[4] = ang.y;
-        d[5] = ang.z;
+        d[..3].copy_from_slice(lin.as_slice());
+        d[3..].copy_from_slice(ang.as_slice());
     }
 }
 

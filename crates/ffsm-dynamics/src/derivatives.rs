@@ -121,6 +121,10 @@ pub(crate) struct DerivScratch {
     pub aq: Vec<Force>,
     pub av: Vec<Force>,
     pub mq: Vec<Force>,
+    /// The pair loop's operands packed flat: per body `[S_j; u_j; y_j]`, and
+    /// `[I^C_k S_k; (E^Cᵀ_k S_k)_ang; A^q_k; A^v_k]`.
+    pub pair_j: Vec<[f64; 18]>,
+    pub pair_k: Vec<[f64; 21]>,
     /// Held-base joint blocks `∂τ/∂q`, `∂τ/∂q̇` (n×n).
     pub dq: DMatrix<f64>,
     pub dv: DMatrix<f64>,
@@ -147,6 +151,8 @@ impl DerivScratch {
             aq: vec![Force::zero(); nb],
             av: vec![Force::zero(); nb],
             mq: vec![Force::zero(); nb],
+            pair_j: vec![[0.0; 18]; nb],
+            pair_k: vec![[0.0; 21]; nb],
             dq: DMatrix::zeros(n, n),
             dv: DMatrix::zeros(n, n),
             vq: DMatrix::zeros(6, n),
@@ -226,6 +232,19 @@ pub(crate) fn held_base_core(data: &mut Data, fill_mass: bool) {
         d.qk[j] = e_tr_mul(e22, pl, &s);
         d.aq[j] = ic.mul(&y) + e_mul(e22, pl, &u) + s.cross_force(&data.b_f[j]);
         d.av[j] = ic.mul(&u) * 2.0 + e_mul(e22, pl, &s);
+        let pj = &mut d.pair_j[j];
+        for (dst, v) in pj
+            .chunks_exact_mut(3)
+            .zip([s.lin, s.ang, u.lin, u.ang, y.lin, y.ang])
+        {
+            dst.copy_from_slice(v.as_slice());
+        }
+        let pk = &mut d.pair_k[j];
+        let (p, a, v) = (d.pk[j], d.aq[j], d.av[j]);
+        let parts = [p.lin, p.ang, d.qk[j].ang, a.lin, a.ang, v.lin, v.ang];
+        for (dst, v) in pk.chunks_exact_mut(3).zip(parts) {
+            dst.copy_from_slice(v.as_slice());
+        }
     }
     // Entries of joints on different branches stay zero (cleared unless the model is a serial
     // chain, where every entry is written). Flat column-major slices: entry
@@ -241,34 +260,46 @@ pub(crate) fn held_base_core(data: &mut Data, fill_mass: bool) {
         }
     }
     for k in 1..nb {
-        let (pk, qa) = (d.pk[k], d.qk[k].ang);
-        let (aqk, avk) = (d.aq[k], d.av[k]);
+        let kv = &d.pair_k[k];
+        let (pk, qa, aqk, avk) = (&kv[..6], &kv[6..9], &kv[9..15], &kv[15..]);
         let kk = k - 1;
         if fill_mass {
             // the CRBA's column: H_bm[:, k] = I^C_k S_k, H_m[k, j] = S_j·I^C_k S_k (j ⪯ k)
-            let col = &mut data.b_hbm.as_mut_slice()[6 * kk..6 * k];
-            col[..3].copy_from_slice(pk.lin.as_slice());
-            col[3..].copy_from_slice(pk.ang.as_slice());
+            data.b_hbm.as_mut_slice()[6 * kk..6 * k].copy_from_slice(pk);
         }
         let mut j = k;
         while j != 0 {
             let jj = j - 1;
-            let (u, y, s) = (d.u[j], d.y[j], data.b_s[j]);
+            let jv = &d.pair_j[j];
+            let (s, u, y) = (&jv[..6], &jv[6..12], &jv[12..]);
             // E^Cᵀ_k S_k has no linear part (e_tr_mul)
-            dq[jj * n + kk] = pk.dot(&y) + qa.dot(&u.ang);
-            dv[jj * n + kk] = 2.0 * pk.dot(&u) + qa.dot(&s.ang);
+            dq[jj * n + kk] = dot6(pk, y) + dot3(qa, &u[3..]);
+            dv[jj * n + kk] = 2.0 * dot6(pk, u) + dot3(qa, &s[3..]);
             if fill_mass {
-                let h = s.dot(&pk);
+                let h = dot6(s, pk);
                 hm[jj * n + kk] = h;
                 hm[kk * n + jj] = h;
             }
             if j != k {
-                dq[kk * n + jj] = s.dot(&aqk);
-                dv[kk * n + jj] = s.dot(&avk);
+                dq[kk * n + jj] = dot6(s, aqk);
+                dv[kk * n + jj] = dot6(s, avk);
             }
             j = data.consts[j].parent;
         }
     }
+}
+
+/// `a·b` of 3-vectors, summed left to right (as nalgebra's `dot`).
+#[inline(always)]
+fn dot3(a: &[f64], b: &[f64]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// `a·b` of packed 6-vectors `[lin; ang]`, in the order of `Motion::dot` (linear half, then
+/// angular half), so `H_m` here is the CRBA's to the bit.
+#[inline(always)]
+fn dot6(a: &[f64], b: &[f64]) -> f64 {
+    dot3(&a[..3], &b[..3]) + dot3(&a[3..6], &b[3..6])
 }
 
 /// The momentum's joint derivative at held velocities, after `velocity_pass` and `crba_base`:
@@ -718,23 +749,38 @@ fn reduced_assemble(data: &mut Data, base_pose: &Transform) -> Result<(), Dynami
     // (The base term I^C_k crm(v_0) V_x of rnea_derivatives acts as a base acceleration, which
     // the zero-wrench elimination absorbs: Pᵀ + J_bmᵀ I^C_0 = 0.)
     let out = &mut data.deriv;
-    let jbm = &data.b_jbm;
-    let col6 = |m: &DMatrix<f64>, j: usize| {
-        let c = m.column(j);
-        Motion {
-            lin: Vec3::new(c[0], c[1], c[2]),
-            ang: Vec3::new(c[3], c[4], c[5]),
-        }
+    let jbm = data.b_jbm.as_slice();
+    let motion6 = |c: &[f64]| Motion {
+        lin: Vec3::new(c[0], c[1], c[2]),
+        ang: Vec3::new(c[3], c[4], c[5]),
     };
-    for j in 0..n {
-        for (vx, fx, held, dst) in [
-            (col6(&d.vq, j), d.aq[j + 1], &d.dq, &mut out.dtau_star_dq),
-            (col6(jbm, j), d.av[j + 1], &d.dv, &mut out.dtau_star_dqd),
-        ] {
-            let fb = fx + e_mul(&d.e22[0], &d.hc[0].lin, &vx);
-            for k in 0..n {
-                let jk = col6(jbm, k);
-                dst[(k, j)] = held[(k, j)] + d.qk[k + 1].dot(&vx) + jk.dot(&fb);
+    let (e22_0, pl0) = (&d.e22[0], &d.hc[0].lin);
+    for (x, held, dst, fxs) in [
+        (
+            d.vq.as_slice(),
+            d.dq.as_slice(),
+            &mut out.dtau_star_dq,
+            &d.aq,
+        ),
+        (jbm, d.dv.as_slice(), &mut out.dtau_star_dqd, &d.av),
+    ] {
+        let dst = dst.as_mut_slice();
+        for (j, ((xc, hc), oc)) in x
+            .chunks_exact(6)
+            .zip(held.chunks_exact(n))
+            .zip(dst.chunks_exact_mut(n))
+            .enumerate()
+        {
+            let vx = motion6(xc);
+            let fb = fxs[j + 1] + e_mul(e22_0, pl0, &vx);
+            // E^Cᵀ_k S_k has no linear part (e_tr_mul)
+            for (((o, h), q), jk) in oc
+                .iter_mut()
+                .zip(hc)
+                .zip(&d.qk[1..])
+                .zip(jbm.chunks_exact(6))
+            {
+                *o = h + q.ang.dot(&vx.ang) + motion6(jk).dot(&fb);
             }
         }
     }

@@ -20,16 +20,15 @@ pub(crate) fn jbm_base(data: &mut Data) -> Result<(), DynamicsError> {
             what: "H_b (the system's composite inertia)",
             body: 0,
         })?;
-    for j in 0..data.nb - 1 {
-        let c = data.b_hbm.column(j);
+    for (c, d) in data
+        .b_hbm
+        .as_slice()
+        .chunks_exact(6)
+        .zip(data.b_jbm.as_mut_slice().chunks_exact_mut(6))
+    {
         let (v, w) = solver.solve(&Vec3::new(c[0], c[1], c[2]), &Vec3::new(c[3], c[4], c[5]));
-        let mut d = data.b_jbm.column_mut(j);
-        d[0] = -v.x;
-        d[1] = -v.y;
-        d[2] = -v.z;
-        d[3] = -w.x;
-        d[4] = -w.y;
-        d[5] = -w.z;
+        d[..3].copy_from_slice((-v).as_slice());
+        d[3..].copy_from_slice((-w).as_slice());
     }
     Ok(())
 }
@@ -69,16 +68,17 @@ pub(crate) fn ff_reduced(
     let v0 = mul6(&data.b_jbm, qd);
     velocity_pass(data, &v0, qd);
     // H* = H_m − H_bmᵀ H_b⁻¹ H_bm = H_m + H_bmᵀ J_bm (paper eq. 5), symmetric by construction.
-    for j in 0..n {
-        let jc = data.b_jbm.column(j);
-        for i in 0..=j {
-            let hc = data.b_hbm.column(i);
-            let mut s = data.ff.h_m[(i, j)];
+    // (flat column-major slices: the same sums without 2-D bounds checks)
+    let (hbm, hm) = (data.b_hbm.as_slice(), data.ff.h_m.as_slice());
+    let hs = data.ff.h_star.as_mut_slice();
+    for (j, jc) in data.b_jbm.as_slice().chunks_exact(6).enumerate() {
+        for (i, hc) in hbm.chunks_exact(6).enumerate().take(j + 1) {
+            let mut s = hm[j * n + i];
             for k in 0..6 {
                 s += hc[k] * jc[k];
             }
-            data.ff.h_star[(i, j)] = s;
-            data.ff.h_star[(j, i)] = s;
+            hs[j * n + i] = s;
+            hs[i * n + j] = s;
         }
     }
     rotate_columns(&base_pose.rot, &data.b_jbm, &mut data.ff.j_bm);
@@ -130,16 +130,17 @@ pub(crate) fn ff_core(
         }
     };
     let mut e = v0.dot(&hb);
-    for j in 0..n {
-        let hc = data.b_hbm.column(j);
+    let hm = data.ff.h_m.as_slice();
+    for (j, hc) in data.b_hbm.as_slice().chunks_exact(6).enumerate() {
         let mut s = hc[0] * v0.lin.x
             + hc[1] * v0.lin.y
             + hc[2] * v0.lin.z
             + hc[3] * v0.ang.x
             + hc[4] * v0.ang.y
             + hc[5] * v0.ang.z;
-        for (k, qk) in qd.iter().enumerate() {
-            s += data.ff.h_m[(j, k)] * qk;
+        // H_m[j, k] = H_m[k, j] (symmetric): column j, contiguous
+        for (h, qk) in hm[j * n..(j + 1) * n].iter().zip(qd) {
+            s += h * qk;
         }
         e += qd[j] * s;
     }
