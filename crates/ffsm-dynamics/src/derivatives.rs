@@ -173,8 +173,15 @@ impl DerivScratch {
 #[inline]
 fn e22_of(ii: &crate::data::RigidInertia, v: &Motion, p: &Force) -> Mat3 {
     let (vl, w, h) = (v.lin, v.ang, ii.h);
-    let wx = skew(&w);
-    let comm = wx * ii.io - ii.io * wx;
+    // [ω]×I_o − I_o[ω]× = A + Aᵀ with A = [ω]×I_o (I_o symmetric): three cross products
+    // instead of two 3×3 products
+    let io = &ii.io;
+    let a = Mat3::from_columns(&[
+        w.cross(&io.column(0).into_owned()),
+        w.cross(&io.column(1).into_owned()),
+        w.cross(&io.column(2).into_owned()),
+    ]);
+    let comm = a + a.transpose();
     let sym = h * vl.transpose() + vl * h.transpose();
     let d = 2.0 * vl.dot(&h);
     let mut e = comm - sym - skew(&p.ang);
@@ -208,11 +215,12 @@ fn e_tr_mul(e22: &Mat3, pl: &Vec3, s: &Motion) -> Force {
 /// (module documentation).
 pub(crate) fn held_base_core(data: &mut Data, fill_mass: bool) {
     let nb = data.nb;
-    momentum_terms(data);
+    // the body momenta once, for E_i and for the composite momenta of momentum_terms
     let d = &mut data.der;
     for i in 0..nb {
         let v = data.b_v[i];
         let p = data.b_i[i].mul(&v);
+        d.hc[i] = p;
         d.e22[i] = e22_of(&data.b_i[i], &v, &p);
     }
     for i in (1..nb).rev() {
@@ -220,6 +228,8 @@ pub(crate) fn held_base_core(data: &mut Data, fill_mass: bool) {
         let e = d.e22[i];
         d.e22[p] += e;
     }
+    momentum_composites(data);
+    let d = &mut data.der;
     for j in 1..nb {
         let p = data.consts[j].parent;
         let (vl, al, s) = (data.b_v[p], data.b_a[p], data.b_s[j]);
@@ -306,11 +316,18 @@ fn dot6(a: &[f64], b: &[f64]) -> f64 {
 /// the composite momenta `h^C_k = Σ_{i ⪰ k} I_i v_i`, `u_j = v_λ(j) × S_j` and
 /// `M^q_j = ∂(Σ_i I_i v_i)/∂q_j = S_j ×* h^C_j + I^C_j u_j` (base coordinates).
 fn momentum_terms(data: &mut Data) {
-    let nb = data.nb;
     let d = &mut data.der;
-    for i in 0..nb {
+    for i in 0..data.nb {
         d.hc[i] = data.b_i[i].mul(&data.b_v[i]);
     }
+    momentum_composites(data);
+}
+
+/// The rest of [`momentum_terms`] once `der.hc` holds the body momenta `I_i v_i`: their
+/// composites, `u_j` and `M^q_j`.
+fn momentum_composites(data: &mut Data) {
+    let nb = data.nb;
+    let d = &mut data.der;
     for i in (1..nb).rev() {
         let p = data.consts[i].parent;
         let h = d.hc[i];
