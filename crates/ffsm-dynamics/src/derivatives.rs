@@ -51,14 +51,16 @@ pub struct Derivatives {
     /// `∂[F_b; τ]/∂[δp; δθ; q]` of the inverse dynamics ([`rnea_derivatives`]); the `δp`
     /// columns are zero (no gravity: the dynamics are invariant under translation).
     pub drnea_dq: DMatrix<f64>,
-    /// `∂[F_b; τ]/∂[ẋ_b; q̇]`.
+    /// `∂[F_b; τ]/∂[ẋ_b; q̇]`; the `v_o` columns are zero (Galilean invariance: without gravity,
+    /// a uniform translational velocity at fixed classical accelerations changes no force).
     pub drnea_dv: DMatrix<f64>,
     /// `∂[F_b; τ]/∂[ẍ_b; q̈] = H`, the mass matrix of paper eq. 1.
     pub mass: DMatrix<f64>,
     /// `∂[ẍ_b; q̈]/∂[δp; δθ; q] = −H⁻¹ ∂[F_b; τ]/∂[δp; δθ; q]` at the forward-dynamics solution
     /// ([`aba_derivatives`]).
     pub daba_dq: DMatrix<f64>,
-    /// `∂[ẍ_b; q̈]/∂[ẋ_b; q̇] = −H⁻¹ ∂[F_b; τ]/∂[ẋ_b; q̇]`.
+    /// `∂[ẍ_b; q̈]/∂[ẋ_b; q̇] = −H⁻¹ ∂[F_b; τ]/∂[ẋ_b; q̇]` (zero `v_o` columns, as in
+    /// `drnea_dv`).
     pub daba_dv: DMatrix<f64>,
     /// `∂[ẍ_b; q̈]/∂[F_b; τ] = H⁻¹`.
     pub daba_dtau: DMatrix<f64>,
@@ -481,24 +483,15 @@ fn rnea_derivatives_unchecked(
     let (vo, w) = (base_twist.lin, base_twist.ang);
     let (ao, wd) = (base_acc.lin, base_acc.ang);
     // ∂v0/∂ẋ_b = R̄ᵀ, ∂a0/∂ẋ_b = [Rᵀ[−[ω]×, [v_o]×]; 0]; ∂v0/∂δθ, ∂a0/∂δθ (6×3 each).
-    let da_lin_dvo = -(rt * skew(&w));
+    // (the v_o inputs, ∂v0/∂v_o = Rᵀ with ∂a0/∂v_o = −Rᵀ[ω]×, give zero columns: below)
     let da_lin_dw = rt * skew(&vo);
     let dv_dth = (rt * skew(&vo), rt * skew(&w));
     let da_dth = (rt * skew(&(ao + vo.cross(&w))), rt * skew(&wd));
-    // Column c of ∂v0/∂x and ∂a0/∂x for the six base velocity inputs and the three δθ inputs.
+    // Column c of ∂v0/∂x and ∂a0/∂x for the base velocity inputs ω (c = 3..6) and the three δθ
+    // inputs (c = 6..9).
     let base_cols = |c: usize| -> (Motion, Motion) {
         let col3 = |m: &Mat3, k: usize| Vec3::new(m[(0, k)], m[(1, k)], m[(2, k)]);
         match c {
-            0..=2 => (
-                Motion {
-                    lin: col3(&rt, c),
-                    ang: Vec3::zeros(),
-                },
-                Motion {
-                    lin: col3(&da_lin_dvo, c),
-                    ang: Vec3::zeros(),
-                },
-            ),
             3..=5 => (
                 Motion {
                     lin: Vec3::zeros(),
@@ -530,8 +523,11 @@ fn rnea_derivatives_unchecked(
     // Flat column-major slices, column c of a (6+n)×(6+n) matrix at c·(6+n).
     let nn = 6 + n;
     let (dq_out, dv_out) = (out.drnea_dq.as_mut_slice(), out.drnea_dv.as_mut_slice());
-    // Base input columns: 0..6 velocity (into drnea_dv), 6..9 attitude (into drnea_dq 3..6).
-    for c in 0..9 {
+    // Base input columns: 3..6 velocity (into drnea_dv), 6..9 attitude (into drnea_dq 3..6).
+    // The v_o columns 0..3 are zero: the chain of ∂a_0/∂v_o = −Rᵀ[ω]× with the base term
+    // v_0 × δv_0 below cancels, and nothing else depends on v_o (Galilean invariance).
+    dv_out[..3 * nn].fill(0.0);
+    for c in 3..9 {
         let (dv0, da0) = base_cols(c);
         // The base has no `v × S q̇` term of its own, so a change `δv_0` moves every body's
         // acceleration by `δv_0 × (v_i − v_0)`, not by `−v_i × δv_0` as `E^C` assumes:
@@ -627,7 +623,7 @@ pub fn aba_derivatives(
     mass_inverse(data, base_pose)?;
     let out = &mut data.deriv;
     neg_mul_into(&out.daba_dtau, &out.drnea_dq, &mut out.daba_dq, 3);
-    neg_mul_into(&out.daba_dtau, &out.drnea_dv, &mut out.daba_dv, 0);
+    neg_mul_into(&out.daba_dtau, &out.drnea_dv, &mut out.daba_dv, 3);
     Ok(())
 }
 
@@ -695,10 +691,14 @@ fn mass_inverse(data: &mut Data, base_pose: &Transform) -> Result<(), DynamicsEr
         tl.column_mut(c).copy_from_slice(&col);
     }
     let rm = base_pose.rot;
-    let mut rb = nalgebra::Matrix6::<f64>::zeros();
-    rb.fixed_view_mut::<3, 3>(0, 0).copy_from(&rm);
-    rb.fixed_view_mut::<3, 3>(3, 3).copy_from(&rm);
-    let tlw = rb * tl * rb.transpose();
+    // R̄ T R̄ᵀ block by block (R̄ = diag(R, R): four 3×3 congruences, half the products)
+    let mut tlw = nalgebra::Matrix6::<f64>::zeros();
+    let rmt = rm.transpose();
+    for (r0, c0) in [(0, 0), (0, 3), (3, 0), (3, 3)] {
+        let b: Mat3 = tl.fixed_view::<3, 3>(r0, c0).into_owned();
+        tlw.fixed_view_mut::<3, 3>(r0, c0)
+            .copy_from(&(rm * b * rmt));
+    }
     let nn = 6 + n;
     let out = data.deriv.daba_dtau.as_mut_slice();
     for c in 0..6 {

@@ -191,7 +191,13 @@ pub(crate) fn spd_inverse_into(l: &DMatrix<f64>, w: &mut DMatrix<f64>, s: &mut D
     for r in 0..n {
         let wr = &ws[r * n + r..(r + 1) * n];
         for c in 0..=r {
-            let v = dot(wr, &ws[c * n + r..(c + 1) * n]);
+            let wc = &ws[c * n + r..(c + 1) * n];
+            // short columns: one running sum (the four-lane dot's set-up costs more)
+            let v = if wr.len() < 8 {
+                wr.iter().zip(wc).fold(0.0, |acc, (a, b)| acc + a * b)
+            } else {
+                dot(wr, wc)
+            };
             ss[c * n + r] = v;
             ss[r * n + c] = v;
         }
