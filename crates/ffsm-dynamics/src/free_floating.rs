@@ -103,8 +103,7 @@ pub(crate) fn ff_core(
     data.ff.c_m = c_m;
     let cb = data.b_f[0];
     // c* = c_m − H_bmᵀ H_b⁻¹ c_b = c_m + J_bmᵀ c_b (rotation-invariant, paper eq. 5).
-    for j in 0..n {
-        let col = data.b_jbm.column(j);
+    for (j, col) in data.b_jbm.as_slice().chunks_exact(6).enumerate() {
         let dot = col[0] * cb.lin.x
             + col[1] * cb.lin.y
             + col[2] * cb.lin.z
@@ -181,7 +180,7 @@ pub fn free_floating_terms(
     qd: &[f64],
     ee_frame: usize,
 ) -> Result<(), DynamicsError> {
-    let n = check_state(model, data, base_pose, q, qd)?;
+    check_state(model, data, base_pose, q, qd)?;
     let frame = model
         .frames
         .get(ee_frame)
@@ -198,24 +197,23 @@ pub fn free_floating_terms(
     data.ff.j_m = j_m;
     // J_float = J_m + J_b J_bm with J_b = [[1, −[r]×], [0, 1]]: v += v_bm − r × ω_bm, ω += ω_bm.
     let rw = base_pose.rot * p;
-    for j in 0..n {
-        let b = data.ff.j_bm.column(j);
+    let cols = data
+        .ff
+        .j_bm
+        .as_slice()
+        .chunks_exact(6)
+        .zip(data.ff.j_m.as_slice().chunks_exact(6))
+        .zip(data.ff.j_float.as_mut_slice().chunks_exact_mut(6));
+    for ((b, m), f) in cols {
         let bl = Vec3::new(b[0], b[1], b[2]);
         let ba = Vec3::new(b[3], b[4], b[5]);
         let lin = bl - rw.cross(&ba);
-        let m = data.ff.j_m.column(j);
-        let out = [
-            m[0] + lin.x,
-            m[1] + lin.y,
-            m[2] + lin.z,
-            m[3] + ba.x,
-            m[4] + ba.y,
-            m[5] + ba.z,
-        ];
-        let mut f = data.ff.j_float.column_mut(j);
-        for k in 0..6 {
-            f[k] = out[k];
-        }
+        f[0] = m[0] + lin.x;
+        f[1] = m[1] + lin.y;
+        f[2] = m[2] + lin.z;
+        f[3] = m[3] + ba.x;
+        f[4] = m[4] + ba.y;
+        f[5] = m[5] + ba.z;
     }
     let bm = data.b_m[frame.body];
     data.ff.ee_pose = base_pose.compose(&bm.compose(&frame.placement));

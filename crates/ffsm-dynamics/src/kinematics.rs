@@ -20,6 +20,16 @@ pub(crate) fn check_data(model: &Model, data: &Data) -> Result<(), DynamicsError
     Ok(())
 }
 
+/// True when every entry is finite: one pass summing `x·0` (NaN for ±∞ and NaN, else 0), folded
+/// without early exit so the loop stays branch-free; the failing index is searched only on
+/// failure. Every algorithm checks its arguments: with the `position` search over nalgebra's
+/// chained iterators as the first pass, `check_state` took 438 instructions per call on ffsm7,
+/// 202 with this one (callgrind).
+#[inline]
+fn all_finite(x: &[f64]) -> bool {
+    x.iter().fold(0.0f64, |acc, v| acc + v * 0.0) == 0.0
+}
+
 pub(crate) fn check_vec(what: &'static str, x: &[f64], n: usize) -> Result<(), DynamicsError> {
     if x.len() != n {
         return Err(DynamicsError::DimensionMismatch {
@@ -27,6 +37,9 @@ pub(crate) fn check_vec(what: &'static str, x: &[f64], n: usize) -> Result<(), D
             expected: n,
             got: x.len(),
         });
+    }
+    if all_finite(x) {
+        return Ok(());
     }
     if let Some(index) = x.iter().position(|v| !v.is_finite()) {
         return Err(DynamicsError::NonFinite {
@@ -43,6 +56,9 @@ pub(crate) fn check_finite6(
     lin: &Vec3,
     ang: &Vec3,
 ) -> Result<(), DynamicsError> {
+    if all_finite(lin.as_slice()) && all_finite(ang.as_slice()) {
+        return Ok(());
+    }
     if let Some(index) = lin.iter().chain(ang.iter()).position(|v| !v.is_finite()) {
         return Err(DynamicsError::NonFinite {
             what,
@@ -71,6 +87,9 @@ pub(crate) fn check_state(
 }
 
 pub(crate) fn check_pose(pose: &Transform) -> Result<(), DynamicsError> {
+    if all_finite(pose.rot.as_slice()) && all_finite(pose.trans.as_slice()) {
+        return Ok(());
+    }
     if let Some(index) = pose
         .rot
         .iter()
@@ -226,19 +245,16 @@ pub(crate) fn point_jacobian(
     j_m: &mut DMatrix<f64>,
 ) {
     let r = data.base_pose.rot;
-    j_m.fill(0.0);
+    let jm = j_m.as_mut_slice();
+    jm.fill(0.0);
     let mut i = body;
     while i != 0 {
         let s = data.b_s[i];
         let lin = r * (s.lin + s.ang.cross(p_b));
         let ang = r * s.ang;
-        let mut col = j_m.column_mut(i - 1);
-        col[0] = lin.x;
-        col[1] = lin.y;
-        col[2] = lin.z;
-        col[3] = ang.x;
-        col[4] = ang.y;
-        col[5] = ang.z;
+        let col = &mut jm[6 * (i - 1)..6 * i];
+        col[..3].copy_from_slice(lin.as_slice());
+        col[3..].copy_from_slice(ang.as_slice());
         i = data.consts[i].parent;
     }
     // ẋ_e from ẋ_b: v_e = v_o + ω × r_w = v_o − [r_w]× ω, ω_e = ω (paper eq. 3).
