@@ -13,37 +13,23 @@ use nalgebra::{DMatrix, DVector};
 /// ffsm7 H*: 240–247 ns against 319–334 ns (two runs, 2026-12-18).
 pub(crate) fn cholesky_into(a: &DMatrix<f64>, l: &mut DMatrix<f64>) -> bool {
     let n = a.nrows();
-    l.as_mut_slice().copy_from_slice(a.as_slice());
-    // Left-looking by columns: column j (rows j..n) loses l_jk · (column k) for k = 0..j, an
-    // axpy with contiguous columns, two columns k at a time. Every entry receives the same
-    // subtractions in the same order (k ascending) as the dot-product form
-    // `l_ij = (a_ij − Σ_k l_ik l_jk) / l_jj`, so the factor is the same to the bit.
-    let ls = l.as_mut_slice();
+    l.copy_from(a);
     for j in 0..n {
-        let (left, right) = ls.split_at_mut(j * n);
-        let colj = &mut right[j..n];
-        let mut pairs = left.chunks_exact(2 * n);
-        for two in &mut pairs {
-            let (c0, c1) = two.split_at(n);
-            let (l0, l1) = (c0[j], c1[j]);
-            for ((x, a0), a1) in colj.iter_mut().zip(&c0[j..]).zip(&c1[j..]) {
-                *x = (*x - a0 * l0) - a1 * l1;
-            }
+        let mut d = l[(j, j)];
+        for k in 0..j {
+            d -= l[(j, k)] * l[(j, k)];
         }
-        if let Some(colk) = pairs.remainder().get(..n) {
-            let ljk = colk[j];
-            for (x, lk) in colj.iter_mut().zip(&colk[j..]) {
-                *x -= lk * ljk;
-            }
-        }
-        let d = colj[0];
         if d.is_nan() || d <= 0.0 || !d.is_finite() {
             return false;
         }
         let d = d.sqrt();
-        colj[0] = d;
-        for x in &mut colj[1..] {
-            *x /= d;
+        l[(j, j)] = d;
+        for i in (j + 1)..n {
+            let mut s = l[(i, j)];
+            for k in 0..j {
+                s -= l[(i, k)] * l[(j, k)];
+            }
+            l[(i, j)] = s / d;
         }
     }
     true
@@ -177,8 +163,11 @@ pub(crate) fn spd_inverse_into(l: &DMatrix<f64>, w: &mut DMatrix<f64>, s: &mut D
             let x1 = (x[i + 1] - x0 * c0[i + 1]) / c1[i + 1];
             x[i] = x0;
             x[i + 1] = x1;
-            for ((xk, a0), a1) in x[i + 2..].iter_mut().zip(&c0[i + 2..]).zip(&c1[i + 2..]) {
-                *xk = (*xk - x0 * a0) - x1 * a1;
+            let xs = &mut x[i + 2..];
+            let m = xs.len();
+            let (a0, a1) = (&c0[i + 2..i + 2 + m], &c1[i + 2..i + 2 + m]);
+            for t in 0..m {
+                xs[t] = (xs[t] - x0 * a0[t]) - x1 * a1[t];
             }
             i += 2;
         }
