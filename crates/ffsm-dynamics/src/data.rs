@@ -231,6 +231,10 @@ pub struct Data {
     pub(crate) aba_dinv: Vec<f64>,
     pub(crate) aba_uu: Vec<f64>,
     pub(crate) aba_c: Vec<Motion>,
+    /// `I^C_0` (the system's composite inertia) factorized by the last `jbm_base`, for the solves
+    /// that follow it within the same algorithm call (its centre-of-mass Cholesky and 3×3
+    /// inverse cost about 350 instructions, and the reduced derivatives needed it three times).
+    pub(crate) ic0: Option<InertiaSolver>,
     /// Base-coordinate `H_bm` and `J_bm` (6×n) and scratch.
     pub(crate) b_hbm: DMatrix<f64>,
     pub(crate) b_jbm: DMatrix<f64>,
@@ -330,6 +334,7 @@ impl Data {
             aba_dinv: vec![0.0; nb],
             aba_uu: vec![0.0; nb],
             aba_c: vec![Motion::zero(); nb],
+            ic0: None,
             b_hbm: DMatrix::zeros(6, n),
             b_jbm: DMatrix::zeros(6, n),
             cor_j: DMatrix::zeros(6, n + 6),

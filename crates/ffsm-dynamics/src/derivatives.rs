@@ -30,7 +30,7 @@
 //! perturbation in Σ_I (docs/conventions.md, "Derivatives"): `p ← p + δp`, `R ← exp([δθ]×) R`.
 
 use crate::crba::crba_outputs;
-use crate::free_floating::{ff_reduced, jbm_base, reduced_unchecked};
+use crate::free_floating::{ff_reduced, ic0, jbm_base, reduced_unchecked_with};
 use crate::kinematics::{
     base_pass, check_finite6, check_state, check_vec, inertia_pass, to_base, velocity_pass,
 };
@@ -349,12 +349,7 @@ fn momentum_composites(data: &mut Data) {
 /// [`momentum_terms`] at zero momentum.
 fn twist_dq(data: &mut Data, base_pose: &Transform) -> Result<(), DynamicsError> {
     let n = data.nb - 1;
-    let solver = data.b_ic[0]
-        .solver()
-        .ok_or(DynamicsError::NotPositiveDefinite {
-            what: "H_b (the system's composite inertia)",
-            body: 0,
-        })?;
+    let solver = ic0(data)?;
     let d = &mut data.der;
     for j in 1..=n {
         let (l, a) = solver.solve(&d.mq[j].lin, &d.mq[j].ang);
@@ -635,12 +630,7 @@ pub fn aba_derivatives(
 fn mass_inverse(data: &mut Data, base_pose: &Transform) -> Result<(), DynamicsError> {
     let n = data.nb - 1;
     jbm_base(data)?;
-    let solver = data.b_ic[0]
-        .solver()
-        .ok_or(DynamicsError::NotPositiveDefinite {
-            what: "H_b (the system's composite inertia)",
-            body: 0,
-        })?;
+    let solver = ic0(data)?;
     let d = &mut data.der;
     // flat column-major slices (6×n: entry (k, c) at 6c + k; n×n: (r, c) at nc + r)
     let (p, j) = (data.b_hbm.as_slice(), data.b_jbm.as_slice());
@@ -738,12 +728,7 @@ fn reduced_core(
     qd: &[f64],
     qdd: &[f64],
 ) -> Result<(), DynamicsError> {
-    let solver = data.b_ic[0]
-        .solver()
-        .ok_or(DynamicsError::NotPositiveDefinite {
-            what: "H_b (the system's composite inertia)",
-            body: 0,
-        })?;
+    let solver = ic0(data)?;
     let mut tau = std::mem::take(&mut data.tau);
     rnea_base(data, &Motion::zero(), qd, Some(qdd), tau.as_mut_slice());
     let f0 = data.b_f[0];
@@ -830,7 +815,9 @@ pub fn reduced_inverse_derivatives(
 /// [`crate::reduced_forward_dynamics`] computes it) and its derivatives in [`Data::deriv`]:
 /// `dqdd_star_dq = −H*⁻¹ ∂τ*/∂q`, `dqdd_star_dqd = −H*⁻¹ ∂τ*/∂q̇` (at `q̈ = q̈*`),
 /// `dqdd_star_dtau = H*⁻¹`, with `dtau_star_dq`, `dtau_star_dqd` and `dbase_twist_dq` of
-/// [`reduced_inverse_derivatives`] at the same state.
+/// [`reduced_inverse_derivatives`] at the same state. Of `data.ff` it fills what the reduced
+/// model uses (`H_m`, `J_bm`, `H*`, `c_m`, `c*`, `c_b`, the base twist), not the rest of
+/// [`crate::reduced_forward_dynamics`]'s (`H_b`, `H_bm`, momentum, energy, centre of mass).
 pub fn reduced_forward_derivatives(
     model: &Model,
     data: &mut Data,
@@ -853,14 +840,10 @@ pub(crate) fn reduced_forward_derivatives_unchecked(
     tau: &[f64],
 ) -> Result<(), DynamicsError> {
     // q̈* exactly as the reduced simulator computes it (the same bits), leaving the bias c_b of
-    // ff_core (at the base acceleration a_c of zero classical ẍ_b, q̈ = 0) in b_f[0]
-    reduced_unchecked(data, base_pose, q, qd, tau)?;
-    let solver = data.b_ic[0]
-        .solver()
-        .ok_or(DynamicsError::NotPositiveDefinite {
-            what: "H_b (the system's composite inertia)",
-            body: 0,
-        })?;
+    // ff_core (at the base acceleration a_c of zero classical ẍ_b, q̈ = 0) in b_f[0]; without
+    // the Σ_I extras the derivatives do not use
+    reduced_unchecked_with(data, base_pose, q, qd, tau, false)?;
+    let solver = ic0(data)?;
     // F_0 is affine in a_0 and q̈: F_0 = c_b + P q̈ + I^C_0 (a_0 − a_c), so the base acceleration
     // of zero base wrench at q̈* needs no further pass
     let v0 = data.b_v[0];

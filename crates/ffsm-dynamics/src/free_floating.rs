@@ -1,6 +1,7 @@
 //! The free-floating quantities of paper eq. 1-5 in one pass (`free_floating_terms`), the zero-momentum base twist, the reduced joint-space dynamics, centre of mass, momentum and kinetic energy.
 
 use crate::crba::{crba_base, crba_outputs, rotate_columns};
+use crate::data::InertiaSolver;
 use crate::kinematics::{
     base_pass, check_data, check_finite6, check_pose, check_state, check_vec, inertia_pass,
     point_jacobian, to_base, velocity_pass,
@@ -11,15 +12,12 @@ use crate::{Data, DynamicsError, Model};
 use ffsm_spatial::{Force, Motion, Transform, Vec3};
 use nalgebra::Vector3;
 
-/// `J_bmᵇ = −H_bᵇ⁻¹ H_bmᵇ` in base coordinates, after `crba_base` (paper eq. 4).
+/// `J_bmᵇ = −H_bᵇ⁻¹ H_bmᵇ` in base coordinates, after `crba_base` (paper eq. 4); leaves the
+/// factorized `I^C_0` in `data.ic0` (see [`ic0`]).
 #[inline]
 pub(crate) fn jbm_base(data: &mut Data) -> Result<(), DynamicsError> {
-    let solver = data.b_ic[0]
-        .solver()
-        .ok_or(DynamicsError::NotPositiveDefinite {
-            what: "H_b (the system's composite inertia)",
-            body: 0,
-        })?;
+    data.ic0 = data.b_ic[0].solver();
+    let solver = ic0(data)?;
     for (c, d) in data
         .b_hbm
         .as_slice()
@@ -31,6 +29,16 @@ pub(crate) fn jbm_base(data: &mut Data) -> Result<(), DynamicsError> {
         d[3..].copy_from_slice((-w).as_slice());
     }
     Ok(())
+}
+
+/// The factorized `I^C_0` of the last [`jbm_base`]: valid only after it within the same
+/// algorithm call (every caller runs it, directly or through `ff_reduced`, first).
+#[inline]
+pub(crate) fn ic0(data: &Data) -> Result<InertiaSolver, DynamicsError> {
+    data.ic0.ok_or(DynamicsError::NotPositiveDefinite {
+        what: "H_b (the system's composite inertia)",
+        body: 0,
+    })
 }
 
 /// `Σ_j X[:, j] x_j` for a 6×n matrix as a motion.
@@ -95,6 +103,19 @@ pub(crate) fn ff_core(
     q: &[f64],
     qd: &[f64],
 ) -> Result<(), DynamicsError> {
+    ff_core_with(data, base_pose, q, qd, true)
+}
+
+/// [`ff_core`]; with `full = false` only what the reduced model needs (`H_m`, `J_bm`, `H*`,
+/// `c_m`, `c*`, `c_b` and the base twist: the same operations, so the same bits), without `H_b`
+/// and `H_bm` in Σ_I, momentum, kinetic energy and centre of mass.
+pub(crate) fn ff_core_with(
+    data: &mut Data,
+    base_pose: &Transform,
+    q: &[f64],
+    qd: &[f64],
+    full: bool,
+) -> Result<(), DynamicsError> {
     let n = data.nb - 1;
     let v0 = ff_reduced(data, base_pose, q, qd)?;
     let a0 = base_spatial_acc(base_pose, &v0, &Motion::zero());
@@ -113,13 +134,16 @@ pub(crate) fn ff_core(
         data.ff.c_star[j] = data.ff.c_m[j] + dot;
     }
     // Outputs in the conventions.
-    crba_outputs(data);
     let r = base_pose.rot;
     data.ff.c_b = wrench_to_world(base_pose, &cb).to_vector();
     data.ff.base_twist = Motion {
         lin: r * v0.lin,
         ang: r * v0.ang,
     };
+    if !full {
+        return Ok(());
+    }
+    crba_outputs(data);
     // Momentum at the base origin from H ν: H_b ẋ_b + H_bm q̇, and the kinetic energy ½ νᵀ H ν.
     let hb = data.b_ic[0].mul(&v0) + {
         let m = mul6(&data.b_hbm, qd);
@@ -299,7 +323,20 @@ pub(crate) fn reduced_unchecked(
     qd: &[f64],
     tau: &[f64],
 ) -> Result<(), DynamicsError> {
-    ff_core(data, base_pose, q, qd)?;
+    reduced_unchecked_with(data, base_pose, q, qd, tau, true)
+}
+
+/// [`reduced_unchecked`] with the `full` of [`ff_core_with`] (`q̈` and the base twist are the
+/// same bits either way).
+pub(crate) fn reduced_unchecked_with(
+    data: &mut Data,
+    base_pose: &Transform,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    full: bool,
+) -> Result<(), DynamicsError> {
+    ff_core_with(data, base_pose, q, qd, full)?;
     if !cholesky_into(&data.ff.h_star, &mut data.red_l) {
         return Err(DynamicsError::NotPositiveDefinite {
             what: "H* (generalized inertia, paper eq. 5)",
