@@ -240,7 +240,16 @@ pub(crate) fn held_base_core(data: &mut Data, fill_mass: bool) {
         let ic = &data.b_ic[j];
         let (e22, pl) = (&d.e22[j], &d.hc[j].lin);
         d.y[j] = y;
-        d.pk[j] = ic.mul(&s);
+        d.pk[j] = if fill_mass {
+            ic.mul(&s)
+        } else {
+            // the CRBA of this state already formed I^C_j S_j as H_bm's column
+            let c = &data.b_hbm.as_slice()[6 * (j - 1)..6 * j];
+            Force {
+                lin: Vec3::new(c[0], c[1], c[2]),
+                ang: Vec3::new(c[3], c[4], c[5]),
+            }
+        };
         d.qk[j] = e_tr_mul(e22, pl, &s);
         d.aq[j] = ic.mul(&y) + e_mul(e22, pl, &u) + s.cross_force(&data.b_f[j]);
         d.av[j] = ic.mul(&u) * 2.0 + e_mul(e22, pl, &s);
@@ -348,20 +357,19 @@ fn momentum_composites(data: &mut Data) {
 /// coordinates, into `der.vq`) and its Σ_I form `dbase_twist_dq = R̄ V_q`, after
 /// [`momentum_terms`] at zero momentum.
 fn twist_dq(data: &mut Data, base_pose: &Transform) -> Result<(), DynamicsError> {
-    let n = data.nb - 1;
     let solver = ic0(data)?;
     let d = &mut data.der;
-    for j in 1..=n {
-        let (l, a) = solver.solve(&d.mq[j].lin, &d.mq[j].ang);
-        for k in 0..3 {
-            d.vq[(k, j - 1)] = -l[k];
-            d.vq[(k + 3, j - 1)] = -a[k];
-        }
-        let (l, a) = (base_pose.rot * (-l), base_pose.rot * (-a));
-        for k in 0..3 {
-            data.deriv.dbase_twist_dq[(k, j - 1)] = l[k];
-            data.deriv.dbase_twist_dq[(k + 3, j - 1)] = a[k];
-        }
+    let cols =
+        d.vq.as_mut_slice()
+            .chunks_exact_mut(6)
+            .zip(data.deriv.dbase_twist_dq.as_mut_slice().chunks_exact_mut(6));
+    for ((vc, wc), mq) in cols.zip(&d.mq[1..]) {
+        let (l, a) = solver.solve(&mq.lin, &mq.ang);
+        let (l, a) = (-l, -a);
+        vc[..3].copy_from_slice(l.as_slice());
+        vc[3..].copy_from_slice(a.as_slice());
+        wc[..3].copy_from_slice((base_pose.rot * l).as_slice());
+        wc[3..].copy_from_slice((base_pose.rot * a).as_slice());
     }
     Ok(())
 }
