@@ -14,7 +14,7 @@ use nalgebra::DMatrix;
 /// (every entry written, its ancestors the contiguous range `1..=i`) skips. Walking the ancestors
 /// of every pair to find the unrelated entries, as before, was O(n²·depth): with it and the
 /// bounds-checked 2-D indexing, [`crba`] on a random chain of n = 30 took 77 k instructions per
-/// call, 39 k without (callgrind).
+/// call, 38 k without (callgrind).
 #[inline]
 pub(crate) fn crba_base(data: &mut Data) {
     let nb = data.nb;
