@@ -254,3 +254,64 @@ fn path_sensitivities_match_finite_differences_on_ffsm7_with_payload() {
         check_path(&m, &s)
     });
 }
+
+/// The chained step Jacobians of a whole simulated run (20 steps, torques switching) against
+/// central differences of the whole run.
+#[test]
+fn chained_step_jacobians_match_a_whole_simulated_run() {
+    let m = ffsm7();
+    run("ffsm7_run_jacobian", 3, state(m.nq()), |s| {
+        let n = m.nq();
+        let nx = 6 + 2 * n;
+        let (steps, dt) = (20usize, 0.1);
+        // moderate rates, so that 2 s of motion stay in the well-resolved regime of the step
+        let mut s = s;
+        s.qd.iter_mut().for_each(|v| *v *= 0.05);
+        let x0 = reduced_state(&m, &s);
+        let torque = |k: usize| -> Vec<f64> {
+            s.tau
+                .iter()
+                .enumerate()
+                .map(|(i, t)| {
+                    t * if (k / 5 + i).is_multiple_of(2) {
+                        1.0
+                    } else {
+                        -0.5
+                    }
+                })
+                .collect()
+        };
+        let mut sim = ReducedSimulator::new(&m);
+        let mut jac = StepJacobian::new(&m);
+        let mut x = x0.clone();
+        let mut total = DMatrix::<f64>::identity(nx, nx);
+        for k in 0..steps {
+            sim.step_with_jacobian(&m, &mut x, &torque(k), dt, &mut jac)
+                .unwrap();
+            total = &jac.dstate * total;
+        }
+        let mut w = ReducedSimulator::new(&m);
+        let xf = x;
+        let mut run_from = |x: ReducedState| {
+            let mut y = x;
+            for k in 0..steps {
+                w.step(&m, &mut y, &torque(k), dt).unwrap();
+            }
+            minus(&y, &xf)
+        };
+        let h = 1e-4;
+        let mut fd = DMatrix::zeros(nx, nx);
+        for c in 0..nx {
+            let mut at = |e: f64| {
+                let mut dx = DVector::zeros(nx);
+                dx[c] = e;
+                run_from(moved(&x0, &dx))
+            };
+            let col = (8.0 * (at(h) - at(-h)) - (at(2.0 * h) - at(-2.0 * h))) / (12.0 * h);
+            fd.set_column(c, &col);
+        }
+        let e = rel_err(&total, &fd);
+        prop_assert!(e <= 1e-6, "whole run: relative error {e:e}");
+        Ok(())
+    });
+}
