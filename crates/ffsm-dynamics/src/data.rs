@@ -1,6 +1,5 @@
 //! The mutable `Data` workspace (Pinocchio's Model/Data split): allocated once by `Data::new`, written by every algorithm.
 
-use crate::derivatives::{DerivScratch, Derivatives};
 use crate::{JointKind, Model};
 use ffsm_spatial::{Force, Mat3, Mat6, Motion, SpatialInertia, Transform, Vec3, Vec6, skew};
 use nalgebra::{DMatrix, DVector, Matrix6, Vector3, Vector6};
@@ -194,6 +193,124 @@ impl FreeFloatingTerms {
             com: Vector3::zeros(),
             momentum: Force::zero(),
             kinetic_energy: 0.0,
+        }
+    }
+}
+
+/// The outputs of the derivative algorithms (in [`Data::deriv`]), each sized once by
+/// [`Data::new`]. Rows are output components, columns input components. The floating-base
+/// matrices are `(6+n)×(6+n)`: rows `[F_b; τ]` (the base wrench at the base origin, Σ_I axes,
+/// then the joint forces); configuration columns `[δp; δθ; q]` (the left tangent of the base pose
+/// in Σ_I, then the joints); velocity columns `[v_o; ω; q̇]` (the base twist `ẋ_b` in Σ_I, then
+/// the joint rates). The reduced matrices are `n×n` in the joints.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Derivatives {
+    /// `∂[F_b; τ]/∂[δp; δθ; q]` of the inverse dynamics ([`rnea_derivatives`]); the `δp`
+    /// columns are zero (no gravity: the dynamics are invariant under translation).
+    pub drnea_dq: DMatrix<f64>,
+    /// `∂[F_b; τ]/∂[ẋ_b; q̇]`.
+    pub drnea_dv: DMatrix<f64>,
+    /// `∂[F_b; τ]/∂[ẍ_b; q̈] = H`, the mass matrix of paper eq. 1.
+    pub mass: DMatrix<f64>,
+    /// `∂[ẍ_b; q̈]/∂[δp; δθ; q] = −H⁻¹ ∂[F_b; τ]/∂[δp; δθ; q]` at the forward-dynamics solution
+    /// ([`aba_derivatives`]).
+    pub daba_dq: DMatrix<f64>,
+    /// `∂[ẍ_b; q̈]/∂[ẋ_b; q̇] = −H⁻¹ ∂[F_b; τ]/∂[ẋ_b; q̇]`.
+    pub daba_dv: DMatrix<f64>,
+    /// `∂[ẍ_b; q̈]/∂[F_b; τ] = H⁻¹`.
+    pub daba_dtau: DMatrix<f64>,
+    /// `∂τ*/∂q` of the reduced inverse dynamics `τ* = H*(q) q̈ + c*(q, q̇)` (paper eq. 5), the
+    /// base twist `J_bm q̇` and the base acceleration of zero base wrench following `q`
+    /// ([`reduced_inverse_derivatives`]).
+    pub dtau_star_dq: DMatrix<f64>,
+    /// `∂τ*/∂q̇`.
+    pub dtau_star_dqd: DMatrix<f64>,
+    /// `∂q̈*/∂q = −H*⁻¹ ∂τ*/∂q` at `q̈* = H*⁻¹(τ − c*)` ([`reduced_forward_derivatives`]).
+    pub dqdd_star_dq: DMatrix<f64>,
+    /// `∂q̈*/∂q̇ = −H*⁻¹ ∂τ*/∂q̇`.
+    pub dqdd_star_dqd: DMatrix<f64>,
+    /// `∂q̈*/∂τ = H*⁻¹`.
+    pub dqdd_star_dtau: DMatrix<f64>,
+    /// `∂(J_bm(q) q̇)/∂q` (6×n): the joint dependence of the zero-momentum base twist
+    /// `ẋ_b = [v_o; ω]` (Σ_I) at fixed `q̇` and base attitude (paper eq. 4).
+    pub dbase_twist_dq: DMatrix<f64>,
+}
+
+impl Derivatives {
+    pub(crate) fn new(n: usize) -> Self {
+        let nn = 6 + n;
+        let full = || DMatrix::zeros(nn, nn);
+        let red = || DMatrix::zeros(n, n);
+        Self {
+            drnea_dq: full(),
+            drnea_dv: full(),
+            mass: full(),
+            daba_dq: full(),
+            daba_dv: full(),
+            daba_dtau: full(),
+            dtau_star_dq: red(),
+            dtau_star_dqd: red(),
+            dqdd_star_dq: red(),
+            dqdd_star_dqd: red(),
+            dqdd_star_dtau: red(),
+            dbase_twist_dq: DMatrix::zeros(6, n),
+        }
+    }
+}
+
+/// Per-body scratch of the derivative recursions (allocated by [`Data::new`]).
+#[derive(Debug, Clone)]
+pub(crate) struct DerivScratch {
+    /// The angular block `E22^C_k` of `E^C_k` (composite after the backward pass); the linear
+    /// block row is `−2[P_l]×` with `P_l` the composite linear momentum `hc[k].lin`
+    /// ([`e_mul`]).
+    pub e22: Vec<Mat3>,
+    /// Composite momenta `h^C_k = Σ_{i ⪰ k} I_i v_i`.
+    pub hc: Vec<Force>,
+    /// `u_j`, `y_j`.
+    pub u: Vec<Motion>,
+    pub y: Vec<Motion>,
+    /// `E^Cᵀ_k S_k` as a force (pairs with motions).
+    pub qk: Vec<Force>,
+    /// `I^C_k S_k`.
+    pub pk: Vec<Force>,
+    /// `A^q_j`, `A^v_j`, and `M^q_j = S_j ×* h^C_j + I^C_j u_j` (the momentum's joint derivative).
+    pub aq: Vec<Force>,
+    pub av: Vec<Force>,
+    pub mq: Vec<Force>,
+    /// Held-base joint blocks `∂τ/∂q`, `∂τ/∂q̇` (n×n).
+    pub dq: DMatrix<f64>,
+    pub dv: DMatrix<f64>,
+    /// `∂v_0/∂q` at zero momentum, base coordinates (6×n).
+    pub vq: DMatrix<f64>,
+    /// `H*`, its Cholesky factor and inverse (n×n), and `J_bm H*⁻¹` (6×n), base coordinates,
+    /// for `H⁻¹` by blocks.
+    pub hs: DMatrix<f64>,
+    pub ls: DMatrix<f64>,
+    pub hsinv: DMatrix<f64>,
+    pub k6: DMatrix<f64>,
+}
+
+impl DerivScratch {
+    pub(crate) fn new(nb: usize) -> Self {
+        let n = nb.saturating_sub(1);
+        Self {
+            e22: vec![Mat3::zeros(); nb],
+            hc: vec![Force::zero(); nb],
+            u: vec![Motion::zero(); nb],
+            y: vec![Motion::zero(); nb],
+            qk: vec![Force::zero(); nb],
+            pk: vec![Force::zero(); nb],
+            aq: vec![Force::zero(); nb],
+            av: vec![Force::zero(); nb],
+            mq: vec![Force::zero(); nb],
+            dq: DMatrix::zeros(n, n),
+            dv: DMatrix::zeros(n, n),
+            vq: DMatrix::zeros(6, n),
+            hs: DMatrix::zeros(n, n),
+            ls: DMatrix::zeros(n, n),
+            hsinv: DMatrix::zeros(n, n),
+            k6: DMatrix::zeros(6, n),
         }
     }
 }

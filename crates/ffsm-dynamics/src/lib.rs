@@ -76,10 +76,10 @@ pub use coriolis::{
     coriolis_matrix, reduced_coriolis_matrix, reduced_coriolis_recursive, reduced_sdc_terms,
 };
 pub use crba::crba;
-pub use data::{Data, FreeFloatingTerms};
+pub use data::{Data, Derivatives, FreeFloatingTerms};
 pub use derivatives::{
-    Derivatives, aba_derivatives, reduced_forward_derivatives, reduced_inverse_derivatives,
-    rnea_derivatives, zero_momentum_twist_derivatives,
+    aba_derivatives, reduced_forward_derivatives, reduced_inverse_derivatives, rnea_derivatives,
+    zero_momentum_twist_derivatives,
 };
 pub use dynamics_error::DynamicsError;
 pub use error::ModelError;
