@@ -142,7 +142,17 @@ fn the_planner_layers_import_only_downwards() {
         if m != "study" {
             assert!(!deps.contains("study"), "{m} imports study");
         }
-        if ["file", "problem", "trajectory", "ik", "desired", "replan"].contains(&m.as_str()) {
+        if [
+            "file",
+            "problem",
+            "trajectory",
+            "ik",
+            "desired",
+            "replan",
+            "scp",
+        ]
+        .contains(&m.as_str())
+        {
             for upper in ["plan", "closed_loop", "controller", "adapt", "constraints"] {
                 assert!(!deps.contains(upper), "{m} imports {upper}");
             }

@@ -107,6 +107,14 @@ pub enum PlannerError {
         /// What went wrong.
         reason: String,
     },
+    /// The conic solver of the optimal re-planner refused a subproblem (its data or settings).
+    #[error("conic solver failed while {context}: {reason}")]
+    Solver {
+        /// What was being solved.
+        context: &'static str,
+        /// The solver's message.
+        reason: String,
+    },
     /// An argument given to a library function is invalid (dimensions, empty series, ...).
     #[error("invalid argument `{name}`: {reason}")]
     InvalidArgument {

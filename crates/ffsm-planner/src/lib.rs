@@ -2,7 +2,7 @@
 //!
 //! Layers, each importing only the ones before it: [`file`] (the RON format as written) →
 //! [`problem`] (built once, validated, SI units, immutable; builders for variations) → the
-//! motion ([`trajectory`], [`ik`], [`desired`], [`replan`]) → the closed loop ([`controller`],
+//! motion ([`trajectory`], [`ik`], [`desired`], [`replan`], [`scp`]) → the closed loop ([`controller`],
 //! [`closed_loop`], [`constraints`], [`adapt`], [`plan`]) → [`study`] (payload capacity,
 //! trade-off and ablation runs in parallel).
 //!
@@ -40,6 +40,7 @@ pub mod metrics;
 pub mod plan;
 pub mod problem;
 pub mod replan;
+pub mod scp;
 pub mod study;
 pub mod trajectory;
 pub mod weights;

@@ -1,0 +1,1065 @@
+//! Optimal re-planning of the desired joint path by sequential convex programming: the correction of [`crate::replan::CorrectedTrajectory`] optimized for the least peak torque or energy (paper eq. 31) within a fraction of the end-effector tolerance (eq. 28), each subproblem a second-order cone program on the analytical derivatives, solved by Clarabel.
+//!
+//! **Variables.** The correction coefficients `c` (rad; joint `i`, basis `b`:
+//! `q_i(t) += c_ib φ_b(s)`, the bumps of [`crate::replan::bump`], which vanish with their first two
+//! derivatives at both ends, so the move stays rest to rest), and per subproblem the step `δc`, the
+//! peak epigraph variable `t` and one elastic slack `σ ≥ 0`.
+//!
+//! **Linearizations at the iterate.** The reduced inverse dynamics `τ* = H*(q) q̈ + c*(q, q̇)`
+//! (eq. 5) by [`ffsm_dynamics::reduced_inverse_derivatives`]:
+//! `δτ = ∂τ*/∂q δq + ∂τ*/∂q̇ δq̇ + H* δq̈` with `δq = Φ δc`; the end-effector pose along the
+//! zero-momentum base motion, the base attitude's path dependence included, by
+//! [`ffsm_dynamics::PathSensitivity`] on the linearization grid; the base angular rate in base
+//! axes `(J_bm q̇)_ω` by [`ffsm_dynamics::zero_momentum_twist_derivatives`]; joint positions and
+//! rates are linear in `c` and enter exactly.
+//!
+//! **Subproblem** (a second-order cone program): minimize `t/τ̂` (peak), or the Gauss–Newton
+//! model of `E/Ê` with `E = Σ_j ∫ (q̇_j τ_j)² dt` (energy), or `t/τ̂ + w E/Ê` (mix), plus `μσ`,
+//! subject to `|τ_ij + g_ij δc| ≤ t` at the screened samples, the end-effector deviation from
+//! the original path as Euclidean cones `‖e_p + J_p δc‖ ≤ f·tol_p (1 + σ)` and
+//! `‖e_o + J_o δc‖ ≤ f·tol_o (1 + σ)` at every node of the linearization grid, torque, joint-rate,
+//! position and base-rate limits `(1 + σ)`-relaxed, and the trust region `|δc| ≤ Δ`. The
+//! elastic slack keeps every subproblem feasible; a plan is feasible when the slack and the true
+//! violations on the check grid are zero.
+//!
+//! **Trust region.** A step is accepted when the true merit (objective + `μ`·largest relative
+//! violation, evaluated on the check grid) falls by at least a tenth of what the model predicted;
+//! the radius doubles after a ratio above 3/4 at the boundary, halves after a rejection. The
+//! iteration stops when the predicted decrease falls below `tol` or the radius below
+//! `Δ_min`. Torque rows are screened: samples of the linearization grid and the local maxima of
+//! `|τ_j|` on the check grid above 60 % of the current peak (so the peak between coarse samples
+//! cannot escape), likewise joint rates and the limits near activity; screening is re-done at
+//! every iterate and the acceptance test sees every sample. Deterministic: Clarabel runs
+//! single-threaded, the same input gives the same plan.
+
+use crate::PlannerError;
+use crate::desired::DesiredMotion;
+use crate::metrics::{ee_error, energy_index};
+use crate::problem::Limits;
+use crate::replan::{CorrectedTrajectory, ReplanProblem, bump};
+use crate::trajectory::JointTrajectory;
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use ffsm_dynamics::{
+    Data, PathSensitivity, reduced_inverse_derivatives, zero_momentum_twist_derivatives,
+};
+use ffsm_spatial::{Transform, Vec3, so3};
+use nalgebra::{DMatrix, DVector};
+
+/// What the optimal re-planner minimizes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ScpObjective {
+    /// The peak `max |τ_ij|` over joints and samples (an epigraph variable, not a p-norm),
+    /// relative to the original path's.
+    Peak,
+    /// The energy index of paper eq. 31, relative to the original path's.
+    Energy,
+    /// `peak ratio + energy_weight · energy ratio`.
+    Mix {
+        /// Weight of the energy ratio.
+        energy_weight: f64,
+    },
+}
+
+/// Settings of [`scp_replan`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScpSpec {
+    /// Basis functions per joint.
+    pub basis: usize,
+    /// The end-effector path must stay within this fraction of the tolerances of eq. 28.
+    pub tolerance_fraction: f64,
+    /// What is minimized.
+    pub objective: ScpObjective,
+    /// Step of the linearization grid of the end-effector path and base rate (s).
+    pub dt_linearize: f64,
+    /// Step of the check grid on which every step is judged (s).
+    pub dt_check: f64,
+    /// SCP iterations (subproblems solved) at most.
+    pub max_iterations: usize,
+    /// Initial trust-region radius (rad, per coefficient).
+    pub trust_radius: f64,
+    /// Smallest radius before stopping (rad).
+    pub min_trust_radius: f64,
+    /// Stop when the predicted merit decrease is below this.
+    pub tol: f64,
+    /// Penalty weight μ of the relative violation (raised ×10 when the iterations end at a
+    /// violating point, so that the penalty is exact).
+    pub penalty: f64,
+}
+
+impl Default for ScpSpec {
+    fn default() -> Self {
+        Self {
+            basis: 6,
+            tolerance_fraction: 0.95,
+            objective: ScpObjective::Peak,
+            dt_linearize: 2.0,
+            dt_check: 0.1,
+            max_iterations: 40,
+            trust_radius: 0.02,
+            min_trust_radius: 1e-7,
+            tol: 1e-7,
+            penalty: 10.0,
+        }
+    }
+}
+
+impl ScpSpec {
+    fn validate(&self) -> Result<(), PlannerError> {
+        let bad =
+            |name: &'static str, reason: String| PlannerError::InvalidArgument { name, reason };
+        if self.basis == 0 {
+            return Err(bad("basis", "must be ≥ 1".into()));
+        }
+        let positive = [
+            ("tolerance_fraction", self.tolerance_fraction),
+            ("dt_linearize", self.dt_linearize),
+            ("dt_check", self.dt_check),
+            ("trust_radius", self.trust_radius),
+            ("min_trust_radius", self.min_trust_radius),
+            ("tol", self.tol),
+            ("penalty", self.penalty),
+        ];
+        for (name, v) in positive {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(bad(name, format!("must be finite and > 0, got {v}")));
+            }
+        }
+        if let ScpObjective::Mix { energy_weight } = self.objective
+            && !(energy_weight >= 0.0 && energy_weight.is_finite())
+        {
+            return Err(bad(
+                "energy_weight",
+                format!("must be finite and ≥ 0, got {energy_weight}"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// What [`scp_replan`] reached, measured on the grid it was given (the scenario's).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScpSummary {
+    /// Subproblems solved.
+    pub iterations: usize,
+    /// Steps accepted.
+    pub accepted: usize,
+    /// The objective (ratios against the original path) at the start and at the end.
+    pub objective: (f64, f64),
+    /// Peak |τ| along the re-planned path / along the original path.
+    pub torque_ratio: f64,
+    /// E (eq. 31) along the re-planned path / along the original path.
+    pub energy_ratio: f64,
+    /// Largest end-effector deviation of the re-planned path from the original (m, rad).
+    pub max_ee_deviation: (f64, f64),
+    /// Largest relative violation of any constraint (0 when all hold).
+    pub max_violation: f64,
+    /// The constraint of that violation ("none" when every one holds).
+    pub worst_constraint: &'static str,
+    /// Every constraint holds on the grid (deviation within the fraction of the tolerances,
+    /// limits within their bounds).
+    pub feasible: bool,
+    /// The coefficients (rad), joint-major.
+    pub coeffs: Vec<f64>,
+}
+
+/// One evaluation of a candidate on a grid: the true objective pieces and violations.
+struct Eval {
+    motion: DesiredMotion,
+    peak: f64,
+    energy: f64,
+    /// Largest relative violation over every constraint and sample (0 if none).
+    violation: f64,
+    /// The constraint of that violation ("none" when every one holds).
+    worst: &'static str,
+    max_dev: (f64, f64),
+}
+
+struct Ctx<'a, T: JointTrajectory + Clone> {
+    pb: &'a ReplanProblem<'a, T>,
+    spec: &'a ScpSpec,
+    limits: &'a Limits,
+    n: usize,
+    m: usize,
+    reference_check: DesiredMotion,
+    reference_lin: DesiredMotion,
+    peak_ref: f64,
+    energy_ref: f64,
+    /// The tolerance fraction the iterations enforce (the spec's, tightened when the caller's
+    /// grid finds a deviation between check samples).
+    fraction: f64,
+    /// The penalty weight in force.
+    penalty: f64,
+}
+
+impl<T: JointTrajectory + Clone> Ctx<'_, T> {
+    fn trajectory(&self, c: &[f64]) -> CorrectedTrajectory<T> {
+        CorrectedTrajectory {
+            base: self.pb.base.clone(),
+            t0: self.pb.window.0,
+            duration: self.pb.window.1,
+            basis: self.spec.basis,
+            coeffs_deg: c.iter().map(|v| v.to_degrees()).collect(),
+        }
+    }
+
+    fn objective(&self, peak: f64, energy: f64) -> f64 {
+        match self.spec.objective {
+            ScpObjective::Peak => peak / self.peak_ref,
+            ScpObjective::Energy => energy / self.energy_ref,
+            ScpObjective::Mix { energy_weight } => {
+                peak / self.peak_ref + energy_weight * energy / self.energy_ref
+            }
+        }
+    }
+
+    fn merit(&self, e: &Eval) -> f64 {
+        self.objective(e.peak, e.energy) + self.penalty * e.violation
+    }
+
+    /// Evaluates `c` on the grid `dt` against `reference` (the original path on that grid), the
+    /// end-effector deviation against the enforced fraction.
+    fn evaluate(
+        &self,
+        c: &[f64],
+        dt: f64,
+        reference: &DesiredMotion,
+    ) -> Result<Eval, PlannerError> {
+        self.evaluate_at(c, dt, reference, self.fraction)
+    }
+
+    /// [`Ctx::evaluate`] against the tolerance fraction `f`.
+    fn evaluate_at(
+        &self,
+        c: &[f64],
+        dt: f64,
+        reference: &DesiredMotion,
+        f: f64,
+    ) -> Result<Eval, PlannerError> {
+        let pb = self.pb;
+        let motion = DesiredMotion::build(
+            pb.model,
+            &self.trajectory(c),
+            &pb.base_pose0,
+            pb.ee_frame,
+            dt,
+            pb.horizon,
+            0.0,
+        )?;
+        let kf = motion.k_final.min(reference.k_final);
+        let lim = self.limits;
+        let (tp, to) = (f * pb.tolerances.0, f * pb.tolerances.1);
+        let (mut peak, mut dp, mut dr) = (0.0f64, 0.0f64, 0.0f64);
+        let (mut viol, mut worst) = (0.0f64, "none");
+        let mut see = |v: f64, what: &'static str| {
+            if v > viol {
+                viol = v;
+                worst = what;
+            }
+        };
+        for k in 0..=kf {
+            let (ep, eo) = ee_error(&reference.ee_pose[k], &motion.ee_pose[k]);
+            dp = dp.max(ep.norm());
+            dr = dr.max(eo.norm());
+            see(ep.norm() / tp - 1.0, "end-effector position deviation");
+            see(eo.norm() / to - 1.0, "end-effector orientation deviation");
+            for j in 0..self.n {
+                let tau = motion.tau[k][j];
+                peak = peak.max(tau.abs());
+                see(tau / lim.u_max[j] - 1.0, "torque upper limit");
+                see(tau / lim.u_min[j] - 1.0, "torque lower limit");
+                see(
+                    motion.qd[k][j].abs() / lim.joint_rate_max[j] - 1.0,
+                    "joint rate limit",
+                );
+                if let Some((lo, hi)) = lim.joint_position[j] {
+                    let q = motion.q[k][j];
+                    let span = (hi - lo).abs().max(1e-12);
+                    see((q - hi) / span, "joint position upper limit");
+                    see((lo - q) / span, "joint position lower limit");
+                }
+            }
+            let wb = motion.base_pose[k].rot.tr_mul(&motion.base_twist[k].ang);
+            for a in 0..3 {
+                see(
+                    wb[a].abs() / lim.base_rate_max[a] - 1.0,
+                    "base angular rate limit",
+                );
+            }
+        }
+        let energy = energy_index(&motion.qd, &motion.tau, motion.dt, kf);
+        if !(peak.is_finite() && energy.is_finite() && viol.is_finite()) {
+            return Err(PlannerError::NonFinite {
+                quantity: "SCP re-planning evaluation",
+                index: 0,
+                value: peak + energy + viol,
+                time: 0.0,
+            });
+        }
+        Ok(Eval {
+            motion,
+            peak,
+            energy,
+            violation: viol.max(0.0),
+            worst,
+            max_dev: (dp, dr),
+        })
+    }
+
+    /// Basis values at time `t`: `(φ_b(s), φ_b'(s)/T, φ_b''(s)/T²)` for every `b`.
+    fn basis_at(&self, t: f64) -> Vec<(f64, f64, f64)> {
+        let (t0, d) = self.pb.window;
+        let s = (t - t0) / d;
+        (0..self.spec.basis)
+            .map(|b| {
+                let (f, f1, f2) = bump(b, s);
+                (f, f1 / d, f2 / (d * d))
+            })
+            .collect()
+    }
+}
+
+/// A linear constraint row `a·x ≤ b` (x = [δc; t; σ]) or a cone block.
+struct Rows {
+    /// Nonnegative-cone rows: (dense coefficients over x, right-hand side).
+    lin: Vec<(Vec<f64>, f64)>,
+    /// Second-order cones of dimension 4: rows (coefficients, rhs) in the order [s0; s1..3].
+    soc: Vec<[(Vec<f64>, f64); 4]>,
+}
+
+/// Triplets of dense rows into Clarabel's compressed-column form.
+fn csc_from_rows(rows: &[&(Vec<f64>, f64)], ncols: usize) -> CscMatrix<f64> {
+    let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); ncols];
+    for (r, (a, _)) in rows.iter().enumerate() {
+        for (c, v) in a.iter().enumerate() {
+            if *v != 0.0 {
+                cols[c].push((r, *v));
+            }
+        }
+    }
+    let mut colptr = Vec::with_capacity(ncols + 1);
+    let (mut rowval, mut nzval) = (Vec::new(), Vec::new());
+    colptr.push(0);
+    for col in &cols {
+        for (r, v) in col {
+            rowval.push(*r);
+            nzval.push(*v);
+        }
+        colptr.push(rowval.len());
+    }
+    CscMatrix::new(rows.len(), ncols, colptr, rowval, nzval)
+}
+
+/// Upper triangle of a dense symmetric matrix in compressed-column form.
+fn csc_upper(p: &DMatrix<f64>) -> CscMatrix<f64> {
+    let n = p.ncols();
+    let mut colptr = vec![0];
+    let (mut rowval, mut nzval) = (Vec::new(), Vec::new());
+    for c in 0..n {
+        for r in 0..=c {
+            let v = p[(r, c)];
+            if v != 0.0 {
+                rowval.push(r);
+                nzval.push(v);
+            }
+        }
+        colptr.push(rowval.len());
+    }
+    CscMatrix::new(n, n, colptr, rowval, nzval)
+}
+
+/// Optimizes the correction of `pb.base` by sequential convex programming (module
+/// documentation) and returns the corrected trajectory and what it reaches on the grid `dt`.
+/// Errors: invalid settings, the dynamics' errors, a subproblem the solver cannot solve
+/// ([`PlannerError::InvalidArgument`] naming the status), non-finite evaluations.
+pub fn scp_replan<T: JointTrajectory + Clone>(
+    pb: &ReplanProblem<'_, T>,
+    spec: &ScpSpec,
+    limits: &Limits,
+    dt: f64,
+    progress: &mut dyn FnMut(&ScpProgress),
+) -> Result<(CorrectedTrajectory<T>, ScpSummary), PlannerError> {
+    spec.validate()?;
+    if !(pb.window.1 > 0.0 && pb.window.1.is_finite()) {
+        return Err(PlannerError::InvalidArgument {
+            name: "replan window",
+            reason: format!("duration must be > 0, got {}", pb.window.1),
+        });
+    }
+    let n = pb.model.nq();
+    let m = n * spec.basis;
+    let build = |dt: f64| {
+        DesiredMotion::build(
+            pb.model,
+            pb.base,
+            &pb.base_pose0,
+            pb.ee_frame,
+            dt,
+            pb.horizon,
+            0.0,
+        )
+    };
+    let reference_check = build(spec.dt_check)?;
+    let kf = reference_check.k_final;
+    let peak_ref = crate::metrics::peak_abs(&reference_check.tau[..=kf])
+        .0
+        .max(1e-300);
+    let energy_ref = energy_index(
+        &reference_check.qd,
+        &reference_check.tau,
+        reference_check.dt,
+        kf,
+    )
+    .max(1e-300);
+    let mut ctx = Ctx {
+        pb,
+        spec,
+        limits,
+        n,
+        m,
+        reference_lin: build(spec.dt_linearize)?,
+        reference_check,
+        peak_ref,
+        energy_ref,
+        fraction: spec.tolerance_fraction,
+        penalty: spec.penalty,
+    };
+    let mut data = Data::new(pb.model);
+    let steps = ctx.reference_check.k_final;
+    let mut path = PathSensitivity::new(pb.model, steps);
+    let mut c = vec![0.0; m];
+    let cur0 = ctx.evaluate(&c, spec.dt_check, &ctx.reference_check)?;
+    let obj_start = ctx.objective(cur0.peak, cur0.energy);
+    let (mut iterations, mut accepted) = (0, 0);
+    let mut a;
+    // Iterate; when the caller's grid finds the end-effector deviation above the fraction
+    // between check samples, tighten the enforced fraction by the overshoot and go on from
+    // the iterate (at most three times).
+    let mut rounds = 0;
+    loop {
+        let cur = ctx.evaluate(&c, spec.dt_check, &ctx.reference_check)?;
+        iterate(
+            &ctx,
+            &mut data,
+            &mut path,
+            &mut c,
+            cur,
+            &mut iterations,
+            &mut accepted,
+            progress,
+        )?;
+        a = assess_with(&ctx, &c, dt)?;
+        rounds += 1;
+        let check = ctx.evaluate(&c, spec.dt_check, &ctx.reference_check)?;
+        if a.feasible || rounds > 3 || iterations >= spec.max_iterations {
+            break;
+        }
+        if check.violation > 0.0 {
+            // the penalty was not exact: the iterations stopped at a violating point
+            ctx.penalty *= 10.0;
+            continue;
+        }
+        let over = (a.max_ee_deviation.0 / (spec.tolerance_fraction * pb.tolerances.0))
+            .max(a.max_ee_deviation.1 / (spec.tolerance_fraction * pb.tolerances.1));
+        if over <= 1.0 {
+            break;
+        }
+        ctx.fraction /= over * (1.0 + 1e-3);
+    }
+    let cur = ctx.evaluate(&c, spec.dt_check, &ctx.reference_check)?;
+    let obj_end = ctx.objective(cur.peak, cur.energy);
+    let summary = ScpSummary {
+        iterations,
+        accepted,
+        objective: (obj_start, obj_end),
+        torque_ratio: a.torque_ratio,
+        energy_ratio: a.energy_ratio,
+        max_ee_deviation: a.max_ee_deviation,
+        max_violation: a.max_violation,
+        worst_constraint: a.worst_constraint,
+        feasible: a.feasible,
+        coeffs: c.clone(),
+    };
+    Ok((ctx.trajectory(&c), summary))
+}
+
+/// The trust-region iterations from `c` (module documentation), counting into `iterations`
+/// and `accepted` up to the spec's limit.
+#[allow(clippy::too_many_arguments)]
+fn iterate<T: JointTrajectory + Clone>(
+    ctx: &Ctx<'_, T>,
+    data: &mut Data,
+    path: &mut PathSensitivity,
+    c: &mut Vec<f64>,
+    mut cur: Eval,
+    iterations: &mut usize,
+    accepted: &mut usize,
+    progress: &mut dyn FnMut(&ScpProgress),
+) -> Result<(), PlannerError> {
+    let spec = ctx.spec;
+    let mut radius = spec.trust_radius;
+    while *iterations < spec.max_iterations && radius >= spec.min_trust_radius {
+        *iterations += 1;
+        let iterations = *iterations;
+        let (rows, pmat, qvec) = subproblem(ctx, data, path, c, &cur)?;
+        let Some(step) = solve(ctx, &rows, &pmat, &qvec, radius)? else {
+            radius *= 0.5;
+            continue;
+        };
+        let merit0 = ctx.merit(&cur);
+        // the model's decrease: peak ratio, energy ratio and μ·violation, from δc = 0 to δc
+        let peak0 = if matches!(spec.objective, ScpObjective::Energy) {
+            0.0
+        } else {
+            cur.peak / ctx.peak_ref
+        };
+        let predicted =
+            (peak0 - step.peak) - step.energy_change + ctx.penalty * (cur.violation - step.slack);
+        // (a NaN prediction stops as well)
+        if predicted.is_nan() || predicted <= spec.tol * merit0.abs().max(1.0) {
+            break;
+        }
+        let dc = step.dc;
+        let trial: Vec<f64> = c.iter().zip(&dc).map(|(a, b)| a + b).collect();
+        let next = ctx.evaluate(&trial, spec.dt_check, &ctx.reference_check)?;
+        let rho = (merit0 - ctx.merit(&next)) / predicted;
+        progress(&ScpProgress {
+            iteration: iterations,
+            radius,
+            merit: merit0,
+            predicted,
+            actual: merit0 - ctx.merit(&next),
+            accepted: rho >= 0.1,
+        });
+        if rho >= 0.1 {
+            *c = trial;
+            cur = next;
+            *accepted += 1;
+            let at_boundary = dc.iter().fold(0.0f64, |a, v| a.max(v.abs())) >= 0.99 * radius;
+            if rho > 0.75 && at_boundary {
+                radius *= 2.0;
+            }
+        } else {
+            radius *= 0.5;
+        }
+    }
+    Ok(())
+}
+
+/// One SCP iteration as reported to the progress callback of [`scp_replan`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScpProgress {
+    /// Subproblem number (from 1).
+    pub iteration: usize,
+    /// Trust-region radius of the subproblem (rad).
+    pub radius: f64,
+    /// True merit at the iterate (objective + μ·violation).
+    pub merit: f64,
+    /// The decrease the convex model predicted.
+    pub predicted: f64,
+    /// The decrease the step achieved.
+    pub actual: f64,
+    /// Whether the step was taken.
+    pub accepted: bool,
+}
+
+/// A correction judged on a grid: the ratios against the original path, the deviation, the
+/// largest relative violation and feasibility, as [`scp_replan`] reports them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Assessment {
+    /// Peak |τ| / the original path's.
+    pub torque_ratio: f64,
+    /// E (eq. 31) / the original path's.
+    pub energy_ratio: f64,
+    /// The objective of the spec (ratios).
+    pub objective: f64,
+    /// Largest end-effector deviation from the original path (m, rad).
+    pub max_ee_deviation: (f64, f64),
+    /// Largest relative violation (0 when every constraint holds).
+    pub max_violation: f64,
+    /// The constraint of that violation ("none" when every one holds).
+    pub worst_constraint: &'static str,
+    /// Every constraint holds.
+    pub feasible: bool,
+}
+
+/// Judges the coefficients `coeffs` (rad, joint-major, `n·spec.basis`) on the grid `dt`: what
+/// [`scp_replan`] reports for its result, for any correction (a reference for tests and
+/// studies).
+pub fn assess<T: JointTrajectory + Clone>(
+    pb: &ReplanProblem<'_, T>,
+    spec: &ScpSpec,
+    limits: &Limits,
+    coeffs: &[f64],
+    dt: f64,
+) -> Result<Assessment, PlannerError> {
+    spec.validate()?;
+    let n = pb.model.nq();
+    if coeffs.len() != n * spec.basis {
+        return Err(PlannerError::InvalidArgument {
+            name: "coeffs",
+            reason: format!(
+                "expected {} coefficients, got {}",
+                n * spec.basis,
+                coeffs.len()
+            ),
+        });
+    }
+    let reference = DesiredMotion::build(
+        pb.model,
+        pb.base,
+        &pb.base_pose0,
+        pb.ee_frame,
+        dt,
+        pb.horizon,
+        0.0,
+    )?;
+    let kf = reference.k_final;
+    let ctx = Ctx {
+        pb,
+        spec,
+        limits,
+        n,
+        m: n * spec.basis,
+        peak_ref: crate::metrics::peak_abs(&reference.tau[..=kf])
+            .0
+            .max(1e-300),
+        energy_ref: energy_index(&reference.qd, &reference.tau, reference.dt, kf).max(1e-300),
+        reference_lin: reference.clone(),
+        reference_check: reference,
+        fraction: spec.tolerance_fraction,
+        penalty: spec.penalty,
+    };
+    assess_with(&ctx, coeffs, dt)
+}
+
+fn assess_with<T: JointTrajectory + Clone>(
+    ctx: &Ctx<'_, T>,
+    c: &[f64],
+    dt: f64,
+) -> Result<Assessment, PlannerError> {
+    let pb = ctx.pb;
+    let fine_ref = DesiredMotion::build(
+        pb.model,
+        pb.base,
+        &pb.base_pose0,
+        pb.ee_frame,
+        dt,
+        pb.horizon,
+        0.0,
+    )?;
+    // judged against the spec's fraction, whatever the iterations enforced
+    let fine = ctx.evaluate_at(c, dt, &fine_ref, ctx.spec.tolerance_fraction)?;
+    let kf = fine.motion.k_final;
+    let peak_ref = crate::metrics::peak_abs(&fine_ref.tau[..=kf]).0.max(1e-300);
+    let energy_ref = energy_index(&fine_ref.qd, &fine_ref.tau, fine_ref.dt, kf).max(1e-300);
+    let (tr, er) = (fine.peak / peak_ref, fine.energy / energy_ref);
+    let objective = match ctx.spec.objective {
+        ScpObjective::Peak => tr,
+        ScpObjective::Energy => er,
+        ScpObjective::Mix { energy_weight } => tr + energy_weight * er,
+    };
+    Ok(Assessment {
+        torque_ratio: tr,
+        energy_ratio: er,
+        objective,
+        max_ee_deviation: fine.max_dev,
+        max_violation: fine.violation,
+        worst_constraint: fine.worst,
+        feasible: fine.violation <= 0.0,
+    })
+}
+
+/// The convex subproblem at `c` (module documentation): constraint rows over
+/// `x = [δc (m); t; σ]`, the quadratic objective's `P` (upper triangle used) and linear part.
+fn subproblem<T: JointTrajectory + Clone>(
+    ctx: &Ctx<'_, T>,
+    data: &mut Data,
+    path: &mut PathSensitivity,
+    c: &[f64],
+    cur: &Eval,
+) -> Result<(Rows, DMatrix<f64>, DVector<f64>), PlannerError> {
+    let (n, m) = (ctx.n, ctx.m);
+    let nx = m + 2;
+    let (it, is) = (m, m + 1);
+    let spec = ctx.spec;
+    let lim = ctx.limits;
+    let traj = ctx.trajectory(c);
+    let mut rows = Rows {
+        lin: Vec::new(),
+        soc: Vec::new(),
+    };
+    let row = |coef: &[(usize, f64)], rhs: f64| {
+        let mut a = vec![0.0; nx];
+        for (i, v) in coef {
+            a[*i] += v;
+        }
+        (a, rhs)
+    };
+    let dyn_err = |what| PlannerError::dynamics(what, None);
+    let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let want_peak = !matches!(spec.objective, ScpObjective::Energy);
+    let want_energy = !matches!(spec.objective, ScpObjective::Peak);
+    // Torque and joint-rate samples: the linearization grid and the check grid's local maxima
+    // of |τ_j| and |q̇_j| near activity.
+    let mut times: Vec<f64> = ctx.reference_lin.t[..=ctx.reference_lin.k_final].to_vec();
+    let cm = &cur.motion;
+    let kc = cm.k_final;
+    for j in 0..n {
+        for k in 1..kc {
+            let (a, b, d) = (
+                cm.tau[k - 1][j].abs(),
+                cm.tau[k][j].abs(),
+                cm.tau[k + 1][j].abs(),
+            );
+            let near_peak = want_peak && b >= 0.6 * cur.peak;
+            let near_limit = b >= 0.8 * lim.u_max[j].abs().min(lim.u_min[j].abs());
+            if b >= a && b >= d && (near_peak || near_limit) {
+                times.push(cm.t[k]);
+            }
+            let (a, b, d) = (
+                cm.qd[k - 1][j].abs(),
+                cm.qd[k][j].abs(),
+                cm.qd[k + 1][j].abs(),
+            );
+            if b >= a && b >= d && b >= 0.8 * lim.joint_rate_max[j] {
+                times.push(cm.t[k]);
+            }
+        }
+    }
+    times.sort_by(f64::total_cmp);
+    times.dedup();
+    let tau_scale = ctx.peak_ref;
+    for &t in &times {
+        traj.sample(t, &mut q, &mut qd, &mut qdd);
+        reduced_inverse_derivatives(ctx.pb.model, data, &Transform::identity(), &q, &qd, &qdd)
+            .map_err(dyn_err("linearizing the reduced inverse dynamics"))?;
+        let phi = ctx.basis_at(t);
+        let d = &data.deriv;
+        let hs = &data.ff.h_star;
+        for r in 0..n {
+            let tau = data.tau[r];
+            // g = ∂τ_r/∂c
+            let mut g = Vec::with_capacity(m);
+            for i in 0..n {
+                for (f, f1, f2) in &phi {
+                    g.push(
+                        d.dtau_star_dq[(r, i)] * f + d.dtau_star_dqd[(r, i)] * f1 + hs[(r, i)] * f2,
+                    );
+                }
+            }
+            let coef = |sign: f64, extra: &[(usize, f64)]| -> Vec<(usize, f64)> {
+                let mut v: Vec<(usize, f64)> =
+                    g.iter().enumerate().map(|(i, x)| (i, sign * x)).collect();
+                v.extend_from_slice(extra);
+                v
+            };
+            if want_peak && tau.abs() >= 0.6 * cur.peak {
+                // ±(τ + gδc) ≤ t  (scaled by the reference peak)
+                rows.lin
+                    .push(row(&coef(1.0 / tau_scale, &[(it, -1.0)]), -tau / tau_scale));
+                rows.lin
+                    .push(row(&coef(-1.0 / tau_scale, &[(it, -1.0)]), tau / tau_scale));
+            }
+            let (hi, lo) = (lim.u_max[r], lim.u_min[r]);
+            if tau >= 0.8 * hi || tau <= 0.8 * lo {
+                // τ + gδc ≤ u_max (1 + σ), −(τ + gδc) ≤ −u_min (1 + σ)
+                rows.lin.push(row(
+                    &coef(1.0 / hi.abs(), &[(is, -1.0)]),
+                    (hi - tau) / hi.abs(),
+                ));
+                rows.lin.push(row(
+                    &coef(-1.0 / lo.abs(), &[(is, -1.0)]),
+                    (tau - lo) / lo.abs(),
+                ));
+            }
+            // joint rates: exact in c
+            let rmax = lim.joint_rate_max[r];
+            if qd[r].abs() >= 0.8 * rmax {
+                let gv: Vec<(usize, f64)> = phi
+                    .iter()
+                    .enumerate()
+                    .map(|(b, (_, f1, _))| (r * spec.basis + b, *f1 / rmax))
+                    .collect();
+                let neg: Vec<(usize, f64)> = gv.iter().map(|(i, v)| (*i, -v)).collect();
+                let mut a = gv.clone();
+                a.push((is, -1.0));
+                rows.lin.push(row(&a, 1.0 - qd[r] / rmax));
+                let mut a = neg;
+                a.push((is, -1.0));
+                rows.lin.push(row(&a, 1.0 + qd[r] / rmax));
+            }
+            if let Some((lo, hi)) = lim.joint_position[r] {
+                let span = (hi - lo).abs().max(1e-12);
+                if q[r] >= hi - 0.2 * span || q[r] <= lo + 0.2 * span {
+                    let gv: Vec<(usize, f64)> = phi
+                        .iter()
+                        .enumerate()
+                        .map(|(b, (f, _, _))| (r * spec.basis + b, *f / span))
+                        .collect();
+                    let mut a = gv.clone();
+                    a.push((is, -1.0));
+                    rows.lin.push(row(&a, (hi - q[r]) / span));
+                    let mut a: Vec<(usize, f64)> = gv.iter().map(|(i, v)| (*i, -v)).collect();
+                    a.push((is, -1.0));
+                    rows.lin.push(row(&a, (q[r] - lo) / span));
+                }
+            }
+        }
+    }
+    // The end-effector path and the base rate on the check grid (the deviation between coarser
+    // samples would escape), the cones screened to the nodes near the tolerance.
+    let h = spec.dt_check;
+    let k_steps = path.steps();
+    let nodes = 2 * k_steps + 1;
+    let (mut qn, mut qdn) = (DMatrix::zeros(n, nodes), DMatrix::zeros(n, nodes));
+    let mut dz = Vec::with_capacity(nodes);
+    for i in 0..nodes {
+        let t = i as f64 * 0.5 * h;
+        traj.sample(t, &mut q, &mut qd, &mut qdd);
+        qn.column_mut(i).copy_from_slice(&q);
+        qdn.column_mut(i).copy_from_slice(&qd);
+        let phi = ctx.basis_at(t);
+        let mut z = DMatrix::zeros(2 * n, m);
+        for j in 0..n {
+            for (b, (f, f1, _)) in phi.iter().enumerate() {
+                z[(j, j * spec.basis + b)] = *f;
+                z[(n + j, j * spec.basis + b)] = *f1;
+            }
+        }
+        dz.push(z);
+    }
+    path.compute(
+        ctx.pb.model,
+        data,
+        &ctx.pb.base_pose0,
+        h,
+        &qn,
+        &qdn,
+        ctx.pb.ee_frame,
+    )
+    .map_err(dyn_err("linearizing the end-effector path"))?;
+    let mut dx = vec![DMatrix::zeros(6, m); k_steps + 1];
+    path.propagate(&dz, &DMatrix::zeros(6, m), &mut dx)
+        .map_err(dyn_err("propagating the end-effector sensitivities"))?;
+    let f = ctx.fraction;
+    let (tp, to) = (f * ctx.pb.tolerances.0, f * ctx.pb.tolerances.1);
+    for (k, dxk) in dx
+        .iter()
+        .enumerate()
+        .take(k_steps.min(ctx.reference_check.k_final) + 1)
+    {
+        let actual = &path.ee_poses[k];
+        let (ep, eo) = ee_error(&ctx.reference_check.ee_pose[k], actual);
+        if ep.norm() < 0.3 * tp && eo.norm() < 0.3 * to {
+            continue;
+        }
+        // δe_p = −δp_e, δe_o = J_r⁻¹(e_o) Rᵀ δθ_e
+        let jr = so3::right_jacobian_inv(&eo) * actual.rot.transpose();
+        let mut cone_p: [(Vec<f64>, f64); 4] = std::array::from_fn(|_| (vec![0.0; nx], 0.0));
+        let mut cone_o: [(Vec<f64>, f64); 4] = std::array::from_fn(|_| (vec![0.0; nx], 0.0));
+        // s0 = f tol (1 + σ) = b0 − A0 x with A0 = −f tol e_σ
+        cone_p[0].0[is] = -1.0;
+        cone_p[0].1 = 1.0;
+        cone_o[0].0[is] = -1.0;
+        cone_o[0].1 = 1.0;
+        for a in 0..3 {
+            // s_a = (e + J δc)/tol = b − A x with A = −J/tol, b = e/tol
+            for col in 0..m {
+                cone_p[1 + a].0[col] = dxk[(a, col)] / tp;
+                let mut v = 0.0;
+                for bb in 0..3 {
+                    v += jr[(a, bb)] * dxk[(3 + bb, col)];
+                }
+                cone_o[1 + a].0[col] = -v / to;
+            }
+            cone_p[1 + a].1 = ep[a] / tp;
+            cone_o[1 + a].1 = eo[a] / to;
+        }
+        rows.soc.push(cone_p);
+        rows.soc.push(cone_o);
+    }
+    for k in 0..=k_steps {
+        let t = k as f64 * h;
+        let i = 2 * k;
+        let (qk, qdk) = (qn.column(i), qdn.column(i));
+        let pose = path.base_poses[k];
+        zero_momentum_twist_derivatives(ctx.pb.model, data, &pose, qk.as_slice(), qdk.as_slice())
+            .map_err(dyn_err("linearizing the base rate"))?;
+        let rt = pose.rot.transpose();
+        let wb = rt * data.ff.base_twist.ang;
+        let phi = ctx.basis_at(t);
+        for a in 0..3 {
+            let wmax = lim.base_rate_max[a];
+            if wb[a].abs() < 0.5 * wmax {
+                continue;
+            }
+            // ∂ω_b/∂c = Rᵀ (∂ω/∂q Φ + J_bm,ω Φ')
+            let mut g = vec![0.0; m];
+            for j in 0..n {
+                let dwq = Vec3::new(
+                    data.deriv.dbase_twist_dq[(3, j)],
+                    data.deriv.dbase_twist_dq[(4, j)],
+                    data.deriv.dbase_twist_dq[(5, j)],
+                );
+                let dwv = Vec3::new(
+                    data.ff.j_bm[(3, j)],
+                    data.ff.j_bm[(4, j)],
+                    data.ff.j_bm[(5, j)],
+                );
+                let (bq, bv) = (rt * dwq, rt * dwv);
+                for (b, (fv, f1, _)) in phi.iter().enumerate() {
+                    g[j * spec.basis + b] = (bq[a] * fv + bv[a] * f1) / wmax;
+                }
+            }
+            let mut up: Vec<(usize, f64)> = g.iter().enumerate().map(|(i, v)| (i, *v)).collect();
+            up.push((is, -1.0));
+            rows.lin.push(row(&up, 1.0 - wb[a] / wmax));
+            let mut dn: Vec<(usize, f64)> = g.iter().enumerate().map(|(i, v)| (i, -v)).collect();
+            dn.push((is, -1.0));
+            rows.lin.push(row(&dn, 1.0 + wb[a] / wmax));
+        }
+    }
+    // The energy model (Gauss–Newton on w = q̇ τ, trapezoid on the linearization grid, relative
+    // to the reference energy), P and q over x.
+    let mut pmat = DMatrix::zeros(nx, nx);
+    let mut qvec = DVector::zeros(nx);
+    if want_energy {
+        let weight = match spec.objective {
+            ScpObjective::Mix { energy_weight } => energy_weight,
+            _ => 1.0,
+        };
+        let kl = ctx.reference_lin.k_final;
+        let h = spec.dt_linearize;
+        for k in 0..=kl {
+            let t = k as f64 * h;
+            traj.sample(t, &mut q, &mut qd, &mut qdd);
+            reduced_inverse_derivatives(ctx.pb.model, data, &Transform::identity(), &q, &qd, &qdd)
+                .map_err(dyn_err("linearizing the energy"))?;
+            let phi = ctx.basis_at(t);
+            let wtrap = if k == 0 || k == kl { 0.5 * h } else { h };
+            let scale = weight * wtrap / ctx.energy_ref;
+            let d = &data.deriv;
+            let hs = &data.ff.h_star;
+            for r in 0..n {
+                let tau = data.tau[r];
+                let w0 = qd[r] * tau;
+                let mut g = vec![0.0; m];
+                for i in 0..n {
+                    for (b, (fv, f1, f2)) in phi.iter().enumerate() {
+                        let dtau = d.dtau_star_dq[(r, i)] * fv
+                            + d.dtau_star_dqd[(r, i)] * f1
+                            + hs[(r, i)] * f2;
+                        g[i * spec.basis + b] = qd[r] * dtau;
+                    }
+                }
+                for (b, (_, f1, _)) in phi.iter().enumerate() {
+                    g[r * spec.basis + b] += f1 * tau;
+                }
+                // (w0 + g δc)² → δcᵀ (2 g gᵀ) δc / 2 + 2 w0 g·δc
+                for a in 0..m {
+                    if g[a] == 0.0 {
+                        continue;
+                    }
+                    qvec[a] += scale * 2.0 * w0 * g[a];
+                    for b in 0..m {
+                        pmat[(a, b)] += scale * 2.0 * g[a] * g[b];
+                    }
+                }
+            }
+        }
+    }
+    Ok((rows, pmat, qvec))
+}
+
+/// Solves the subproblem with the trust region `|δc| ≤ radius` added; `None` if the solver found
+/// no solution.
+fn solve<T: JointTrajectory + Clone>(
+    ctx: &Ctx<'_, T>,
+    rows: &Rows,
+    pmat: &DMatrix<f64>,
+    qvec: &DVector<f64>,
+    radius: f64,
+) -> Result<Option<Step>, PlannerError> {
+    let m = ctx.m;
+    let nx = m + 2;
+    let (it, is) = (m, m + 1);
+    let spec = ctx.spec;
+    let mut lin: Vec<(Vec<f64>, f64)> = Vec::new();
+    for i in 0..m {
+        let mut a = vec![0.0; nx];
+        a[i] = 1.0;
+        lin.push((a.clone(), radius));
+        a[i] = -1.0;
+        lin.push((a, radius));
+    }
+    let mut a = vec![0.0; nx];
+    a[is] = -1.0;
+    lin.push((a, 0.0));
+    let mut a = vec![0.0; nx];
+    a[it] = -1.0;
+    lin.push((a, 0.0));
+    let mut all: Vec<&(Vec<f64>, f64)> = lin.iter().chain(rows.lin.iter()).collect();
+    let n_lin = all.len();
+    for cone in &rows.soc {
+        for r in cone {
+            all.push(r);
+        }
+    }
+    let amat = csc_from_rows(&all, nx);
+    let b: Vec<f64> = all.iter().map(|(_, b)| *b).collect();
+    let mut cones = vec![SupportedConeT::NonnegativeConeT(n_lin)];
+    cones.extend(rows.soc.iter().map(|_| SupportedConeT::SecondOrderConeT(4)));
+    let mut q = qvec.clone();
+    if !matches!(spec.objective, ScpObjective::Energy) {
+        q[it] = 1.0;
+    }
+    q[is] = ctx.penalty;
+    let p = csc_upper(pmat);
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .max_iter(200)
+        .build()
+        .map_err(|e| PlannerError::Solver {
+            context: "the SCP solver settings",
+            reason: e.to_string(),
+        })?;
+    let mut solver =
+        DefaultSolver::new(&p, q.as_slice(), &amat, &b, &cones, settings).map_err(|e| {
+            PlannerError::Solver {
+                context: "setting up an SCP subproblem",
+                reason: format!("{e:?}"),
+            }
+        })?;
+    solver.solve();
+    match solver.solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {}
+        _ => return Ok(None),
+    }
+    let x = &solver.solution.x;
+    let xv = DVector::from_column_slice(x);
+    // the energy model's change from δc = 0 (its constant cancels in the predicted decrease)
+    let quad = 0.5 * (xv.transpose() * pmat * &xv)[(0, 0)] + qvec.dot(&xv);
+    let peak = if matches!(spec.objective, ScpObjective::Energy) {
+        0.0
+    } else {
+        x[it]
+    };
+    Ok(Some(Step {
+        dc: x[..m].to_vec(),
+        peak,
+        energy_change: quad,
+        slack: x[is].max(0.0),
+    }))
+}
+
+/// A subproblem's solution: the step, the model's peak ratio and energy-ratio change at it, and
+/// the slack.
+struct Step {
+    dc: Vec<f64>,
+    peak: f64,
+    energy_change: f64,
+    slack: f64,
+}

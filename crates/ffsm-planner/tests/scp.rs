@@ -1,0 +1,158 @@
+//! The SCP re-planner (scp.rs) on the planar 2-link arm on a free base: its optimum against a brute-force grid of the correction, constraint satisfaction on the fine grid, an unreachable tolerance reported as infeasible with the closest plan, and determinism.
+
+use ffsm_planner::replan::ReplanProblem;
+use ffsm_planner::scp::{ScpObjective, ScpSpec, assess, scp_replan};
+use ffsm_planner::trajectory::PolynomialMove;
+use ffsm_planner::{Limits, Problem};
+
+fn planar() -> Problem {
+    let f = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/planar2.ron");
+    Problem::from_ron_file(f).unwrap()
+}
+
+fn replan_problem<'a>(
+    pb: &'a Problem,
+    mv: &'a PolynomialMove,
+) -> ReplanProblem<'a, PolynomialMove> {
+    let lim = pb.limits();
+    ReplanProblem {
+        model: pb.model(),
+        base: mv,
+        base_pose0: *pb.base_pose0(),
+        ee_frame: pb.ee_frame(),
+        window: (mv.t0, mv.duration),
+        horizon: pb.grid().horizon,
+        tolerances: (lim.ee_position_tol, lim.ee_orientation_tol),
+    }
+}
+
+fn spec(objective: ScpObjective, fraction: f64) -> ScpSpec {
+    ScpSpec {
+        basis: 1,
+        tolerance_fraction: fraction,
+        objective,
+        dt_linearize: 0.2,
+        dt_check: 0.02,
+        max_iterations: 60,
+        trust_radius: 0.05,
+        ..ScpSpec::default()
+    }
+}
+
+/// The best feasible objective on a grid of the two coefficients (one bump per joint): a coarse
+/// grid over ±`half_width`, then a fine one over two coarse cells around its best point.
+fn brute_force(
+    rp: &ReplanProblem<'_, PolynomialMove>,
+    sp: &ScpSpec,
+    lim: &Limits,
+    half_width: f64,
+    k: usize,
+) -> (f64, [f64; 2]) {
+    let search = |centre: [f64; 2], hw: f64| {
+        let mut best = (f64::INFINITY, centre);
+        for i in 0..=k {
+            for j in 0..=k {
+                let c = [
+                    centre[0] - hw + 2.0 * hw * i as f64 / k as f64,
+                    centre[1] - hw + 2.0 * hw * j as f64 / k as f64,
+                ];
+                let a = assess(rp, sp, lim, &c, sp.dt_check).unwrap();
+                if a.feasible && a.objective < best.0 {
+                    best = (a.objective, c);
+                }
+            }
+        }
+        best
+    };
+    let coarse = search([0.0, 0.0], half_width);
+    let cell = 2.0 * half_width / k as f64;
+    let fine = search(coarse.1, 2.0 * cell);
+    if fine.0 < coarse.0 { fine } else { coarse }
+}
+
+#[test]
+fn the_peak_optimum_matches_a_brute_force_grid_on_the_planar_arm() {
+    let pb = planar();
+    let mv = pb.joint_move().unwrap().clone();
+    let rp = replan_problem(&pb, &mv);
+    let sp = spec(ScpObjective::Peak, 1.0);
+    let (_, s) = scp_replan(&rp, &sp, pb.limits(), sp.dt_check, &mut |_| {}).unwrap();
+    assert!(s.feasible, "{s:?}");
+    assert!(s.torque_ratio < 1.0, "no improvement: {s:?}");
+    // ±0.3 rad (17°) in both coefficients, refined around the best point
+    let (brute, at) = brute_force(&rp, &sp, pb.limits(), 0.3, 40);
+    // the SCP optimum is at least as good as the best grid point, up to the fine grid's
+    // resolution
+    assert!(
+        s.objective.1 <= brute * (1.0 + 2e-3),
+        "SCP {} vs brute force {brute} at {at:?}",
+        s.objective.1
+    );
+}
+
+#[test]
+fn the_energy_optimum_matches_a_brute_force_grid_on_the_planar_arm() {
+    let pb = planar();
+    let mv = pb.joint_move().unwrap().clone();
+    let rp = replan_problem(&pb, &mv);
+    let sp = spec(ScpObjective::Energy, 1.0);
+    let (_, s) = scp_replan(&rp, &sp, pb.limits(), sp.dt_check, &mut |_| {}).unwrap();
+    assert!(s.feasible, "{s:?}");
+    assert!(s.energy_ratio < 1.0, "no improvement: {s:?}");
+    let (brute, at) = brute_force(&rp, &sp, pb.limits(), 0.3, 40);
+    assert!(
+        s.objective.1 <= brute * (1.0 + 2e-3),
+        "SCP {} vs brute force {brute} at {at:?}",
+        s.objective.1
+    );
+}
+
+#[test]
+fn every_constraint_holds_on_the_fine_grid() {
+    let pb = planar();
+    let mv = pb.joint_move().unwrap().clone();
+    let rp = replan_problem(&pb, &mv);
+    let mut sp = spec(ScpObjective::Mix { energy_weight: 0.5 }, 0.5);
+    sp.basis = 3;
+    let dt = pb.grid().dt;
+    let (_, s) = scp_replan(&rp, &sp, pb.limits(), dt, &mut |_| {}).unwrap();
+    assert!(s.feasible && s.max_violation == 0.0, "{s:?}");
+    let f = sp.tolerance_fraction;
+    assert!(s.max_ee_deviation.0 <= f * pb.limits().ee_position_tol);
+    assert!(s.max_ee_deviation.1 <= f * pb.limits().ee_orientation_tol);
+    // the same coefficients judged independently on the scenario grid
+    let a = assess(&rp, &sp, pb.limits(), &s.coeffs, dt).unwrap();
+    assert!(a.feasible);
+    assert_eq!(a.torque_ratio, s.torque_ratio);
+}
+
+#[test]
+fn an_unreachable_torque_limit_is_reported_infeasible_with_the_closest_plan() {
+    let pb = planar()
+        .with_torque_limit(1.0)
+        .expect("a positive limit is accepted");
+    let mv = pb.joint_move().unwrap().clone();
+    let rp = replan_problem(&pb, &mv);
+    let sp = spec(ScpObjective::Peak, 0.5);
+    let (_, s) = scp_replan(&rp, &sp, pb.limits(), sp.dt_check, &mut |_| {}).unwrap();
+    assert!(!s.feasible, "{s:?}");
+    assert!(s.max_violation > 0.0);
+    // the closest plan: its violation is no worse than the uncorrected path's
+    let zero = assess(&rp, &sp, pb.limits(), &[0.0, 0.0], sp.dt_check).unwrap();
+    assert!(s.max_violation <= zero.max_violation, "{s:?} vs {zero:?}");
+}
+
+#[test]
+fn the_same_input_gives_the_same_plan() {
+    let pb = planar();
+    let mv = pb.joint_move().unwrap().clone();
+    let rp = replan_problem(&pb, &mv);
+    let sp = spec(ScpObjective::Peak, 1.0);
+    let a = scp_replan(&rp, &sp, pb.limits(), sp.dt_check, &mut |_| {})
+        .unwrap()
+        .1;
+    let b = scp_replan(&rp, &sp, pb.limits(), sp.dt_check, &mut |_| {})
+        .unwrap()
+        .1;
+    assert_eq!(a, b);
+}
