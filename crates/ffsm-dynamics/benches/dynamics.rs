@@ -1,4 +1,4 @@
-//! Benchmark (never a test): median wall time of `free_floating_terms`, ABA and the other algorithms on ffsm7 with its payload, std::time medians over batches.
+//! Benchmark (never a test): median wall time of `free_floating_terms`, ABA, the derivatives and the other algorithms on ffsm7 with its payload, std::time medians over batches.
 
 use ffsm_dynamics::*;
 use ffsm_spatial::{Force, Motion, Transform, Vec3};
@@ -102,6 +102,38 @@ fn main() {
         reduced_forward_dynamics(&m, &mut d, black_box(&pose), &q, &qd, &tau).unwrap_or(())
     });
     row("reduced_forward_dynamics", t);
+    let t = median_ns(r, it / 4, || {
+        rnea_derivatives(
+            &m,
+            &mut d,
+            black_box(&pose),
+            black_box(&q),
+            &twist,
+            black_box(&qd),
+            &Motion::zero(),
+            &tau,
+        )
+        .unwrap_or(())
+    });
+    row("rnea_derivatives", t);
+    let t = median_ns(r, it / 4, || {
+        aba_derivatives(
+            &m,
+            &mut d,
+            black_box(&pose),
+            black_box(&q),
+            &twist,
+            black_box(&qd),
+            &tau,
+            &Force::zero(),
+        )
+        .unwrap_or(())
+    });
+    row("aba_derivatives", t);
+    let t = median_ns(r, it / 4, || {
+        reduced_forward_derivatives(&m, &mut d, black_box(&pose), &q, &qd, &tau).unwrap_or(())
+    });
+    row("reduced_forward_derivatives", t);
     let t = median_ns(r / 2, it / 4, || {
         reduced_coriolis_matrix(&m, &mut d, black_box(&pose), &q, &qd).unwrap_or(())
     });
