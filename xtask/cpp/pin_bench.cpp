@@ -1,28 +1,45 @@
-// Pinocchio C++ side of `cargo xtask bench --peers`: times crba, rnea, nonLinearEffects, aba and
-// the free-floating bundle (CRBA, J_bm = -H_b^-1 H_bm, H*, RNEA at the momentum-consistent base
-// twist, c*, frame Jacobian, J_float) on a URDF with a free-flyer root, gravity zero, and prints
-// one JSON object on stdout. Built by xtask/src/bench/peers.rs against the `pin` wheel.
+// Pinocchio C++ side of `cargo xtask bench --peers`: times crba, rnea, nonLinearEffects, aba,
+// computeRNEADerivatives, computeABADerivatives and the free-floating bundle (CRBA,
+// J_bm = -H_b^-1 H_bm, H*, RNEA at the momentum-consistent base twist, c*, frame Jacobian,
+// J_float) on a URDF with a free-flyer root, gravity zero, and prints one JSON object on stdout.
+// Built by xtask/src/bench/peers.rs against the `pin` wheel.
 //
 // Usage:
 //   pin_bench --urdf PATH --ee FRAME --joints j1,j2,.. --q v,.. --qd v,.. --tau v,.. --qdd v,..
 //             --base px,py,pz,qw,qx,qy,qz [--payload LINK,mass,cx,cy,cz,Ixx,Ixy,Ixz,Iyy,Iyz,Izz]
-//             [--min-batch-ms 1.0] [--batches 31] [--only-bundle-aba]
+//             [--min-batch-ms 1.0] [--batches 31]
 //
 // Conventions: the state is given in ffsm's conventions (joint order of --joints, base pose
 // position + unit quaternion wxyz in the inertial frame). The base twist is the zero-momentum
-// one, in Pinocchio's local base coordinates: v_b = J_bm qd (see xtask/py/pin_inspect.py).
-// The "check" object returns H*, c* and J_float (LOCAL_WORLD_ALIGNED = ffsm's Sigma_I axes)
-// so that xtask verifies both sides computed the same quantities before comparing times.
+// one, in Pinocchio's local base coordinates: v_b = J_bm qd (see xtask/py/pin_inspect.py). The
+// base acceleration of rnea and its derivatives is ffsm's x_b'' = 0 (Sigma_I), which is
+// a_b = [-w x v; 0] in Pinocchio's local coordinates; the base wrench of aba is zero.
+//
+// Pinocchio at its fastest: where Pinocchio offers a choice of computation (Convention::LOCAL
+// or Convention::WORLD for crba and aba, and so for the bundle's crba; for the ABA derivatives
+// the full computeABADerivatives(q, v, tau) or aba(WORLD) followed by the overload
+// computeABADerivatives(model, data) that reuses aba's world-frame quantities), every variant
+// is timed and the row reports the fastest, naming it in "<row>_variant" and giving all in
+// "<row>_variants". rnea, nonLinearEffects and computeRNEADerivatives take no such choice.
+//
+// The "check" object returns, for every variant, what xtask compares with ffsm at the same
+// state before comparing times: H*, c* and J_float (LOCAL_WORLD_ALIGNED = ffsm's Sigma_I axes);
+// the mass matrix mapped to ffsm's base coordinates (M_ffsm = T' M T, T = diag(R', R', I), since
+// Pinocchio's free-flyer velocity is [R' v_o; R' w]); the joint accelerations of aba and the
+// joint torques of rnea; and the joint-joint blocks of the derivatives (base pose and base
+// velocity held, where both libraries' coordinates coincide).
 //
 // Timing: each batch repeats the call often enough to last at least --min-batch-ms; the
 // per-call time of each of --batches batches is recorded; median, p10, p90 and the median
 // absolute deviation are reported in nanoseconds.
 
+#include <pinocchio/algorithm/aba-derivatives.hpp>
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
+#include <pinocchio/algorithm/rnea-derivatives.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/parsers/urdf.hpp>
@@ -36,6 +53,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace pin = pinocchio;
@@ -133,12 +151,34 @@ template <class M> std::string mat_json(const Eigen::MatrixBase<M> &m) {
   return o.str();
 }
 
+// Times every variant of one row (label, callable; the callables are passed as they are, no
+// type erasure, so each is inlined into its timing loop as a single call would be); returns the
+// JSON members of the row: the fastest variant's statistics under `name`, its label under
+// `name_variant`, and every variant's under `name_variants`.
+template <class... F>
+std::string fastest(const std::string &name, double mb, long batches, std::pair<const char *, F>... variants) {
+  std::string all, best_label;
+  Stats best{};
+  bool first = true;
+  auto one = [&](auto &v) {
+    Stats s = measure(v.second, mb, batches);
+    all += (first ? "" : ",") + ("\"" + std::string(v.first) + "\":") + stats_json(s);
+    if (first || s.median < best.median) {
+      best = s;
+      best_label = v.first;
+    }
+    first = false;
+  };
+  (one(variants), ...);
+  return "\"" + name + "\":" + stats_json(best) + ",\"" + name + "_variant\":\"" + best_label + "\",\"" + name +
+         "_variants\":{" + all + "}";
+}
+
 int run(int argc, char **argv) {
   std::string urdf, ee, joints_s, payload_s;
   std::vector<double> qv, qdv, tauv, qddv, base;
   double min_batch_ms = 1.0;
   long batches = 31;
-  bool only_bundle_aba = false;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     auto val = [&]() -> std::string {
@@ -156,7 +196,6 @@ int run(int argc, char **argv) {
     else if (a == "--payload") payload_s = val();
     else if (a == "--min-batch-ms") min_batch_ms = numbers(a, val()).at(0);
     else if (a == "--batches") batches = static_cast<long>(numbers(a, val()).at(0));
-    else if (a == "--only-bundle-aba") only_bundle_aba = true;
     else throw std::runtime_error("unknown flag " + a);
   }
   auto joints = split(joints_s, ',');
@@ -214,8 +253,8 @@ int run(int argc, char **argv) {
   Eigen::VectorXd cstar(nn);
   J.setZero();
 
-  auto bundle = [&]() {
-    pin::crba(model, data, q, pin::Convention::LOCAL);  // upper triangle of M
+  auto bundle_in = [&](pin::Convention conv) {
+    pin::crba(model, data, q, conv);  // upper triangle of M
     data.M.triangularView<Eigen::StrictlyLower>() = data.M.transpose().triangularView<Eigen::StrictlyLower>();
     Hb = data.M.topLeftCorner<6, 6>();
     Hbm = data.M.topRightCorner(6, nn);
@@ -236,25 +275,95 @@ int run(int argc, char **argv) {
     keep(cstar);
     keep(Hstar);
   };
-  bundle();
+  auto bundle_check = [&]() {
+    return "{\"H_star\":" + mat_json(Hstar) + ",\"c_star\":" + mat_json(cstar.transpose()) +
+           ",\"J_float\":" + mat_json(Jfloat) + "}";
+  };
   // the check values, before any timing
-  std::string check = "{\"H_star\":" + mat_json(Hstar) + ",\"c_star\":" + mat_json(cstar.transpose()) +
-                      ",\"J_float\":" + mat_json(Jfloat) + "}";
+  bundle_in(pin::Convention::WORLD);
+  std::string check_bundle_world = bundle_check();
+  bundle_in(pin::Convention::LOCAL);
+  std::string check_bundle_local = bundle_check();
   Eigen::VectorXd vzm = v;  // the zero-momentum velocity of the bundle
   Eigen::VectorXd tau = Eigen::VectorXd::Zero(6 + nn), qdd = Eigen::VectorXd::Zero(6 + nn);
   tau.tail(nn) = Eigen::Map<Eigen::VectorXd>(tauv.data(), nn);
+  qdd.head<3>() = -vzm.segment<3>(3).cross(vzm.head<3>());  // x_b'' = 0, as in the bundle
   qdd.tail(nn) = Eigen::Map<Eigen::VectorXd>(qddv.data(), nn);
 
+  // M in ffsm's base coordinates: M_ffsm = T' M T with T = diag(R', R', I).
+  const Eigen::Matrix3d R = Eigen::Quaterniond(quat[3], quat[0], quat[1], quat[2]).normalized().toRotationMatrix();
+  Eigen::MatrixXd T = Eigen::MatrixXd::Identity(6 + nn, 6 + nn);
+  T.topLeftCorner<3, 3>() = R.transpose();
+  T.block<3, 3>(3, 3) = R.transpose();
+  pin::crba(model, data, q, pin::Convention::LOCAL);
+  Eigen::MatrixXd Msym = data.M;
+  Msym.triangularView<Eigen::StrictlyLower>() = Msym.transpose().triangularView<Eigen::StrictlyLower>();
+  const Eigen::MatrixXd Mffsm = T.transpose() * Msym * T;
+  auto joints_of = [&](const Eigen::VectorXd &x) { return mat_json(x.tail(nn).transpose()); };
+  auto jblock = [&](const Eigen::MatrixXd &m) { return mat_json(m.bottomRightCorner(nn, nn)); };
+  auto symmetric = [](Eigen::MatrixXd m) {
+    m.triangularView<Eigen::StrictlyLower>() = m.transpose().triangularView<Eigen::StrictlyLower>();
+    return m;
+  };
+  pin::aba(model, data, q, vzm, tau, pin::Convention::LOCAL);
+  std::string qdd_local = joints_of(data.ddq);
+  pin::aba(model, data, q, vzm, tau, pin::Convention::WORLD);
+  std::string qdd_world = joints_of(data.ddq);
+  pin::rnea(model, data, q, vzm, qdd);
+  std::string rnea_tau = joints_of(data.tau);
+  pin::computeRNEADerivatives(model, data, q, vzm, qdd);
+  std::string drnea = "{\"dq\":" + jblock(data.dtau_dq) + ",\"dv\":" + jblock(data.dtau_dv) + "}";
+  auto daba_check = [&]() {
+    return "{\"dq\":" + jblock(data.ddq_dq) + ",\"dv\":" + jblock(data.ddq_dv) +
+           ",\"dtau\":" + jblock(symmetric(data.Minv)) + ",\"qdd\":" + joints_of(data.ddq) + "}";
+  };
+  data.ddq_dq.setZero();
+  data.ddq_dv.setZero();
+  data.Minv.setZero();
+  pin::computeABADerivatives(model, data, q, vzm, tau);
+  std::string daba_full = daba_check();
+  data.ddq_dq.setZero();
+  data.ddq_dv.setZero();
+  data.Minv.setZero();
+  pin::aba(model, data, q, vzm, tau, pin::Convention::WORLD);
+  pin::computeABADerivatives(model, data);
+  std::string daba_after = daba_check();
+  std::string check = "{\"LOCAL\":" + check_bundle_local + ",\"WORLD\":" + check_bundle_world +
+                      ",\"M\":" + mat_json(Mffsm) + ",\"aba_qdd\":{\"LOCAL\":" + qdd_local +
+                      ",\"WORLD\":" + qdd_world + "},\"rnea_tau\":" + rnea_tau + ",\"rnea_derivatives\":" + drnea +
+                      ",\"aba_derivatives\":{\"full\":" + daba_full + ",\"after_aba_world\":" + daba_after + "}}";
+
   const double mb = min_batch_ms * 1e-3;
+  auto var = [](const char *label, auto f) { return std::make_pair(label, f); };
+  const auto L = pin::Convention::LOCAL, W = pin::Convention::WORLD;
   std::ostringstream out;
   out << "{\"pinocchio_version\":\"" << PINOCCHIO_VERSION << "\",\"nv\":" << model.nv;
-  out << ",\"bundle\":" << stats_json(measure(bundle, mb, batches));
-  out << ",\"aba\":" << stats_json(measure([&]() { pin::aba(model, data, q, vzm, tau, pin::Convention::LOCAL); keep(data.ddq); }, mb, batches));
-  if (!only_bundle_aba) {
-    out << ",\"crba\":" << stats_json(measure([&]() { pin::crba(model, data, q, pin::Convention::LOCAL); keep(data.M); }, mb, batches));
-    out << ",\"rnea\":" << stats_json(measure([&]() { pin::rnea(model, data, q, vzm, qdd); keep(data.tau); }, mb, batches));
-    out << ",\"nle\":" << stats_json(measure([&]() { pin::nonLinearEffects(model, data, q, vzm); keep(data.nle); }, mb, batches));
-  }
+  out << "," << fastest("bundle", mb, batches, var("LOCAL", [&]() { bundle_in(L); }), var("WORLD", [&]() { bundle_in(W); }));
+  out << "," << fastest("aba", mb, batches,
+                        var("LOCAL", [&]() { pin::aba(model, data, q, vzm, tau, L); keep(data.ddq); }),
+                        var("WORLD", [&]() { pin::aba(model, data, q, vzm, tau, W); keep(data.ddq); }));
+  out << "," << fastest("crba", mb, batches, var("LOCAL", [&]() { pin::crba(model, data, q, L); keep(data.M); }),
+                        var("WORLD", [&]() { pin::crba(model, data, q, W); keep(data.M); }));
+  out << "," << fastest("rnea", mb, batches, var("-", [&]() { pin::rnea(model, data, q, vzm, qdd); keep(data.tau); }));
+  out << "," << fastest("nle", mb, batches, var("-", [&]() { pin::nonLinearEffects(model, data, q, vzm); keep(data.nle); }));
+  out << "," << fastest("rnea_derivatives", mb, batches, var("-", [&]() {
+                          pin::computeRNEADerivatives(model, data, q, vzm, qdd);
+                          keep(data.dtau_dq);
+                          keep(data.dtau_dv);
+                        }));
+  out << "," << fastest("aba_derivatives", mb, batches, var("full", [&]() {
+                          pin::computeABADerivatives(model, data, q, vzm, tau);
+                          keep(data.ddq_dq);
+                          keep(data.ddq_dv);
+                          keep(data.Minv);
+                        }),
+                        var("after_aba_world", [&]() {
+                          pin::aba(model, data, q, vzm, tau, W);
+                          pin::computeABADerivatives(model, data);
+                          keep(data.ddq_dq);
+                          keep(data.ddq_dv);
+                          keep(data.Minv);
+                        }));
   out << ",\"check\":" << check << "}";
   std::cout << out.str() << std::endl;
   return 0;

@@ -235,8 +235,12 @@ fn max_rel(ours: impl Iterator<Item = f64>, peer: &Value) -> f64 {
         / scale
 }
 
-/// Checks that pin_bench's H*, c*, J_float equal ffsm's at the same state (row-major).
-fn check_agreement(f: &ours::DynFigures, pin: &Value, label: &str) -> Result<f64, BenchError> {
+/// Checks that every variant pin_bench timed computes ffsm's values at the same state
+/// (row-major): H*, c*, J_float of the bundle (crba LOCAL and WORLD), the mass matrix in Σ_I
+/// base axes, the joint accelerations of ABA (LOCAL and WORLD), the joint torques of RNEA, and
+/// the joint-joint blocks of the RNEA and ABA derivatives (both ABA-derivatives entry points).
+/// Returns the worst relative difference.
+fn check_agreement(c: &ours::Check, pin: &Value, label: &str) -> Result<f64, BenchError> {
     let chk = &pin["check"];
     let rows = |m: &nalgebra::DMatrix<f64>| {
         let mut v = Vec::with_capacity(m.len());
@@ -245,23 +249,123 @@ fn check_agreement(f: &ours::DynFigures, pin: &Value, label: &str) -> Result<f64
         }
         v
     };
+    let vec = |v: &nalgebra::DVector<f64>| v.iter().copied().collect::<Vec<f64>>();
+    let mut items: Vec<(String, Vec<f64>, &Value)> = Vec::new();
+    for conv in ["LOCAL", "WORLD"] {
+        items.extend([
+            (
+                format!("H* (bundle, crba {conv})"),
+                rows(&c.h_star),
+                &chk[conv]["H_star"],
+            ),
+            (
+                format!("c* (bundle, crba {conv})"),
+                vec(&c.c_star),
+                &chk[conv]["c_star"],
+            ),
+            (
+                format!("J_float (bundle, crba {conv})"),
+                rows(&c.j_float),
+                &chk[conv]["J_float"],
+            ),
+            (
+                format!("joint accelerations (aba {conv})"),
+                vec(&c.aba_qdd),
+                &chk["aba_qdd"][conv],
+            ),
+        ]);
+    }
+    let dr = &chk["rnea_derivatives"];
+    items.extend([
+        (
+            "mass matrix H (base in Σ_I axes)".to_string(),
+            rows(&c.mass),
+            &chk["M"],
+        ),
+        (
+            "RNEA joint torques".into(),
+            vec(&c.rnea_tau),
+            &chk["rnea_tau"],
+        ),
+        ("dtau/dq joint block".into(), rows(&c.drnea_dq), &dr["dq"]),
+        ("dtau/dv joint block".into(), rows(&c.drnea_dv), &dr["dv"]),
+    ]);
+    for var in ["full", "after_aba_world"] {
+        let da = &chk["aba_derivatives"][var];
+        items.extend([
+            (
+                format!("dqdd/dq joint block ({var})"),
+                rows(&c.daba_dq),
+                &da["dq"],
+            ),
+            (
+                format!("dqdd/dv joint block ({var})"),
+                rows(&c.daba_dv),
+                &da["dv"],
+            ),
+            (
+                format!("dqdd/dtau joint block ({var})"),
+                rows(&c.daba_dtau),
+                &da["dtau"],
+            ),
+            (
+                format!("joint accelerations (ABA derivatives, {var})"),
+                vec(&c.aba_qdd),
+                &da["qdd"],
+            ),
+        ]);
+    }
     let mut worst: f64 = 0.0;
-    for (what, ours, peer) in [
-        ("H*", rows(&f.h_star), &chk["H_star"]),
-        ("c*", f.c_star.iter().copied().collect(), &chk["c_star"]),
-        ("J_float", rows(&f.j_float), &chk["J_float"]),
-    ] {
+    for (what, ours, peer) in items {
         let e = max_rel(ours.into_iter(), peer);
         if e.is_nan() || e > 1e-8 {
             return Err(BenchError::Disagree {
                 peer: format!("Pinocchio ({label})"),
-                what: what.into(),
+                what,
                 err: e,
             });
         }
         worst = worst.max(e);
     }
     Ok(worst)
+}
+
+/// The goal ratios of issue 15 and earlier (smaller is faster), in the order of
+/// [`goal_ratios`]: name and the largest value that meets the goal.
+const GOALS: [(&str, f64); 9] = [
+    ("bundle / pinocchio_bundle", 0.5),
+    ("aba / pinocchio_aba", 0.5),
+    ("crba / pinocchio_crba", 0.5),
+    ("rnea / pinocchio_rnea", 0.5),
+    ("rnea_derivatives / pinocchio_rnea_deriv", 0.5),
+    ("aba_derivatives / pinocchio_aba_deriv", 0.5),
+    ("reduced_derivatives / central_fd", 0.1),
+    ("care14 / scipy_care14", 0.05),
+    ("taylor_step / exact_step", 0.1),
+];
+
+/// The ratios of [`GOALS`] from one round of figures (`pin`: pin_bench's JSON or null).
+fn goal_ratios(
+    d: &ours::DynFigures,
+    pin: &Value,
+    care: Stats,
+    scipy_care: Option<Stats>,
+    sdre: &ours::SdreFigures,
+) -> [Option<f64>; 9] {
+    let r = |a: Stats, k: &str| stat(pin, k).map(|b| a.median_ns / b.median_ns);
+    [
+        r(d.bundle, "bundle"),
+        r(d.aba, "aba"),
+        r(d.crba, "crba"),
+        r(d.rnea, "rnea"),
+        r(d.rnea_derivatives, "rnea_derivatives"),
+        r(d.aba_derivatives, "aba_derivatives"),
+        d.reduced
+            .as_ref()
+            .map(|x| x.analytic.median_ns / x.central_fd.median_ns),
+        scipy_care.map(|b| care.median_ns / b.median_ns),
+        Some(sdre.taylor.median_ns / sdre.exact.median_ns),
+    ]
 }
 
 fn stat(v: &Value, key: &str) -> Option<Stats> {
@@ -362,7 +466,7 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
     let mut pin_chains: Vec<Value> = Vec::new();
     let mut scipy = Value::Null;
     let mut peer_info = json!({});
-    let mut paired: Vec<[Option<f64>; 4]> = Vec::new();
+    let mut paired: Vec<[Option<f64>; 9]> = Vec::new();
     if o.peers {
         say("peers: Python venv");
         let env = peers::pyenv(&root)?;
@@ -375,14 +479,20 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
             com: [p.com.x, p.com.y, p.com.z],
             inertia: [0, 1, 2].map(|i| [0, 1, 2].map(|j| p.inertia[(i, j)])),
         });
-        pin7 = peers::run_pin_bench(&bin, &urdf, &joints, &state, payload.as_ref(), plan, false)?;
-        let agree7 = check_agreement(&dynf, &pin7, "ffsm7")?;
+        pin7 = peers::run_pin_bench(&bin, &urdf, &joints, &state, payload.as_ref(), plan)?;
+        let agree7 = check_agreement(&dynf.check, &pin7, "ffsm7")?;
         let mut agree_chains: f64 = 0.0;
-        for (n, path, m, s, f) in &chains {
-            say(&format!("peers: Pinocchio chain n = {n}"));
+        for (n, path, m, s, f) in chains.iter_mut() {
+            say(&format!("peers: ffsm and Pinocchio chain n = {n}"));
+            // ffsm is timed again right before Pinocchio, so each length's ratio is measured
+            // back to back (the machine's speed drifts between the phases of a run)
+            let e = m
+                .frame_index("ee")
+                .ok_or_else(|| BenchError::Model(format!("chain{n}: no ee")))?;
+            *f = ours::dynamics(plan, m, e, s, false)?;
             let joints: Vec<String> = m.joint_names().iter().map(|s| s.to_string()).collect();
-            let v = peers::run_pin_bench(&bin, path, &joints, s, None, plan, true)?;
-            agree_chains = agree_chains.max(check_agreement(f, &v, &format!("chain{n}"))?);
+            let v = peers::run_pin_bench(&bin, path, &joints, s, None, plan)?;
+            agree_chains = agree_chains.max(check_agreement(&f.check, &v, &format!("chain{n}"))?);
             pin_chains.push(v);
         }
         say("peers: SciPy");
@@ -397,18 +507,11 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
         for r in 0..rounds {
             say(&format!("paired round {}/{rounds}", r + 1));
             let d = ours::dynamics(plan, &model, ee, &state, false)?;
-            let p =
-                peers::run_pin_bench(&bin, &urdf, &joints, &state, payload.as_ref(), plan, true)?;
+            let p = peers::run_pin_bench(&bin, &urdf, &joints, &state, payload.as_ref(), plan)?;
             let (c, _) = ours::time_care(plan, &c14)?;
             let sc = peers::run_scipy(&root, &env, plan, &[&c14], (&lyap.ac, &lyap.q))?;
             let sd = ours::sdre_steps(plan, &model)?;
-            let ra = |a: f64, b: Option<Stats>| b.map(|b| a / b.median_ns);
-            paired.push([
-                ra(d.bundle.median_ns, stat(&p, "bundle")),
-                ra(d.aba.median_ns, stat(&p, "aba")),
-                ra(c.median_ns, stat(&sc["care"], "care14")),
-                Some(sd.taylor.median_ns / sd.exact.median_ns),
-            ]);
+            paired.push(goal_ratios(&d, &p, c, stat(&sc["care"], "care14"), &sd));
         }
         peer_info = json!({
             "pinocchio_version": pin7["pinocchio_version"], "pin_bench_compile": cmdline,
@@ -424,9 +527,15 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
         ("free_floating_bundle_ns", dynf.bundle),
         ("aba_ns", dynf.aba),
     ];
-    figures.extend(dynf.crba.map(|s| ("crba_ns", s)));
-    figures.extend(dynf.rnea.map(|s| ("rnea_ns", s)));
+    figures.push(("crba_ns", dynf.crba));
+    figures.push(("rnea_ns", dynf.rnea));
     figures.extend(dynf.nle.map(|s| ("nonlinear_effects_ns", s)));
+    figures.push(("rnea_derivatives_ns", dynf.rnea_derivatives));
+    figures.push(("aba_derivatives_ns", dynf.aba_derivatives));
+    if let Some(r) = &dynf.reduced {
+        figures.push(("reduced_derivatives_ns", r.analytic));
+        figures.push(("reduced_derivatives_central_fd_ns", r.central_fd));
+    }
     figures.extend([
         ("care14_ns", care14),
         ("care14_with_sep_ns", care14_sep),
@@ -471,6 +580,12 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
     j.insert("git_rev".into(), meta["git_rev"].clone());
     j.insert("git_dirty".into(), meta["git_dirty"].clone());
     j.insert("state_seed".into(), json!(20_240_601));
+    if let Some(r) = &dynf.reduced {
+        j.insert(
+            "reduced_derivatives_vs_central_fd_max_rel".into(),
+            json!(r.fd_max_rel),
+        );
+    }
 
     let pin_stat = |k: &str| stat(&pin7, k);
     let sc_care = |name: &str| stat(&scipy["care"], name);
@@ -482,10 +597,20 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
             ("crba", "crba"),
             ("rnea", "rnea"),
             ("nonlinear_effects", "nle"),
+            ("rnea_derivatives", "rnea_derivatives"),
+            ("aba_derivatives", "aba_derivatives"),
         ] {
             if let Some(s) = pin_stat(pk) {
                 peers_j.insert(format!("pinocchio_{k}_ns"), json!(s.median_ns));
                 peers_j.insert(format!("pinocchio_{k}_stats"), s.to_json());
+                peers_j.insert(
+                    format!("pinocchio_{k}_variant"),
+                    pin7[format!("{pk}_variant")].clone(),
+                );
+                peers_j.insert(
+                    format!("pinocchio_{k}_variants"),
+                    pin7[format!("{pk}_variants")].clone(),
+                );
             }
         }
         if let Some(s) = sc_care("care14") {
@@ -520,34 +645,14 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
     // ratios against the goals
     let ratio =
         |a: Option<Stats>, b: Option<Stats>| a.zip(b).map(|(a, b)| a.median_ns / b.median_ns);
-    let goal_pairs: [(&str, Option<Stats>, Option<Stats>, f64); 4] = [
-        (
-            "bundle / pinocchio_bundle",
-            Some(dynf.bundle),
-            pin_stat("bundle"),
-            0.5,
-        ),
-        ("aba / pinocchio_aba", Some(dynf.aba), pin_stat("aba"), 0.5),
-        (
-            "care14 / scipy_care14",
-            Some(care14),
-            sc_care("care14"),
-            0.05,
-        ),
-        (
-            "taylor_step / exact_step",
-            Some(sdre.taylor),
-            Some(sdre.exact),
-            0.1,
-        ),
-    ];
+    let round0 = goal_ratios(&dynf, &pin7, care14, sc_care("care14"), &sdre);
     // per goal: the median over round 0 (the figures above) and the paired rounds, and the
     // worst (largest) round
-    let goals: Vec<(&str, Option<f64>, Option<f64>, f64)> = goal_pairs
+    let goals: Vec<(&str, Option<f64>, Option<f64>, f64)> = GOALS
         .iter()
         .enumerate()
-        .map(|(k, (n, a, b, g))| {
-            let mut v: Vec<f64> = std::iter::once(ratio(*a, *b))
+        .map(|(k, (n, g))| {
+            let mut v: Vec<f64> = std::iter::once(round0[k])
                 .chain(paired.iter().map(|r| r[k]))
                 .flatten()
                 .collect();
@@ -568,8 +673,6 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
             "care14_with_sep / scipy_care14",
             ratio(Some(care14_sep), sc_care("care14")),
         ),
-        ("crba / pinocchio_crba", ratio(dynf.crba, pin_stat("crba"))),
-        ("rnea / pinocchio_rnea", ratio(dynf.rnea, pin_stat("rnea"))),
         (
             "nonlinear_effects / pinocchio_nle",
             ratio(dynf.nle, pin_stat("nle")),
@@ -589,17 +692,24 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
     ];
     j.insert(
         "ratios".into(),
-        json!(goals.iter().map(|(n, v, v10, g)| json!({"name": n, "value": v, "value_worst_round": v10, "rounds": paired.len() + 1, "goal_max": g, "pass": v.map(|v| v <= *g)})).collect::<Vec<_>>()),
+        json!(goals.iter().enumerate().map(|(k, (n, v, v10, g))| json!({
+            "name": n, "value": v, "value_worst_round": v10,
+            "rounds": std::iter::once(round0[k]).chain(paired.iter().map(|r| r[k])).flatten().count(),
+            "goal_max": g, "pass": v.map(|v| v <= *g),
+        })).collect::<Vec<_>>()),
     );
     j.insert(
         "paired_rounds".into(),
         json!(
             paired
                 .iter()
-                .map(|r| json!({
-                    "bundle_over_pinocchio": r[0], "aba_over_pinocchio": r[1],
-                    "care14_over_scipy": r[2], "taylor_over_exact": r[3],
-                }))
+                .map(|r| Value::Object(
+                    GOALS
+                        .iter()
+                        .zip(r)
+                        .map(|((n, _), v)| ((*n).to_string(), json!(v)))
+                        .collect()
+                ))
                 .collect::<Vec<_>>()
         ),
     );
@@ -617,12 +727,24 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
     let chain_rows: Vec<report::ChainRow> = chains
         .iter()
         .enumerate()
-        .map(|(i, (n, _, _, _, f))| report::ChainRow {
-            n: *n,
-            bundle: f.bundle,
-            aba: f.aba,
-            pin_bundle: pin_chains.get(i).and_then(|v| stat(v, "bundle")),
-            pin_aba: pin_chains.get(i).and_then(|v| stat(v, "aba")),
+        .map(|(i, (n, _, _, _, f))| {
+            let pin = |key: &str| {
+                let v = pin_chains.get(i)?;
+                let label = v[format!("{key}_variant")].as_str().unwrap_or("?");
+                stat(v, key).map(|s| (s, label.to_string()))
+            };
+            report::ChainRow {
+                n: *n,
+                ours: [
+                    f.bundle,
+                    f.aba,
+                    f.crba,
+                    f.rnea,
+                    f.rnea_derivatives,
+                    f.aba_derivatives,
+                ],
+                pin: report::CHAIN_ALGOS.map(|(k, _, _)| pin(k)),
+            }
         })
         .collect();
     let care_rows: Vec<report::CareRow> = cares
@@ -655,8 +777,9 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
         detail: e.to_string(),
     })?;
     write(out_dir.join("bench.json"), &text)?;
-    let (svg_chain, svg_care) = report::plots(&chain_rows, &care_rows);
+    let (svg_chain, svg_deriv, svg_care) = report::plots(&chain_rows, &care_rows);
     write(img.join("bench_chains.svg"), &svg_chain)?;
+    write(img.join("bench_chains_derivatives.svg"), &svg_deriv)?;
     write(img.join("bench_care.svg"), &svg_care)?;
     let table = report::table(
         &j,
@@ -674,6 +797,7 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
         std::fs::create_dir_all(&dimg).map_err(|e| BenchError::Io(dimg.clone(), e))?;
         write(root.join("docs/performance.md"), &md)?;
         write(dimg.join("bench_chains.svg"), &svg_chain)?;
+        write(dimg.join("bench_chains_derivatives.svg"), &svg_deriv)?;
         write(dimg.join("bench_care.svg"), &svg_care)?;
     }
     if o.json {

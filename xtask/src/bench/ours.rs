@@ -6,7 +6,9 @@ use super::chain::SplitMix64;
 use super::timing::{Plan, Stats, measure};
 use faer::Mat;
 use ffsm_dynamics::{
-    Data, Model, aba, crba, free_floating_terms, nonlinear_effects, rnea, zero_momentum_base_twist,
+    Data, DynamicsError, Model, aba, aba_derivatives, crba, free_floating_terms, nonlinear_effects,
+    reduced_forward_derivatives, reduced_forward_dynamics, rnea, rnea_derivatives,
+    zero_momentum_base_twist,
 };
 use ffsm_riccati::{CareOptions, LyapunovFactor, LyapunovWorkspace, care, lyapunov};
 use ffsm_sdre::{
@@ -87,25 +89,113 @@ pub struct DynFigures {
     pub bundle: Stats,
     /// Floating-base ABA at the zero-momentum base twist.
     pub aba: Stats,
-    /// CRBA (None in the scaling runs).
-    pub crba: Option<Stats>,
+    /// CRBA.
+    pub crba: Stats,
     /// RNEA with joint accelerations, base acceleration zero.
-    pub rnea: Option<Stats>,
-    /// RNEA with zero accelerations (nonlinear effects).
+    pub rnea: Stats,
+    /// RNEA with zero accelerations (nonlinear effects; None in the scaling runs).
     pub nle: Option<Stats>,
-    /// H*, c*, J_float of the bundle at this state.
+    /// `rnea_derivatives` at the state of the RNEA row.
+    pub rnea_derivatives: Stats,
+    /// `aba_derivatives` at the state of the ABA row.
+    pub aba_derivatives: Stats,
+    /// The reduced-dynamics derivatives and their finite-difference baseline (None in the
+    /// scaling runs).
+    pub reduced: Option<ReducedFigures>,
+    /// The values at this state that the peer must reproduce.
+    pub check: Check,
+}
+
+/// `reduced_forward_derivatives` against central finite differences of
+/// `reduced_forward_dynamics` for the same three matrices.
+pub struct ReducedFigures {
+    /// `reduced_forward_derivatives` (∂q̈*/∂q, ∂q̈*/∂q̇, ∂q̈*/∂τ, and with them ∂τ*/∂q, ∂τ*/∂q̇
+    /// and ∂(J_bm q̇)/∂q).
+    pub analytic: Stats,
+    /// Central differences of `reduced_forward_dynamics` for ∂q̈*/∂q, ∂q̈*/∂q̇, ∂q̈*/∂τ: two
+    /// evaluations per column, 6n evaluations.
+    pub central_fd: Stats,
+    /// Worst of the three matrices of max |analytic − differences| / max |analytic|.
+    pub fd_max_rel: f64,
+}
+
+/// Values at the benchmark state, in ffsm's conventions, that Pinocchio must reproduce before
+/// its times are compared (pin_bench's "check" object).
+pub struct Check {
+    /// H* of the bundle.
     pub h_star: DMatrix<f64>,
     /// c* of the bundle.
     pub c_star: DVector<f64>,
     /// J_float of the bundle.
     pub j_float: DMatrix<f64>,
+    /// The mass matrix `H` ((6+n)×(6+n), base block in Σ_I).
+    pub mass: DMatrix<f64>,
+    /// Joint accelerations of the ABA row.
+    pub aba_qdd: DVector<f64>,
+    /// Joint torques of the RNEA row.
+    pub rnea_tau: DVector<f64>,
+    /// Joint-joint blocks (n×n) of `drnea_dq`, `drnea_dv`, `daba_dq`, `daba_dv`, `daba_dtau`.
+    pub drnea_dq: DMatrix<f64>,
+    /// See `drnea_dq`.
+    pub drnea_dv: DMatrix<f64>,
+    /// See `drnea_dq`.
+    pub daba_dq: DMatrix<f64>,
+    /// See `drnea_dq`.
+    pub daba_dv: DMatrix<f64>,
+    /// See `drnea_dq`.
+    pub daba_dtau: DMatrix<f64>,
 }
 
 fn dyn_err(what: &str, e: impl std::fmt::Display) -> BenchError {
     BenchError::Model(format!("{what}: {e}"))
 }
 
-/// Times the bundle and ABA (and, when `all`, CRBA, RNEA and the nonlinear effects) on
+/// The joint-joint block (rows and columns 6..) of a floating-base matrix.
+fn joint_block(m: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = m.nrows() - 6;
+    m.view((6, 6), (n, n)).into_owned()
+}
+
+/// Relative step of the central differences: ∛ε (balances truncation and rounding).
+const FD_STEP: f64 = 6.0e-6;
+
+/// Central differences of `reduced_forward_dynamics` in `x = [q, q̇, τ]` (perturbed in place and
+/// restored): column j of `out[k]` is `(q̈*(x + h e_j) − q̈*(x − h e_j)) / 2h` for input `k`,
+/// `h = FD_STEP · max(1, |x_j|)`. Allocation-free.
+fn reduced_central_differences(
+    model: &Model,
+    d: &mut Data,
+    pose: &Transform,
+    x: &mut [Vec<f64>; 3],
+    out: &mut [DMatrix<f64>; 3],
+) -> Result<(), DynamicsError> {
+    for (k, m) in out.iter_mut().enumerate() {
+        for j in 0..m.ncols() {
+            let x0 = x[k][j];
+            let h = FD_STEP * x0.abs().max(1.0);
+            x[k][j] = x0 + h;
+            reduced_forward_dynamics(model, d, pose, &x[0], &x[1], &x[2])?;
+            m.column_mut(j).copy_from(&d.qdd);
+            x[k][j] = x0 - h;
+            reduced_forward_dynamics(model, d, pose, &x[0], &x[1], &x[2])?;
+            x[k][j] = x0;
+            let inv = 0.5 / h;
+            for (o, v) in m.column_mut(j).iter_mut().zip(d.qdd.iter()) {
+                *o = (*o - v) * inv;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// max |a − b| / max |a| (0 for two zero matrices).
+fn rel_diff(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
+    let scale = a.amax().max(f64::MIN_POSITIVE);
+    (a - b).amax() / scale
+}
+
+/// Times the bundle, ABA, CRBA, RNEA and the RNEA and ABA derivatives (and, when `all`, the
+/// nonlinear effects and the reduced-dynamics derivatives against central differences) on
 /// `model` at `s`, with end-effector frame `ee`.
 pub fn dynamics(
     plan: Plan,
@@ -127,9 +217,33 @@ pub fn dynamics(
     let twist = zero_momentum_base_twist(model, &mut d, &pose, q, qd)
         .map_err(|e| dyn_err("zero_momentum_base_twist", e))?;
     aba(model, &mut d, &pose, q, &twist, qd, tau, &Force::zero()).map_err(|e| dyn_err("aba", e))?;
+    let aba_qdd = d.qdd.clone();
     crba(model, &mut d, &pose, q).map_err(|e| dyn_err("crba", e))?;
     rnea(model, &mut d, &pose, q, &twist, qd, &Motion::zero(), qdd)
         .map_err(|e| dyn_err("rnea", e))?;
+    let rnea_tau = d.tau.clone();
+    rnea_derivatives(model, &mut d, &pose, q, &twist, qd, &Motion::zero(), qdd)
+        .map_err(|e| dyn_err("rnea_derivatives", e))?;
+    let mass = d.deriv.mass.clone();
+    let (drnea_dq, drnea_dv) = (
+        joint_block(&d.deriv.drnea_dq),
+        joint_block(&d.deriv.drnea_dv),
+    );
+    aba_derivatives(model, &mut d, &pose, q, &twist, qd, tau, &Force::zero())
+        .map_err(|e| dyn_err("aba_derivatives", e))?;
+    let check = Check {
+        h_star,
+        c_star,
+        j_float,
+        mass,
+        aba_qdd,
+        rnea_tau,
+        drnea_dq,
+        drnea_dv,
+        daba_dq: joint_block(&d.deriv.daba_dq),
+        daba_dv: joint_block(&d.deriv.daba_dv),
+        daba_dtau: joint_block(&d.deriv.daba_dtau),
+    };
     // All calls above succeeded on these inputs, so the timed calls below cannot fail; their
     // results are discarded through black_box.
     let bundle = measure(plan, || {
@@ -154,23 +268,47 @@ pub fn dynamics(
             &Force::zero(),
         ));
     });
-    let (mut crba_t, mut rnea_t, mut nle_t) = (None, None, None);
+    let crba_t = measure(plan, || {
+        let _ = black_box(crba(model, &mut d, black_box(&pose), black_box(q)));
+    });
+    let rnea_t = measure(plan, || {
+        let _ = black_box(rnea(
+            model,
+            &mut d,
+            black_box(&pose),
+            black_box(q),
+            &twist,
+            black_box(qd),
+            &Motion::zero(),
+            qdd,
+        ));
+    });
+    let rnea_d = measure(plan, || {
+        let _ = black_box(rnea_derivatives(
+            model,
+            &mut d,
+            black_box(&pose),
+            black_box(q),
+            &twist,
+            black_box(qd),
+            &Motion::zero(),
+            qdd,
+        ));
+    });
+    let aba_d = measure(plan, || {
+        let _ = black_box(aba_derivatives(
+            model,
+            &mut d,
+            black_box(&pose),
+            black_box(q),
+            &twist,
+            black_box(qd),
+            tau,
+            &Force::zero(),
+        ));
+    });
+    let (mut nle_t, mut reduced) = (None, None);
     if all {
-        crba_t = Some(measure(plan, || {
-            let _ = black_box(crba(model, &mut d, black_box(&pose), black_box(q)));
-        }));
-        rnea_t = Some(measure(plan, || {
-            let _ = black_box(rnea(
-                model,
-                &mut d,
-                black_box(&pose),
-                black_box(q),
-                &twist,
-                black_box(qd),
-                &Motion::zero(),
-                qdd,
-            ));
-        }));
         nle_t = Some(measure(plan, || {
             let _ = black_box(nonlinear_effects(
                 model,
@@ -181,6 +319,7 @@ pub fn dynamics(
                 black_box(qd),
             ));
         }));
+        reduced = Some(reduced_figures(plan, model, &mut d, &pose, s)?);
     }
     Ok(DynFigures {
         bundle,
@@ -188,9 +327,78 @@ pub fn dynamics(
         crba: crba_t,
         rnea: rnea_t,
         nle: nle_t,
-        h_star,
-        c_star,
-        j_float,
+        rnea_derivatives: rnea_d,
+        aba_derivatives: aba_d,
+        reduced,
+        check,
+    })
+}
+
+/// Times `reduced_forward_derivatives` and the central differences of the same three matrices
+/// at `s` (joint torques `s.tau`), after checking that both give the same matrices.
+fn reduced_figures(
+    plan: Plan,
+    model: &Model,
+    d: &mut Data,
+    pose: &Transform,
+    s: &State,
+) -> Result<ReducedFigures, BenchError> {
+    let (q, qd, tau) = (&s.q[..], &s.qd[..], &s.tau[..]);
+    let n = q.len();
+    reduced_forward_derivatives(model, d, pose, q, qd, tau)
+        .map_err(|e| dyn_err("reduced_forward_derivatives", e))?;
+    let analytic = [
+        d.deriv.dqdd_star_dq.clone(),
+        d.deriv.dqdd_star_dqd.clone(),
+        d.deriv.dqdd_star_dtau.clone(),
+    ];
+    let mut x = [q.to_vec(), qd.to_vec(), tau.to_vec()];
+    let mut out = [
+        DMatrix::zeros(n, n),
+        DMatrix::zeros(n, n),
+        DMatrix::zeros(n, n),
+    ];
+    reduced_central_differences(model, d, pose, &mut x, &mut out)
+        .map_err(|e| dyn_err("reduced_forward_dynamics", e))?;
+    let mut fd_max_rel: f64 = 0.0;
+    for (what, a, f) in [
+        ("dqdd*/dq", &analytic[0], &out[0]),
+        ("dqdd*/dqd", &analytic[1], &out[1]),
+        ("dqdd*/dtau", &analytic[2], &out[2]),
+    ] {
+        let e = rel_diff(a, f);
+        if e.is_nan() || e > 1e-5 {
+            return Err(BenchError::Disagree {
+                peer: "central differences".into(),
+                what: what.into(),
+                err: e,
+            });
+        }
+        fd_max_rel = fd_max_rel.max(e);
+    }
+    let analytic_t = measure(plan, || {
+        let _ = black_box(reduced_forward_derivatives(
+            model,
+            d,
+            black_box(pose),
+            black_box(q),
+            black_box(qd),
+            tau,
+        ));
+    });
+    let central_fd = measure(plan, || {
+        let _ = black_box(reduced_central_differences(
+            model,
+            d,
+            black_box(pose),
+            &mut x,
+            &mut out,
+        ));
+    });
+    Ok(ReducedFigures {
+        analytic: analytic_t,
+        central_fd,
+        fd_max_rel,
     })
 }
 

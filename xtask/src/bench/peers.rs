@@ -209,8 +209,7 @@ pub struct PinPayload {
     pub inertia: [[f64; 3]; 3],
 }
 
-/// Runs pin_bench on `urdf` at state `s`; returns its JSON.
-#[allow(clippy::too_many_arguments)]
+/// Runs pin_bench on `urdf` at state `s` (every row, every variant); returns its JSON.
 pub fn run_pin_bench(
     bin: &Path,
     urdf: &Path,
@@ -218,7 +217,6 @@ pub fn run_pin_bench(
     s: &State,
     payload: Option<&PinPayload>,
     plan: Plan,
-    only_bundle_aba: bool,
 ) -> Result<Value, BenchError> {
     let mut c = Command::new(bin);
     c.arg("--urdf")
@@ -250,9 +248,6 @@ pub fn run_pin_bench(
         "--batches",
         &plan.batches.to_string(),
     ]);
-    if only_bundle_aba {
-        c.arg("--only-bundle-aba");
-    }
     let out = run_cmd(&mut c, "pin_bench")?;
     serde_json::from_str(&out).map_err(|e| BenchError::Output {
         what: "pin_bench".into(),

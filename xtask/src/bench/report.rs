@@ -6,18 +6,38 @@ use ffsm_report::svg::{LinePlot, Series, Style};
 use serde_json::{Value, json};
 use std::fmt::Write;
 
+/// The algorithms of the joint-count scaling study, in table order: JSON key stem, label,
+/// and whether it is drawn in the derivatives plot (else in the dynamics plot).
+pub const CHAIN_ALGOS: [(&str, &str, bool); 6] = [
+    ("bundle", "bundle", false),
+    ("aba", "ABA", false),
+    ("crba", "CRBA", false),
+    ("rnea", "RNEA", false),
+    ("rnea_derivatives", "RNEA derivatives", true),
+    ("aba_derivatives", "ABA derivatives", true),
+];
+
+/// The goal of every chain-length ratio ffsm / Pinocchio of the scaling study.
+pub const CHAIN_GOAL: f64 = 0.5;
+
 /// One random chain of the joint-count scaling run.
 pub struct ChainRow {
     /// Number of joints.
     pub n: usize,
-    /// ffsm free_floating_terms.
-    pub bundle: Stats,
-    /// ffsm ABA.
-    pub aba: Stats,
-    /// Pinocchio bundle (with --peers).
-    pub pin_bundle: Option<Stats>,
-    /// Pinocchio ABA (with --peers).
-    pub pin_aba: Option<Stats>,
+    /// ffsm, per [`CHAIN_ALGOS`].
+    pub ours: [Stats; 6],
+    /// Pinocchio (with --peers), per [`CHAIN_ALGOS`]: its fastest variant and that variant's
+    /// label (the convention, or which ABA-derivatives entry point).
+    pub pin: [Option<(Stats, String)>; 6],
+}
+
+impl ChainRow {
+    /// ffsm / Pinocchio of algorithm `k` (index into [`CHAIN_ALGOS`]).
+    pub fn ratio(&self, k: usize) -> Option<f64> {
+        self.pin[k]
+            .as_ref()
+            .map(|(p, _)| self.ours[k].median_ns / p.median_ns)
+    }
 }
 
 /// One random CARE of the state-size scaling run.
@@ -48,9 +68,12 @@ pub struct Fit {
     pub to: usize,
     /// Least-squares slope of ln t against ln n.
     pub exponent: Option<f64>,
+    /// Fitted over the upper part of the range only.
+    pub upper: bool,
 }
 
 fn fit_of(name: &str, pts: &[(usize, Option<Stats>)], from: usize) -> Option<Fit> {
+    let upper = from > 0;
     let sel: Vec<(f64, f64)> = pts
         .iter()
         .filter(|(n, _)| *n >= from)
@@ -69,6 +92,7 @@ fn fit_of(name: &str, pts: &[(usize, Option<Stats>)], from: usize) -> Option<Fit
         from: ns.first().copied().unwrap_or(0),
         to: ns.last().copied().unwrap_or(0),
         exponent: loglog_slope(&sel),
+        upper,
     })
 }
 
@@ -76,17 +100,20 @@ fn fit_of(name: &str, pts: &[(usize, Option<Stats>)], from: usize) -> Option<Fit
 /// the fixed per-call overhead (the 6-DOF base, allocation-free setup) weighs less.
 pub fn fits(chains: &[ChainRow], cares: &[CareRow]) -> Vec<Fit> {
     let mut out = Vec::new();
-    type Pick = fn(&ChainRow) -> Option<Stats>;
-    let series: [(&str, Pick); 4] = [
-        ("ffsm bundle", |r| Some(r.bundle)),
-        ("ffsm ABA", |r| Some(r.aba)),
-        ("Pinocchio bundle", |r| r.pin_bundle),
-        ("Pinocchio ABA", |r| r.pin_aba),
-    ];
-    for (name, f) in series {
-        let pts: Vec<(usize, Option<Stats>)> = chains.iter().map(|r| (r.n, f(r))).collect();
-        out.extend(fit_of(name, &pts, 0));
-        out.extend(fit_of(name, &pts, 8));
+    for (k, (_, label, _)) in CHAIN_ALGOS.iter().enumerate() {
+        let ours: Vec<(usize, Option<Stats>)> =
+            chains.iter().map(|r| (r.n, Some(r.ours[k]))).collect();
+        let pin: Vec<(usize, Option<Stats>)> = chains
+            .iter()
+            .map(|r| (r.n, r.pin[k].as_ref().map(|p| p.0)))
+            .collect();
+        for (name, pts) in [
+            (format!("ffsm {label}"), &ours),
+            (format!("Pinocchio {label}"), &pin),
+        ] {
+            out.extend(fit_of(&name, pts, 0));
+            out.extend(fit_of(&name, pts, 8));
+        }
     }
     let ours: Vec<(usize, Option<Stats>)> = cares.iter().map(|r| (r.n, Some(r.ours))).collect();
     let sc: Vec<(usize, Option<Stats>)> = cares.iter().map(|r| (r.n, r.scipy)).collect();
@@ -97,6 +124,14 @@ pub fn fits(chains: &[ChainRow], cares: &[CareRow]) -> Vec<Fit> {
     out
 }
 
+/// The largest ffsm / Pinocchio ratio of algorithm `k` over the chains: (n, ratio).
+pub fn chain_worst(chains: &[ChainRow], k: usize) -> Option<(usize, f64)> {
+    chains
+        .iter()
+        .filter_map(|r| r.ratio(k).map(|v| (r.n, v)))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+}
+
 fn sj(s: Option<Stats>) -> Value {
     s.map_or(Value::Null, |s| json!(s.median_ns))
 }
@@ -104,11 +139,30 @@ fn sj(s: Option<Stats>) -> Value {
 /// The `scaling` object of bench.json.
 pub fn scaling_json(chains: &[ChainRow], cares: &[CareRow], fits: &[Fit]) -> Value {
     json!({
-        "chains": chains.iter().map(|r| json!({
-            "n": r.n, "bundle_ns": r.bundle.median_ns, "aba_ns": r.aba.median_ns,
-            "bundle_mad_ns": r.bundle.mad_ns, "aba_mad_ns": r.aba.mad_ns,
-            "pinocchio_bundle_ns": sj(r.pin_bundle), "pinocchio_aba_ns": sj(r.pin_aba),
-        })).collect::<Vec<_>>(),
+        "chains": chains.iter().map(|r| {
+            let mut o = serde_json::Map::new();
+            o.insert("n".into(), json!(r.n));
+            for (k, (key, _, _)) in CHAIN_ALGOS.iter().enumerate() {
+                o.insert(format!("{key}_ns"), json!(r.ours[k].median_ns));
+                o.insert(format!("{key}_mad_ns"), json!(r.ours[k].mad_ns));
+                o.insert(format!("pinocchio_{key}_ns"), sj(r.pin[k].as_ref().map(|p| p.0)));
+                o.insert(
+                    format!("pinocchio_{key}_variant"),
+                    r.pin[k].as_ref().map_or(Value::Null, |p| json!(p.1)),
+                );
+                o.insert(format!("{key}_over_pinocchio"), json!(r.ratio(k)));
+            }
+            Value::Object(o)
+        }).collect::<Vec<_>>(),
+        "chain_goals": CHAIN_ALGOS.iter().enumerate().map(|(k, (key, _, _))| {
+            let worst = chain_worst(chains, k);
+            json!({
+                "algorithm": key, "goal_max": CHAIN_GOAL,
+                "worst_ratio": worst.map(|w| w.1), "worst_n": worst.map(|w| w.0),
+                "lengths_meeting_goal": chains.iter().filter(|r| r.ratio(k).is_some_and(|v| v <= CHAIN_GOAL)).count(),
+                "lengths_measured": chains.iter().filter(|r| r.ratio(k).is_some()).count(),
+            })
+        }).collect::<Vec<_>>(),
         "care": cares.iter().map(|r| json!({
             "n": r.n, "m": r.m, "care_ns": r.ours.median_ns, "care_mad_ns": r.ours.mad_ns,
             "relative_residual": r.residual, "scipy_care_ns": sj(r.scipy),
@@ -116,12 +170,16 @@ pub fn scaling_json(chains: &[ChainRow], cares: &[CareRow], fits: &[Fit]) -> Val
         })).collect::<Vec<_>>(),
         "fitted_exponents": fits.iter().map(|f| json!({
             "series": f.name, "from_n": f.from, "to_n": f.to, "exponent": f.exponent,
+            "range": if f.upper { "upper" } else { "all" },
         })).collect::<Vec<_>>(),
     })
 }
 
 /// One line of a bench plot: legend, (x, y) points, dashed (the peers).
 type Line<'a> = (&'a str, Vec<(f64, f64)>, bool);
+
+/// [`Line`] with an owned legend.
+type OwnedLine = (String, Vec<(f64, f64)>, bool);
 
 /// A log-log plot with point markers ([`Style::log_log`]) of `series`.
 fn loglog(title: &str, x_label: &str, y_label: &str, series: Vec<Line<'_>>) -> String {
@@ -142,27 +200,44 @@ fn loglog(title: &str, x_label: &str, y_label: &str, series: Vec<Line<'_>>) -> S
     .to_svg_styled(&Style::log_log())
 }
 
-/// The two plots: time against joints (chains) and CARE time against state size.
-pub fn plots(chains: &[ChainRow], cares: &[CareRow]) -> (String, String) {
-    let pick = |f: &dyn Fn(&ChainRow) -> Option<Stats>| -> Vec<(f64, f64)> {
-        chains
-            .iter()
-            .filter_map(|r| f(r).map(|s| (r.n as f64, s.median_ns)))
-            .collect()
+/// The three plots: the dynamics and the derivatives against joints (chains), and CARE time
+/// against state size.
+pub fn plots(chains: &[ChainRow], cares: &[CareRow]) -> (String, String, String) {
+    let peers = chains.iter().any(|r| r.pin.iter().any(Option::is_some));
+    let chain_plot = |derivs: bool, title: &str| {
+        let mut cs: Vec<OwnedLine> = Vec::new();
+        for (k, (_, label, d)) in CHAIN_ALGOS.iter().enumerate() {
+            if *d != derivs {
+                continue;
+            }
+            let pts = |f: &dyn Fn(&ChainRow) -> Option<Stats>| -> Vec<(f64, f64)> {
+                chains
+                    .iter()
+                    .filter_map(|r| f(r).map(|s| (r.n as f64, s.median_ns)))
+                    .collect()
+            };
+            cs.push((format!("ffsm {label}"), pts(&|r| Some(r.ours[k])), false));
+            if peers {
+                cs.push((
+                    format!("Pinocchio {label}"),
+                    pts(&|r| r.pin[k].as_ref().map(|p| p.0)),
+                    true,
+                ));
+            }
+        }
+        loglog(
+            title,
+            "joints n",
+            "time per call (ns)",
+            cs.iter()
+                .map(|(n, p, d)| (n.as_str(), p.clone(), *d))
+                .collect(),
+        )
     };
-    let mut cs = vec![
-        ("ffsm bundle", pick(&|r| Some(r.bundle)), false),
-        ("ffsm ABA", pick(&|r| Some(r.aba)), false),
-    ];
-    if chains.iter().any(|r| r.pin_bundle.is_some()) {
-        cs.push(("Pinocchio bundle", pick(&|r| r.pin_bundle), true));
-        cs.push(("Pinocchio ABA", pick(&|r| r.pin_aba), true));
-    }
-    let a = loglog(
-        "Free-floating dynamics vs joints (random chains)",
-        "joints n",
-        "time per call (ns)",
-        cs,
+    let a = chain_plot(false, "Free-floating dynamics vs joints (random chains)");
+    let d = chain_plot(
+        true,
+        "Dynamics derivatives vs joints (random chains, free-flyer root)",
     );
     let mut ks = vec![(
         "ffsm care",
@@ -188,7 +263,7 @@ pub fn plots(chains: &[ChainRow], cares: &[CareRow]) -> (String, String) {
         "time per solve (ns)",
         ks,
     );
-    (a, b)
+    (a, d, b)
 }
 
 fn t(ns: f64) -> String {
@@ -260,7 +335,7 @@ pub fn table(
         );
         let _ = writeln!(
             s,
-            "          ffsm and Pinocchio agree on H*, c*, J_float to {:.1e} (ffsm7), {:.1e} (chains), max rel.",
+            "          ffsm and every Pinocchio variant agree on H*, c*, J_float, M, the ABA and RNEA outputs and the derivatives' joint blocks to {:.1e} (ffsm7), {:.1e} (chains), max rel.",
             info["agreement_ffsm7_max_rel"].as_f64().unwrap_or(f64::NAN),
             info["agreement_chains_max_rel"]
                 .as_f64()
@@ -283,27 +358,58 @@ pub fn table(
             "crba_ns" => "pinocchio_crba_ns",
             "rnea_ns" => "pinocchio_rnea_ns",
             "nonlinear_effects_ns" => "pinocchio_nonlinear_effects_ns",
+            "rnea_derivatives_ns" => "pinocchio_rnea_derivatives_ns",
+            "aba_derivatives_ns" => "pinocchio_aba_derivatives_ns",
             "care14_ns" | "care14_with_sep_ns" | "care14_in_place_ns" => "scipy_care14_ns",
             "lyap14_full_ns" | "lyap14_prepared_ns" => "scipy_lyap14_ns",
             _ => return None,
         };
         p.get(key).and_then(Value::as_f64)
     };
+    // the Pinocchio variant that was fastest (a convention, or the ABA-derivatives entry point)
+    let variant_of = |k: &str| -> String {
+        let stem = k.strip_suffix("_ns").unwrap_or(k);
+        let stem = if stem == "free_floating_bundle" {
+            "bundle"
+        } else {
+            stem
+        };
+        p.get(format!("pinocchio_{stem}_variant"))
+            .and_then(Value::as_str)
+            .unwrap_or("")
+            .to_string()
+    };
     let _ = writeln!(
         s,
-        "{:<32} {:>10}  {:<40} {:>10} {:>8}",
+        "{:<34} {:>10}  {:<40} {:>10} {:>8}  peer variant",
         "figure", "ffsm", "spread", "peer", "ratio"
     );
     for (k, st) in figures {
         let peer = peer_of(k);
         let _ = writeln!(
             s,
-            "{:<32} {:>10}  {:<40} {:>10} {:>8}",
+            "{:<34} {:>10}  {:<40} {:>10} {:>8}  {}",
             k,
             t(st.median_ns),
             spread(st),
             peer.map_or("-".into(), t),
-            peer.map_or("-".into(), |pv| format!("{:.3}", st.median_ns / pv))
+            peer.map_or("-".into(), |pv| format!("{:.3}", st.median_ns / pv)),
+            variant_of(k)
+        );
+    }
+    if let Some(e) = j
+        .get("reduced_derivatives_vs_central_fd_max_rel")
+        .and_then(Value::as_f64)
+    {
+        let _ = writeln!(
+            s,
+            "reduced derivatives and their central differences agree to {e:.1e} (max rel.)"
+        );
+    }
+    if p.get("info").is_some() {
+        let _ = writeln!(
+            s,
+            "peer variant: Pinocchio's fastest of the variants it offers (LOCAL / WORLD convention; ABA derivatives: `full` = computeABADerivatives(q, v, tau), `after_aba_world` = aba(WORLD) then computeABADerivatives(model, data)); `-` = no choice"
         );
     }
     let _ = writeln!(
@@ -339,12 +445,15 @@ pub fn table(
     );
     let _ = writeln!(s);
     let _ = writeln!(s, "-- ratios against the goals (smaller is faster) --");
-    let rounds = j["ratios"][0]["rounds"].as_u64().unwrap_or(1);
+    let rounds = j["ratios"]
+        .as_array()
+        .and_then(|a| a.iter().filter_map(|r| r["rounds"].as_u64()).max())
+        .unwrap_or(1);
     let _ = writeln!(
         s,
-        "(each ratio: the median over {rounds} round(s), each round timing ffsm and then the peer back to back; worst = the largest round)"
+        "(each ratio: the median over up to {rounds} round(s), each round timing ffsm and then the peer back to back; worst = the largest round)"
     );
-    let _ = writeln!(s, "{:<36} {:>8} {:>9}   goal", "ratio", "median", "worst");
+    let _ = writeln!(s, "{:<42} {:>8} {:>9}   goal", "ratio", "median", "worst");
     for (name, v, v10, goal) in goals {
         let verdict = match v {
             Some(v) if *v <= *goal => "PASS",
@@ -353,7 +462,7 @@ pub fn table(
         };
         let _ = writeln!(
             s,
-            "{:<36} {:>8} {:>9}   <= {:<5} {verdict}",
+            "{:<42} {:>8} {:>9}   <= {:<5} {verdict}",
             name,
             v.map_or("-".into(), |v| format!("{v:.3}")),
             v10.map_or("-".into(), |v| format!("{v:.3}")),
@@ -363,7 +472,7 @@ pub fn table(
     for (name, v) in others {
         let _ = writeln!(
             s,
-            "{:<36} {:>8}   (no goal)",
+            "{:<42} {:>8}   (no goal)",
             name,
             v.map_or("-".into(), |v| format!("{v:.3}"))
         );
@@ -371,27 +480,63 @@ pub fn table(
     let _ = writeln!(s);
     let _ = writeln!(
         s,
-        "-- scaling: random chains, free-flyer root (median per call) --"
+        "-- scaling: random chains, free-flyer root (median per call; ratio = ffsm / Pinocchio, goal <= {CHAIN_GOAL} at every n; pin = Pinocchio's fastest variant, named below) --"
     );
-    let _ = writeln!(
-        s,
-        "{:>4} {:>11} {:>11} {:>11} {:>11} {:>8} {:>8}",
-        "n", "ffsm bundle", "pin bundle", "ffsm ABA", "pin ABA", "b ratio", "a ratio"
-    );
-    for r in chains {
-        let rat = |a: Stats, b: Option<Stats>| {
-            b.map_or("-".into(), |b| format!("{:.3}", a.median_ns / b.median_ns))
-        };
+    for pair in CHAIN_ALGOS.chunks(2) {
+        let ks: Vec<usize> = pair
+            .iter()
+            .filter_map(|a| CHAIN_ALGOS.iter().position(|b| b.0 == a.0))
+            .collect();
+        let mut head = format!("{:>4}", "n");
+        for &k in &ks {
+            let l = CHAIN_ALGOS[k].1;
+            let _ = write!(
+                head,
+                " | {:>11} {:>11} {:>7} {:<15}",
+                format!("ffsm {}", short(l)),
+                format!("pin {}", short(l)),
+                "ratio",
+                "pin variant"
+            );
+        }
+        let _ = writeln!(s, "{head}");
+        for r in chains {
+            let mut line = format!("{:>4}", r.n);
+            for &k in &ks {
+                let _ = write!(
+                    line,
+                    " | {:>11} {:>11} {:>7} {:<15}",
+                    t(r.ours[k].median_ns),
+                    opt_t(r.pin[k].as_ref().map(|p| p.0)),
+                    r.ratio(k).map_or("-".into(), |v| format!(
+                        "{v:.3}{}",
+                        if v <= CHAIN_GOAL { "" } else { "!" }
+                    )),
+                    r.pin[k].as_ref().map_or("-", |p| p.1.as_str())
+                );
+            }
+            let _ = writeln!(s, "{line}");
+        }
+        let _ = writeln!(s);
+    }
+    let _ = writeln!(s, "(a ratio marked ! misses the goal)");
+    for (k, (_, label, _)) in CHAIN_ALGOS.iter().enumerate() {
+        let measured = chains.iter().filter(|r| r.ratio(k).is_some()).count();
+        if measured == 0 {
+            continue;
+        }
+        let meet = chains
+            .iter()
+            .filter(|r| r.ratio(k).is_some_and(|v| v <= CHAIN_GOAL))
+            .count();
+        let worst = chain_worst(chains, k);
         let _ = writeln!(
             s,
-            "{:>4} {:>11} {:>11} {:>11} {:>11} {:>8} {:>8}",
-            r.n,
-            t(r.bundle.median_ns),
-            opt_t(r.pin_bundle),
-            t(r.aba.median_ns),
-            opt_t(r.pin_aba),
-            rat(r.bundle, r.pin_bundle),
-            rat(r.aba, r.pin_aba)
+            "{:<18} ratio <= {CHAIN_GOAL} at {meet} of {measured} lengths; worst {} at n = {}  {}",
+            label,
+            worst.map_or("-".into(), |w| format!("{:.3}", w.1)),
+            worst.map_or("-".into(), |w| w.0.to_string()),
+            if meet == measured { "PASS" } else { "MISS" }
         );
     }
     let _ = writeln!(s);
@@ -425,9 +570,43 @@ pub fn table(
     let _ = writeln!(s);
     let _ = writeln!(
         s,
-        "-- fitted exponents k of t ~ n^k (least squares on log-log) --"
+        "-- fitted exponents k of t ~ n^k (least squares on log-log; chains: all n and n >= 8) --"
     );
-    for f in fits {
+    let k_of = |name: &str, upper: bool| -> String {
+        fits.iter()
+            .find(|f| f.name == name && f.upper == upper)
+            .and_then(|f| f.exponent)
+            .map_or("-".into(), |k| format!("{k:.2}"))
+    };
+    let range = |name: &str, upper: bool| -> String {
+        fits.iter()
+            .find(|f| f.name == name && f.upper == upper)
+            .map_or("-".into(), |f| format!("{}..{}", f.from, f.to))
+    };
+    let _ = writeln!(
+        s,
+        "{:<18} {:>8} {:>10} {:>7} {:>10} {:>10} {:>7}",
+        "algorithm", "n", "ffsm k", "pin k", "n", "ffsm k", "pin k"
+    );
+    for (_, label, _) in CHAIN_ALGOS {
+        let (o, p) = (format!("ffsm {label}"), format!("Pinocchio {label}"));
+        let _ = writeln!(
+            s,
+            "{:<18} {:>8} {:>10} {:>7} {:>10} {:>10} {:>7}",
+            label,
+            range(&o, false),
+            k_of(&o, false),
+            k_of(&p, false),
+            range(&o, true),
+            k_of(&o, true),
+            k_of(&p, true)
+        );
+    }
+    for f in fits.iter().filter(|f| {
+        !CHAIN_ALGOS
+            .iter()
+            .any(|(_, l, _)| f.name.ends_with(&format!(" {l}")))
+    }) {
         let _ = writeln!(
             s,
             "{:<28} n = {:>3} .. {:<3}  k = {}",
@@ -438,6 +617,13 @@ pub fn table(
         );
     }
     s
+}
+
+/// A label short enough for a table column: "RNEA derivatives" becomes "∂RNEA".
+fn short(label: &str) -> String {
+    label
+        .strip_suffix(" derivatives")
+        .map_or_else(|| label.to_string(), |b| format!("∂{b}"))
 }
 
 fn blas_summary(b: &Value) -> String {
@@ -470,6 +656,12 @@ const EXPLAIN: &str = r#"## How the costs grow
   serial chain has d = n), H* = H_m + H_bmᵀJ_bm is a 6·n² product, and the Jacobians are
   6×n. On ffsm7-sized arms its O(n) parts (kinematics, RNEA) still dominate, so the
   exponent fitted over the range lies between 1 and 2.
+- **The RNEA and ABA derivatives are O(n·d)** for depth d: the recursions fill the
+  (6+n)×(6+n) matrices column by column along each joint's path to the base (Carpentier &
+  Mansard 2018), so on a serial chain (d = n) they grow like n²; `aba_derivatives` adds H⁻¹
+  (a Cholesky factorization and 6+n solves) and the two products −H⁻¹·∂τ/∂q, −H⁻¹·∂τ/∂v of
+  (6+n)×(6+n) matrices, O(n³) terms that Pinocchio's `computeABADerivatives` has too (its
+  −M⁻¹·∂τ/∂q products).
 - **CARE is O(n³)**: by default the structure-preserving doubling on n×n matrices (per
   doubling step one LU solve with 2n right-hand sides and six products; six steps on the
   FFSM problem), one Newton–Kleinman step (a squared Smith iteration, products again) and
@@ -522,6 +714,21 @@ pub fn markdown(j: &Value, table: &str) -> String {
          xtask checks that both return the same H*, c*, J_float.\n\
          - `aba_ns`, `crba_ns`, `rnea_ns`, `nonlinear_effects_ns`: floating-base algorithms at the same state \
          (zero-momentum base twist; Pinocchio with a free-flyer root, gravity zero).\n\
+         - `rnea_derivatives_ns`, `aba_derivatives_ns`: `rnea_derivatives` (∂τ/∂q, ∂τ/∂v and H, base ẍ_b = 0) and \
+         `aba_derivatives` (∂q̈/∂q, ∂q̈/∂v, ∂q̈/∂τ = H⁻¹) at the states of the RNEA and ABA rows, beside Pinocchio's \
+         `computeRNEADerivatives` and `computeABADerivatives` at the same state mapped to its coordinates (base \
+         acceleration [−ω × v; 0] in its local base frame).\n\
+         - `reduced_derivatives_ns`: `reduced_forward_derivatives` (∂q̈*/∂q, ∂q̈*/∂q̇, ∂q̈*/∂τ of paper eq. 5, with \
+         ∂τ*/∂q, ∂τ*/∂q̇ and ∂(J_bm q̇)/∂q) at the same state; `reduced_derivatives_central_fd_ns`: central differences \
+         of `reduced_forward_dynamics` for the same three matrices (two evaluations per column, 6n in all, step \
+         ∛ε·max(1, |x|)), checked against the analytical matrices before timing.\n\
+         - Pinocchio at its fastest: where it offers a choice (Convention::LOCAL or WORLD for `crba`, `aba` and the \
+         bundle's `crba`; for the ABA derivatives the full `computeABADerivatives(q, v, τ)` or `aba` in WORLD followed \
+         by `computeABADerivatives(model, data)`, which reuses aba's world-frame quantities) every variant is timed \
+         and the row takes the fastest, named in the `variant` column; `rnea`, `nonLinearEffects` and \
+         `computeRNEADerivatives` offer no such choice in the installed headers. Before timing, xtask checks every \
+         variant against ffsm at the same state: H*, c*, J_float, the mass matrix (base block mapped to Σ_I axes), \
+         ABA's joint accelerations, RNEA's joint torques, and the joint-joint blocks of the derivatives.\n\
          - `care14_ns`: `ffsm_riccati::care` (default options) on the 14-state SDRE problem at q_ini: \
          A = [[0, I₇], [0, 0]], B = [0; H*⁻¹], Q = diag(1e10 I₇, 1e8 I₇), R = I₇; SciPy's \
          `solve_continuous_are` on the identical matrices (passed as JSON). `care14_with_sep_ns`: the same \
@@ -543,7 +750,7 @@ pub fn markdown(j: &Value, table: &str) -> String {
     s.push_str("## Output of the run\n\n```text\n");
     s.push_str(table);
     s.push_str("```\n\n");
-    s.push_str("## Plots\n\n![time against joints](img/bench_chains.svg)\n\n![CARE time against state size](img/bench_care.svg)\n\n");
+    s.push_str("## Plots\n\n![time against joints](img/bench_chains.svg)\n\n![derivatives time against joints](img/bench_chains_derivatives.svg)\n\n![CARE time against state size](img/bench_care.svg)\n\n");
     s.push_str(EXPLAIN);
     if let Some(info) = j["peers"].get("info") {
         let _ = writeln!(
@@ -575,16 +782,23 @@ mod tests {
 
     /// Chain and CARE rows shaped like a `--peers` run: two joint counts, three state sizes.
     fn rows() -> (Vec<ChainRow>, Vec<CareRow>) {
+        // ours and Pinocchio's per CHAIN_ALGOS (bundle, ABA, CRBA, RNEA, ∂RNEA, ∂ABA)
         let chains = [
-            (2, 536.0, 525.0, 2046.0, 1447.0),
-            (30, 11_600.0, 3437.0, 24_600.0, 16_100.0),
+            (
+                2,
+                [536.0, 525.0, 300.0, 400.0, 900.0, 1200.0],
+                [2046.0, 1447.0, 500.0, 700.0, 2000.0, 2600.0],
+            ),
+            (
+                30,
+                [11_600.0, 3437.0, 9000.0, 2500.0, 60_000.0, 80_000.0],
+                [24_600.0, 16_100.0, 20_000.0, 5000.0, 150_000.0, 200_000.0],
+            ),
         ]
-        .map(|(n, b, a, pb, pa)| ChainRow {
+        .map(|(n, ours, pin)| ChainRow {
             n,
-            bundle: stats(b),
-            aba: stats(a),
-            pin_bundle: Some(stats(pb)),
-            pin_aba: Some(stats(pa)),
+            ours: ours.map(stats),
+            pin: pin.map(|p| Some((stats(p), "WORLD".to_string()))),
         });
         let cares = [
             (4, 5172.0, 642_500.0),
@@ -604,20 +818,61 @@ mod tests {
     }
 
     #[test]
+    fn chain_ratios_fits_and_goal_lines() {
+        let (chains, cares) = rows();
+        assert!((chains[0].ratio(0).unwrap_or(0.0) - 536.0 / 2046.0).abs() < 1e-15);
+        assert_eq!(chain_worst(&chains, 3).map(|w| w.0), Some(2));
+        let fits = fits(&chains, &cares);
+        let k = |name: &str, upper: bool| {
+            fits.iter()
+                .find(|f| f.name == name && f.upper == upper)
+                .and_then(|f| f.exponent)
+        };
+        let expect = (80_000.0f64 / 1200.0).ln() / 15.0f64.ln();
+        assert!((k("ffsm ABA derivatives", false).unwrap_or(0.0) - expect).abs() < 1e-12);
+        // one chain at n >= 8: no upper fit
+        assert!(k("ffsm ABA derivatives", true).is_none());
+        let j = json!({"meta": {}, "peers": {}, "ratios": []});
+        let text = table(&j, &[], &[], &[], &chains, &cares, &fits);
+        // RNEA misses at n = 2 (400 / 700) and meets the goal at n = 30 (2500 / 5000 = 0.5)
+        assert!(
+            text.contains(
+                "RNEA               ratio <= 0.5 at 1 of 2 lengths; worst 0.571 at n = 2  MISS"
+            ),
+            "{text}"
+        );
+        assert!(
+            text.contains(
+                "ABA derivatives    ratio <= 0.5 at 2 of 2 lengths; worst 0.462 at n = 2  PASS"
+            ),
+            "{text}"
+        );
+        assert!(text.contains("0.571!"));
+    }
+
+    #[test]
     fn plots_are_log_log_with_a_line_and_markers_per_series() {
         let (chains, cares) = rows();
-        let (a, b) = plots(&chains, &cares);
-        // chains: four series of two points; ns from 525 to 24 600 (under three decades), so
-        // the y axis runs 500 .. 50 000 labelled at 1-2-5
-        assert_eq!(a.matches("<polyline").count(), 4);
-        assert_eq!(a.matches("<circle").count(), 8);
-        assert_eq!(a.matches("stroke-dasharray").count(), 2 * 2);
-        for l in ["500", "1000", "2000", "5000", "10000", "20000", "50000"] {
+        let (a, d, b) = plots(&chains, &cares);
+        // dynamics: ffsm and Pinocchio for bundle, ABA, CRBA, RNEA, two points each; ns from
+        // 300 to 24 600 (under three decades), so the y axis is labelled at 1-2-5
+        assert_eq!(a.matches("<polyline").count(), 8);
+        assert_eq!(a.matches("<circle").count(), 16);
+        // the four Pinocchio lines are dashed, in the plot and in the legend
+        assert_eq!(a.matches("stroke-dasharray").count(), 4 * 2);
+        for l in [
+            "200", "500", "1000", "2000", "5000", "10000", "20000", "50000",
+        ] {
             assert!(
                 a.contains(&format!(r#"text-anchor="end">{l}</text>"#)),
                 "{l}"
             );
         }
+        assert!(a.contains(">Pinocchio CRBA<") && !a.contains("derivatives<"));
+        // derivatives: ∂RNEA and ∂ABA of both
+        assert_eq!(d.matches("<polyline").count(), 4);
+        assert_eq!(d.matches("<circle").count(), 8);
+        assert!(d.contains(">ffsm ABA derivatives<") && d.contains(">Pinocchio RNEA derivatives<"));
         // CARE: 5172 ns .. 66 ms, over four decades: labels at decades 1e3 .. 1e8 only
         assert_eq!(b.matches("<polyline").count(), 2);
         assert_eq!(b.matches("<circle").count(), 6);
