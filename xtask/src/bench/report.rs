@@ -216,6 +216,8 @@ pub fn plots(chains: &[ChainRow], cares: &[CareRow]) -> (String, String, String)
                     .filter_map(|r| f(r).map(|s| (r.n as f64, s.median_ns)))
                     .collect()
             };
+            // legends short enough for the plot's legend column ("∂RNEA" for the derivatives)
+            let label = short(label);
             cs.push((format!("ffsm {label}"), pts(&|r| Some(r.ours[k])), false));
             if peers {
                 cs.push((
@@ -237,7 +239,7 @@ pub fn plots(chains: &[ChainRow], cares: &[CareRow]) -> (String, String, String)
     let a = chain_plot(false, "Free-floating dynamics vs joints (random chains)");
     let d = chain_plot(
         true,
-        "Dynamics derivatives vs joints (random chains, free-flyer root)",
+        "RNEA and ABA derivatives (∂) vs joints (random chains)",
     );
     let mut ks = vec![(
         "ffsm care",
@@ -868,11 +870,11 @@ mod tests {
                 "{l}"
             );
         }
-        assert!(a.contains(">Pinocchio CRBA<") && !a.contains("derivatives<"));
+        assert!(a.contains(">Pinocchio CRBA<") && !a.contains("∂"));
         // derivatives: ∂RNEA and ∂ABA of both
         assert_eq!(d.matches("<polyline").count(), 4);
         assert_eq!(d.matches("<circle").count(), 8);
-        assert!(d.contains(">ffsm ABA derivatives<") && d.contains(">Pinocchio RNEA derivatives<"));
+        assert!(d.contains(">ffsm ∂ABA<") && d.contains(">Pinocchio ∂RNEA<"));
         // CARE: 5172 ns .. 66 ms, over four decades: labels at decades 1e3 .. 1e8 only
         assert_eq!(b.matches("<polyline").count(), 2);
         assert_eq!(b.matches("<circle").count(), 6);
