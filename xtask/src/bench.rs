@@ -337,9 +337,9 @@ const GOALS: [(&str, f64); 9] = [
     ("aba / pinocchio_aba", 0.5),
     ("crba / pinocchio_crba", 0.5),
     ("rnea / pinocchio_rnea", 0.5),
-    ("rnea_derivatives / pinocchio_rnea_deriv", 0.5),
-    ("aba_derivatives / pinocchio_aba_deriv", 0.5),
-    ("reduced_derivatives / central_fd", 0.1),
+    ("rnea_derivatives / pinocchio_rnea_derivatives", 0.5),
+    ("aba_derivatives / pinocchio_aba_derivatives", 0.5),
+    ("reduced_derivatives / reduced_central_fd", 0.1),
     ("care14 / scipy_care14", 0.05),
     ("taylor_step / exact_step", 0.1),
 ];
@@ -502,11 +502,12 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
         // Paired rounds: the machine's speed drifts between the phases of a run (a neighbour on
         // the host), which skews a ratio whose two sides were timed tens of seconds apart. Each
         // round times ffsm and then the peer back to back; the goal ratios are the median over
-        // the rounds (round 0 = the figures above).
+        // the rounds (round 0 = the figures above; the reduced derivatives against their
+        // central differences, ffsm on both sides, are timed again in each round too).
         let rounds = if o.quick { 2 } else { 4 };
         for r in 0..rounds {
             say(&format!("paired round {}/{rounds}", r + 1));
-            let d = ours::dynamics(plan, &model, ee, &state, false)?;
+            let d = ours::dynamics(plan, &model, ee, &state, true)?;
             let p = peers::run_pin_bench(&bin, &urdf, &joints, &state, payload.as_ref(), plan)?;
             let (c, _) = ours::time_care(plan, &c14)?;
             let sc = peers::run_scipy(&root, &env, plan, &[&c14], (&lyap.ac, &lyap.q))?;

@@ -455,7 +455,7 @@ pub fn table(
         s,
         "(each ratio: the median over up to {rounds} round(s), each round timing ffsm and then the peer back to back; worst = the largest round)"
     );
-    let _ = writeln!(s, "{:<42} {:>8} {:>9}   goal", "ratio", "median", "worst");
+    let _ = writeln!(s, "{:<46} {:>8} {:>9}   goal", "ratio", "median", "worst");
     for (name, v, v10, goal) in goals {
         let verdict = match v {
             Some(v) if *v <= *goal => "PASS",
@@ -464,7 +464,7 @@ pub fn table(
         };
         let _ = writeln!(
             s,
-            "{:<42} {:>8} {:>9}   <= {:<5} {verdict}",
+            "{:<46} {:>8} {:>9}   <= {:<5} {verdict}",
             name,
             v.map_or("-".into(), |v| format!("{v:.3}")),
             v10.map_or("-".into(), |v| format!("{v:.3}")),
@@ -474,7 +474,7 @@ pub fn table(
     for (name, v) in others {
         let _ = writeln!(
             s,
-            "{:<42} {:>8}   (no goal)",
+            "{:<46} {:>8}   (no goal)",
             name,
             v.map_or("-".into(), |v| format!("{v:.3}"))
         );
