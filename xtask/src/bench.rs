@@ -463,7 +463,8 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
 
     // ---- peers ------------------------------------------------------------------------------
     let mut pin7 = Value::Null;
-    let mut pin_chains: Vec<Value> = Vec::new();
+    // per chain, the paired rounds of the scaling study: ffsm's figures and pin_bench's JSON
+    let mut chain_rounds: Vec<Vec<(ours::DynFigures, Value)>> = Vec::new();
     let mut scipy = Value::Null;
     let mut peer_info = json!({});
     let mut paired: Vec<[Option<f64>; 9]> = Vec::new();
@@ -482,18 +483,28 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
         pin7 = peers::run_pin_bench(&bin, &urdf, &joints, &state, payload.as_ref(), plan)?;
         let agree7 = check_agreement(&dynf.check, &pin7, "ffsm7")?;
         let mut agree_chains: f64 = 0.0;
-        for (n, path, m, s, f) in chains.iter_mut() {
-            say(&format!("peers: ffsm and Pinocchio chain n = {n}"));
-            // ffsm is timed again right before Pinocchio, so each length's ratio is measured
-            // back to back (the machine's speed drifts between the phases of a run)
+        // Each length's ratios are the median over paired rounds, each timing ffsm and then
+        // Pinocchio back to back (the machine's speed drifts between the phases of a run, and
+        // a neighbour's burst skews a single pair).
+        let rounds = if o.quick { 1 } else { 3 };
+        for (n, path, m, s, _) in &chains {
             let e = m
                 .frame_index("ee")
                 .ok_or_else(|| BenchError::Model(format!("chain{n}: no ee")))?;
-            *f = ours::dynamics(plan, m, e, s, false)?;
             let joints: Vec<String> = m.joint_names().iter().map(|s| s.to_string()).collect();
-            let v = peers::run_pin_bench(&bin, path, &joints, s, None, plan)?;
-            agree_chains = agree_chains.max(check_agreement(&f.check, &v, &format!("chain{n}"))?);
-            pin_chains.push(v);
+            let mut per = Vec::with_capacity(rounds);
+            for r in 0..rounds {
+                say(&format!(
+                    "peers: ffsm and Pinocchio chain n = {n}, round {}/{rounds}",
+                    r + 1
+                ));
+                let f = ours::dynamics(plan, m, e, s, false)?;
+                let v = peers::run_pin_bench(&bin, path, &joints, s, None, plan)?;
+                agree_chains =
+                    agree_chains.max(check_agreement(&f.check, &v, &format!("chain{n}"))?);
+                per.push((f, v));
+            }
+            chain_rounds.push(per);
         }
         say("peers: SciPy");
         let mut probs: Vec<&CareProblem> = vec![&c14];
@@ -725,27 +736,32 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
     );
 
     // scaling
+    let ours_of = |f: &ours::DynFigures| {
+        [
+            f.bundle,
+            f.aba,
+            f.crba,
+            f.rnea,
+            f.rnea_derivatives,
+            f.aba_derivatives,
+        ]
+    };
+    let pin_of = |v: &Value| {
+        report::CHAIN_ALGOS.map(|(key, _, _)| {
+            let label = v[format!("{key}_variant")].as_str().unwrap_or("?");
+            stat(v, key).map(|s| (s, label.to_string()))
+        })
+    };
     let chain_rows: Vec<report::ChainRow> = chains
         .iter()
         .enumerate()
-        .map(|(i, (n, _, _, _, f))| {
-            let pin = |key: &str| {
-                let v = pin_chains.get(i)?;
-                let label = v[format!("{key}_variant")].as_str().unwrap_or("?");
-                stat(v, key).map(|s| (s, label.to_string()))
-            };
-            report::ChainRow {
-                n: *n,
-                ours: [
-                    f.bundle,
-                    f.aba,
-                    f.crba,
-                    f.rnea,
-                    f.rnea_derivatives,
-                    f.aba_derivatives,
-                ],
-                pin: report::CHAIN_ALGOS.map(|(k, _, _)| pin(k)),
-            }
+        .map(|(i, (n, _, _, _, f))| match chain_rounds.get(i) {
+            Some(per) => report::ChainRow::from_rounds(
+                *n,
+                &per.iter().map(|(f, _)| ours_of(f)).collect::<Vec<_>>(),
+                &per.iter().map(|(_, v)| pin_of(v)).collect::<Vec<_>>(),
+            ),
+            None => report::ChainRow::from_rounds(*n, &[ours_of(f)], &[]),
         })
         .collect();
     let care_rows: Vec<report::CareRow> = cares

@@ -24,19 +24,75 @@ pub const CHAIN_GOAL: f64 = 0.5;
 pub struct ChainRow {
     /// Number of joints.
     pub n: usize,
-    /// ffsm, per [`CHAIN_ALGOS`].
+    /// ffsm, per [`CHAIN_ALGOS`] (the round with the median time).
     pub ours: [Stats; 6],
     /// Pinocchio (with --peers), per [`CHAIN_ALGOS`]: its fastest variant and that variant's
-    /// label (the convention, or which ABA-derivatives entry point).
+    /// label (the convention, or which ABA-derivatives entry point), the round with the median
+    /// time.
     pub pin: [Option<(Stats, String)>; 6],
+    /// ffsm / Pinocchio per [`CHAIN_ALGOS`]: the median over the paired rounds.
+    pub ratios: [Option<f64>; 6],
+    /// Paired rounds (ffsm then Pinocchio back to back); 0 without peers.
+    pub rounds: usize,
+}
+
+/// The middle element of `v` by `key` (the lower one of an even count).
+fn middle<T: Clone>(mut v: Vec<T>, key: impl Fn(&T) -> f64) -> Option<T> {
+    v.sort_by(|a, b| key(a).total_cmp(&key(b)));
+    let k = v.len().checked_sub(1)? / 2;
+    v.get(k).cloned()
 }
 
 impl ChainRow {
-    /// ffsm / Pinocchio of algorithm `k` (index into [`CHAIN_ALGOS`]).
+    /// The row of `n` joints from paired rounds: `ours[r]` and `pin[r]` timed back to back
+    /// (`pin` empty without peers; `ours` non-empty).
+    pub fn from_rounds(
+        n: usize,
+        ours: &[[Stats; 6]],
+        pin: &[[Option<(Stats, String)>; 6]],
+    ) -> ChainRow {
+        // never used: `ours` has at least one round
+        let missing = Stats {
+            median_ns: f64::NAN,
+            p10_ns: f64::NAN,
+            p90_ns: f64::NAN,
+            mad_ns: f64::NAN,
+            batch: 0,
+            batches: 0,
+        };
+        let k6 = [0usize, 1, 2, 3, 4, 5];
+        ChainRow {
+            n,
+            ours: k6.map(|k| {
+                middle(ours.iter().map(|r| r[k]).collect(), |s| s.median_ns).unwrap_or(missing)
+            }),
+            pin: k6.map(|k| {
+                middle(pin.iter().filter_map(|r| r[k].clone()).collect(), |p| {
+                    p.0.median_ns
+                })
+            }),
+            ratios: k6.map(|k| {
+                let mut v: Vec<f64> = ours
+                    .iter()
+                    .zip(pin)
+                    .filter_map(|(o, p)| p[k].as_ref().map(|p| o[k].median_ns / p.0.median_ns))
+                    .collect();
+                v.sort_by(f64::total_cmp);
+                let h = v.len() / 2;
+                match v.len() {
+                    0 => None,
+                    l if l % 2 == 1 => Some(v[h]),
+                    _ => Some(0.5 * (v[h - 1] + v[h])),
+                }
+            }),
+            rounds: ours.len().min(pin.len()),
+        }
+    }
+
+    /// ffsm / Pinocchio of algorithm `k` (index into [`CHAIN_ALGOS`]), the median over the
+    /// paired rounds.
     pub fn ratio(&self, k: usize) -> Option<f64> {
-        self.pin[k]
-            .as_ref()
-            .map(|(p, _)| self.ours[k].median_ns / p.median_ns)
+        self.ratios[k]
     }
 }
 
@@ -142,6 +198,7 @@ pub fn scaling_json(chains: &[ChainRow], cares: &[CareRow], fits: &[Fit]) -> Val
         "chains": chains.iter().map(|r| {
             let mut o = serde_json::Map::new();
             o.insert("n".into(), json!(r.n));
+            o.insert("paired_rounds".into(), json!(r.rounds));
             for (k, (key, _, _)) in CHAIN_ALGOS.iter().enumerate() {
                 o.insert(format!("{key}_ns"), json!(r.ours[k].median_ns));
                 o.insert(format!("{key}_mad_ns"), json!(r.ours[k].mad_ns));
@@ -484,6 +541,13 @@ pub fn table(
         s,
         "-- scaling: random chains, free-flyer root (median per call; ratio = ffsm / Pinocchio, goal <= {CHAIN_GOAL} at every n; pin = Pinocchio's fastest variant, named below) --"
     );
+    let rounds = chains.iter().map(|r| r.rounds).max().unwrap_or(0);
+    if rounds > 0 {
+        let _ = writeln!(
+            s,
+            "(each ratio: the median over {rounds} paired round(s), each timing ffsm and then Pinocchio back to back; times: the median round)"
+        );
+    }
     for pair in CHAIN_ALGOS.chunks(2) {
         let ks: Vec<usize> = pair
             .iter()
@@ -797,10 +861,12 @@ mod tests {
                 [24_600.0, 16_100.0, 20_000.0, 5000.0, 150_000.0, 200_000.0],
             ),
         ]
-        .map(|(n, ours, pin)| ChainRow {
-            n,
-            ours: ours.map(stats),
-            pin: pin.map(|p| Some((stats(p), "WORLD".to_string()))),
+        .map(|(n, ours, pin)| {
+            ChainRow::from_rounds(
+                n,
+                &[ours.map(stats)],
+                &[pin.map(|p| Some((stats(p), "WORLD".to_string())))],
+            )
         });
         let cares = [
             (4, 5172.0, 642_500.0),
@@ -823,6 +889,19 @@ mod tests {
     fn chain_ratios_fits_and_goal_lines() {
         let (chains, cares) = rows();
         assert!((chains[0].ratio(0).unwrap_or(0.0) - 536.0 / 2046.0).abs() < 1e-15);
+        // paired rounds: the median ratio, and the median round's times
+        let three = ChainRow::from_rounds(
+            7,
+            &[100.0, 300.0, 200.0].map(|x| [stats(x); 6]),
+            &[100.0, 1000.0, 250.0]
+                .map(|x| std::array::from_fn(|_| Some((stats(x), "LOCAL".to_string())))),
+        );
+        assert!((three.ratio(4).unwrap_or(0.0) - 0.8).abs() < 1e-15);
+        assert_eq!(three.ours[4].median_ns, 200.0);
+        assert_eq!(three.pin[4].as_ref().map(|p| p.0.median_ns), Some(250.0));
+        assert_eq!(three.rounds, 3);
+        let alone = ChainRow::from_rounds(7, &[[stats(5.0); 6]], &[]);
+        assert_eq!((alone.ratio(0), alone.rounds), (None, 0));
         assert_eq!(chain_worst(&chains, 3).map(|w| w.0), Some(2));
         let fits = fits(&chains, &cares);
         let k = |name: &str, upper: bool| {
