@@ -1,6 +1,7 @@
 //! `cargo xtask bench [--json] [--peers] [--quick] [--docs]`: side-by-side timings of ffsm's
-//! dynamics, Riccati solvers and SDRE steps, with Pinocchio C++ and SciPy measured in the same
-//! run (`--peers`), scaling runs, and target/bench/{bench.json, performance.md, img/*.svg}.
+//! dynamics and their derivatives, Riccati solvers and SDRE steps, with Pinocchio C++ (every
+//! variant it offers, the fastest taken) and SciPy measured in the same run (`--peers`),
+//! scaling runs, and target/bench/{bench.json, performance.md, img/*.svg}.
 //!
 //! Every figure is a median over ≥ 15 batches, each batch sized to last ≥ 1 ms, with p10/p90
 //! and the median absolute deviation (see `bench/timing.rs`). Speed claims are ratios against
