@@ -17,16 +17,23 @@
 //! model of `E/Ê` with `E = Σ_j ∫ (q̇_j τ_j)² dt` (energy), or `t/τ̂ + w E/Ê` (mix), plus `μσ`,
 //! subject to `|τ_ij + g_ij δc| ≤ t` at the screened samples, the end-effector deviation from
 //! the original path as Euclidean cones `‖e_p + J_p δc‖ ≤ f·tol_p (1 + σ)` and
-//! `‖e_o + J_o δc‖ ≤ f·tol_o (1 + σ)` at every node of the linearization grid, torque, joint-rate,
-//! position and base-rate limits `(1 + σ)`-relaxed, and the trust region `|δc| ≤ Δ`. The
-//! elastic slack keeps every subproblem feasible; a plan is feasible when the slack and the true
-//! violations on the check grid are zero.
+//! `‖e_o + J_o δc‖ ≤ f·tol_o (1 + σ)` on the check grid, torque, joint-rate, position and
+//! base-rate limits `(1 + σ)`-relaxed, and the trust region `|δc| ≤ Δ`. The elastic slack keeps
+//! every subproblem feasible; a plan is feasible when every constraint holds on the caller's
+//! grid. The cones are placed where the deviation can reach the tolerance within the trust
+//! region (`‖e‖ + Δ Σ_l ‖J[:, l]‖ ≥ tol/2`, at the local maxima in time of that bound and their
+//! neighbours, the deviation being smooth along the path) and at every node a trial step came
+//! near the tolerance (kept from then on); the subproblems hold the deviation 0.5 % inside its
+//! bound so that the linearization's second-order overshoot does not land in the penalty.
 //!
 //! **Trust region.** A step is accepted when the true merit (objective + `μ`·largest relative
 //! violation, evaluated on the check grid) falls by at least a tenth of what the model predicted;
 //! the radius doubles after a ratio above 3/4 at the boundary, halves after a rejection. The
 //! iteration stops when the predicted decrease falls below `tol` or the radius below
-//! `Δ_min`. Torque rows are screened: samples of the linearization grid and the local maxima of
+//! `Δ_min`. If the result violates a constraint on the caller's grid though not on the check
+//! grid (between check samples), the enforced fraction or limits are tightened by the overshoot
+//! and the iterations go on (up to three rounds, a quarter of `max_iterations` each); if it
+//! violates on the check grid too, the penalty was not exact and is raised ×10. Torque rows are screened: samples of the linearization grid and the local maxima of
 //! `|τ_j|` on the check grid above 60 % of the current peak (so the peak between coarse samples
 //! cannot escape), likewise joint rates and the limits near activity; screening is re-done at
 //! every iterate and the acceptance test sees every sample. Deterministic: Clarabel runs
@@ -76,7 +83,7 @@ pub struct ScpSpec {
     pub dt_linearize: f64,
     /// Step of the check grid on which every step is judged (s).
     pub dt_check: f64,
-    /// SCP iterations (subproblems solved) at most.
+    /// SCP iterations (subproblems solved) at most before the tightening rounds.
     pub max_iterations: usize,
     /// Initial trust-region radius (rad, per coefficient).
     pub trust_radius: f64,
@@ -192,6 +199,11 @@ struct Ctx<'a, T: JointTrajectory + Clone> {
     fraction: f64,
     /// The penalty weight in force.
     penalty: f64,
+    /// The factor on the torque, rate and position limits the subproblems enforce (1, tightened
+    /// when the caller's grid finds a violation between check samples).
+    limit_scale: f64,
+    /// Iterations allowed in all (the spec's, plus a quarter of it per tightening round).
+    budget: usize,
 }
 
 impl<T: JointTrajectory + Clone> Ctx<'_, T> {
@@ -220,14 +232,15 @@ impl<T: JointTrajectory + Clone> Ctx<'_, T> {
     }
 
     /// Evaluates `c` on the grid `dt` against `reference` (the original path on that grid), the
-    /// end-effector deviation against the enforced fraction.
+    /// end-effector deviation against the spec's fraction (the true constraint; the subproblems
+    /// enforce the tighter [`Ctx::fraction`]).
     fn evaluate(
         &self,
         c: &[f64],
         dt: f64,
         reference: &DesiredMotion,
     ) -> Result<Eval, PlannerError> {
-        self.evaluate_at(c, dt, reference, self.fraction)
+        self.evaluate_at(c, dt, reference, self.spec.tolerance_fraction)
     }
 
     /// [`Ctx::evaluate`] against the tolerance fraction `f`.
@@ -320,6 +333,11 @@ impl<T: JointTrajectory + Clone> Ctx<'_, T> {
             .collect()
     }
 }
+
+/// The subproblems keep the end-effector deviation this fraction inside its bound, so that the
+/// linearization's second-order overshoot along an active deviation lands inside the true
+/// bound instead of in the merit's penalty.
+const EE_MARGIN: f64 = 5e-3;
 
 /// A linear constraint row `a·x ≤ b` (x = [δc; t; σ]) or a cone block.
 struct Rows {
@@ -423,8 +441,10 @@ pub fn scp_replan<T: JointTrajectory + Clone>(
         reference_check,
         peak_ref,
         energy_ref,
-        fraction: spec.tolerance_fraction,
+        fraction: spec.tolerance_fraction * (1.0 - EE_MARGIN),
         penalty: spec.penalty,
+        limit_scale: 1.0,
+        budget: spec.max_iterations,
     };
     let mut data = Data::new(pb.model);
     let steps = ctx.reference_check.k_final;
@@ -453,20 +473,24 @@ pub fn scp_replan<T: JointTrajectory + Clone>(
         a = assess_with(&ctx, &c, dt)?;
         rounds += 1;
         let check = ctx.evaluate(&c, spec.dt_check, &ctx.reference_check)?;
-        if a.feasible || rounds > 3 || iterations >= spec.max_iterations {
+        if a.feasible || rounds > 3 {
             break;
         }
+        ctx.budget = iterations + (spec.max_iterations / 4).max(5);
         if check.violation > 0.0 {
             // the penalty was not exact: the iterations stopped at a violating point
             ctx.penalty *= 10.0;
             continue;
         }
+        // feasible on the check grid, not on the caller's: tighten what the subproblems
+        // enforce by the overshoot between check samples
         let over = (a.max_ee_deviation.0 / (spec.tolerance_fraction * pb.tolerances.0))
             .max(a.max_ee_deviation.1 / (spec.tolerance_fraction * pb.tolerances.1));
-        if over <= 1.0 {
-            break;
+        if over > 1.0 {
+            ctx.fraction /= over * (1.0 + 1e-3);
+        } else {
+            ctx.limit_scale /= (1.0 + a.max_violation) * (1.0 + 1e-3);
         }
-        ctx.fraction /= over * (1.0 + 1e-3);
     }
     let cur = ctx.evaluate(&c, spec.dt_check, &ctx.reference_check)?;
     let obj_end = ctx.objective(cur.peak, cur.energy);
@@ -500,10 +524,13 @@ fn iterate<T: JointTrajectory + Clone>(
 ) -> Result<(), PlannerError> {
     let spec = ctx.spec;
     let mut radius = spec.trust_radius;
-    while *iterations < spec.max_iterations && radius >= spec.min_trust_radius {
+    // check-grid nodes where a trial came near the end-effector tolerance: their cones stay in
+    // every later subproblem (the active set grows with what the steps run into)
+    let mut watch = vec![false; ctx.reference_check.k_final + 1];
+    while *iterations < ctx.budget && radius >= spec.min_trust_radius {
         *iterations += 1;
         let iterations = *iterations;
-        let (rows, pmat, qvec) = subproblem(ctx, data, path, c, &cur)?;
+        let (rows, pmat, qvec) = subproblem(ctx, data, path, c, &cur, radius, &watch)?;
         let Some(step) = solve(ctx, &rows, &pmat, &qvec, radius)? else {
             radius *= 0.5;
             continue;
@@ -524,6 +551,16 @@ fn iterate<T: JointTrajectory + Clone>(
         let dc = step.dc;
         let trial: Vec<f64> = c.iter().zip(&dc).map(|(a, b)| a + b).collect();
         let next = ctx.evaluate(&trial, spec.dt_check, &ctx.reference_check)?;
+        let (tp, to) = (
+            ctx.fraction * ctx.pb.tolerances.0,
+            ctx.fraction * ctx.pb.tolerances.1,
+        );
+        for (k, w) in watch.iter_mut().enumerate().take(next.motion.k_final + 1) {
+            let (ep, eo) = ee_error(&ctx.reference_check.ee_pose[k], &next.motion.ee_pose[k]);
+            if ep.norm() >= 0.9 * tp || eo.norm() >= 0.9 * to {
+                *w = true;
+            }
+        }
         let rho = (merit0 - ctx.merit(&next)) / predicted;
         progress(&ScpProgress {
             iteration: iterations,
@@ -631,6 +668,8 @@ pub fn assess<T: JointTrajectory + Clone>(
         reference_check: reference,
         fraction: spec.tolerance_fraction,
         penalty: spec.penalty,
+        limit_scale: 1.0,
+        budget: spec.max_iterations,
     };
     assess_with(&ctx, coeffs, dt)
 }
@@ -680,6 +719,8 @@ fn subproblem<T: JointTrajectory + Clone>(
     path: &mut PathSensitivity,
     c: &[f64],
     cur: &Eval,
+    radius: f64,
+    watch: &[bool],
 ) -> Result<(Rows, DMatrix<f64>, DVector<f64>), PlannerError> {
     let (n, m) = (ctx.n, ctx.m);
     let nx = m + 2;
@@ -756,14 +797,20 @@ fn subproblem<T: JointTrajectory + Clone>(
                 v.extend_from_slice(extra);
                 v
             };
-            if want_peak && tau.abs() >= 0.6 * cur.peak {
+            // within the trust region |δc| ≤ Δ the row moves by at most Δ‖g‖₁: screen out the
+            // samples that cannot come near the peak
+            let reach = radius * g.iter().map(|v| v.abs()).sum::<f64>();
+            if want_peak && tau.abs() + 2.0 * reach >= 0.9 * cur.peak {
                 // ±(τ + gδc) ≤ t  (scaled by the reference peak)
                 rows.lin
                     .push(row(&coef(1.0 / tau_scale, &[(it, -1.0)]), -tau / tau_scale));
                 rows.lin
                     .push(row(&coef(-1.0 / tau_scale, &[(it, -1.0)]), tau / tau_scale));
             }
-            let (hi, lo) = (lim.u_max[r], lim.u_min[r]);
+            let (hi, lo) = (
+                lim.u_max[r] * ctx.limit_scale,
+                lim.u_min[r] * ctx.limit_scale,
+            );
             if tau >= 0.8 * hi || tau <= 0.8 * lo {
                 // τ + gδc ≤ u_max (1 + σ), −(τ + gδc) ≤ −u_min (1 + σ)
                 rows.lin.push(row(
@@ -776,7 +823,7 @@ fn subproblem<T: JointTrajectory + Clone>(
                 ));
             }
             // joint rates: exact in c
-            let rmax = lim.joint_rate_max[r];
+            let rmax = lim.joint_rate_max[r] * ctx.limit_scale;
             if qd[r].abs() >= 0.8 * rmax {
                 let gv: Vec<(usize, f64)> = phi
                     .iter()
@@ -793,6 +840,8 @@ fn subproblem<T: JointTrajectory + Clone>(
             }
             if let Some((lo, hi)) = lim.joint_position[r] {
                 let span = (hi - lo).abs().max(1e-12);
+                let shrink = 0.5 * span * (1.0 - ctx.limit_scale);
+                let (lo, hi) = (lo + shrink, hi - shrink);
                 if q[r] >= hi - 0.2 * span || q[r] <= lo + 0.2 * span {
                     let gv: Vec<(usize, f64)> = phi
                         .iter()
@@ -846,21 +895,52 @@ fn subproblem<T: JointTrajectory + Clone>(
         .map_err(dyn_err("propagating the end-effector sensitivities"))?;
     let f = ctx.fraction;
     let (tp, to) = (f * ctx.pb.tolerances.0, f * ctx.pb.tolerances.1);
-    for (k, dxk) in dx
-        .iter()
-        .enumerate()
-        .take(k_steps.min(ctx.reference_check.k_final) + 1)
-    {
+    // Per node: the deviations, the orientation's tangent map and the most the deviation can
+    // reach within the trust region, ‖e‖ + Δ Σ_l ‖J[:, l]‖ (relative to the tolerance). Cones go
+    // to the local maxima in time of that bound (and their neighbours) where it can come near
+    // the tolerance: the deviation is smooth along the path, so its maximum sits at one of them,
+    // and the acceptance test sees every node.
+    let kn = k_steps.min(ctx.reference_check.k_final) + 1;
+    let mut node = Vec::with_capacity(kn);
+    for (k, dxk) in dx.iter().enumerate().take(kn) {
         let actual = &path.ee_poses[k];
         let (ep, eo) = ee_error(&ctx.reference_check.ee_pose[k], actual);
-        if ep.norm() < 0.3 * tp && eo.norm() < 0.3 * to {
-            continue;
-        }
         // δe_p = −δp_e, δe_o = J_r⁻¹(e_o) Rᵀ δθ_e
         let jr = so3::right_jacobian_inv(&eo) * actual.rot.transpose();
+        let (mut reach_p, mut reach_o) = (0.0, 0.0);
+        for col in 0..m {
+            let dpv = Vec3::new(dxk[(0, col)], dxk[(1, col)], dxk[(2, col)]);
+            let dov = jr * Vec3::new(dxk[(3, col)], dxk[(4, col)], dxk[(5, col)]);
+            reach_p += dpv.norm();
+            reach_o += dov.norm();
+        }
+        let bound = (
+            (ep.norm() + radius * reach_p) / tp,
+            (eo.norm() + radius * reach_o) / to,
+        );
+        node.push((ep, eo, jr, bound));
+    }
+    let mut keep: Vec<bool> = (0..kn)
+        .map(|k| watch.get(k).copied().unwrap_or(false))
+        .collect();
+    for which in 0..2 {
+        let b = |k: usize| if which == 0 { node[k].3.0 } else { node[k].3.1 };
+        for k in 0..kn {
+            let left = k == 0 || b(k) >= b(k - 1);
+            let right = k + 1 == kn || b(k) >= b(k + 1);
+            if left && right && b(k) >= 0.5 {
+                keep[k.saturating_sub(1)..(k + 2).min(kn)].fill(true);
+            }
+        }
+    }
+    for (k, (ep, eo, jr, _)) in node.iter().enumerate() {
+        if !keep[k] {
+            continue;
+        }
+        let dxk = &dx[k];
         let mut cone_p: [(Vec<f64>, f64); 4] = std::array::from_fn(|_| (vec![0.0; nx], 0.0));
         let mut cone_o: [(Vec<f64>, f64); 4] = std::array::from_fn(|_| (vec![0.0; nx], 0.0));
-        // s0 = f tol (1 + σ) = b0 − A0 x with A0 = −f tol e_σ
+        // s0 = 1 + σ = b0 − A0 x with A0 = −e_σ (the cone is scaled by the tolerance)
         cone_p[0].0[is] = -1.0;
         cone_p[0].1 = 1.0;
         cone_o[0].0[is] = -1.0;
@@ -892,7 +972,7 @@ fn subproblem<T: JointTrajectory + Clone>(
         let wb = rt * data.ff.base_twist.ang;
         let phi = ctx.basis_at(t);
         for a in 0..3 {
-            let wmax = lim.base_rate_max[a];
+            let wmax = lim.base_rate_max[a] * ctx.limit_scale;
             if wb[a].abs() < 0.5 * wmax {
                 continue;
             }
