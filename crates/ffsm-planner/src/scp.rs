@@ -204,6 +204,8 @@ struct Ctx<'a, T: JointTrajectory + Clone> {
     limit_scale: f64,
     /// Iterations allowed in all (the spec's, plus a quarter of it per tightening round).
     budget: usize,
+    /// Times of the caller's grid where a limit came near: sampled in every later subproblem.
+    extra_times: Vec<f64>,
 }
 
 impl<T: JointTrajectory + Clone> Ctx<'_, T> {
@@ -445,6 +447,7 @@ pub fn scp_replan<T: JointTrajectory + Clone>(
         penalty: spec.penalty,
         limit_scale: 1.0,
         budget: spec.max_iterations,
+        extra_times: Vec::new(),
     };
     let mut data = Data::new(pb.model);
     let steps = ctx.reference_check.k_final;
@@ -470,7 +473,9 @@ pub fn scp_replan<T: JointTrajectory + Clone>(
             &mut accepted,
             progress,
         )?;
-        a = assess_with(&ctx, &c, dt)?;
+        let (assessed, near) = assess_motion(&ctx, &c, dt)?;
+        a = assessed;
+        ctx.extra_times.extend(near);
         rounds += 1;
         let check = ctx.evaluate(&c, spec.dt_check, &ctx.reference_check)?;
         if a.feasible || rounds > 3 {
@@ -670,6 +675,7 @@ pub fn assess<T: JointTrajectory + Clone>(
         penalty: spec.penalty,
         limit_scale: 1.0,
         budget: spec.max_iterations,
+        extra_times: Vec::new(),
     };
     assess_with(&ctx, coeffs, dt)
 }
@@ -679,6 +685,16 @@ fn assess_with<T: JointTrajectory + Clone>(
     c: &[f64],
     dt: f64,
 ) -> Result<Assessment, PlannerError> {
+    Ok(assess_motion(ctx, c, dt)?.0)
+}
+
+/// [`assess_with`] and the times on that grid where a joint torque or rate comes within 0.5 % of
+/// its limit (the samples a tightening round adds to the subproblems).
+fn assess_motion<T: JointTrajectory + Clone>(
+    ctx: &Ctx<'_, T>,
+    c: &[f64],
+    dt: f64,
+) -> Result<(Assessment, Vec<f64>), PlannerError> {
     let pb = ctx.pb;
     let fine_ref = DesiredMotion::build(
         pb.model,
@@ -695,20 +711,35 @@ fn assess_with<T: JointTrajectory + Clone>(
     let peak_ref = crate::metrics::peak_abs(&fine_ref.tau[..=kf]).0.max(1e-300);
     let energy_ref = energy_index(&fine_ref.qd, &fine_ref.tau, fine_ref.dt, kf).max(1e-300);
     let (tr, er) = (fine.peak / peak_ref, fine.energy / energy_ref);
+    let lim = ctx.limits;
+    let mut near = Vec::new();
+    for k in 0..=kf {
+        let m = &fine.motion;
+        if (0..ctx.n).any(|j| {
+            m.tau[k][j] >= 0.995 * lim.u_max[j]
+                || m.tau[k][j] <= 0.995 * lim.u_min[j]
+                || m.qd[k][j].abs() >= 0.995 * lim.joint_rate_max[j]
+        }) {
+            near.push(m.t[k]);
+        }
+    }
     let objective = match ctx.spec.objective {
         ScpObjective::Peak => tr,
         ScpObjective::Energy => er,
         ScpObjective::Mix { energy_weight } => tr + energy_weight * er,
     };
-    Ok(Assessment {
-        torque_ratio: tr,
-        energy_ratio: er,
-        objective,
-        max_ee_deviation: fine.max_dev,
-        max_violation: fine.violation,
-        worst_constraint: fine.worst,
-        feasible: fine.violation <= 0.0,
-    })
+    Ok((
+        Assessment {
+            torque_ratio: tr,
+            energy_ratio: er,
+            objective,
+            max_ee_deviation: fine.max_dev,
+            max_violation: fine.violation,
+            worst_constraint: fine.worst,
+            feasible: fine.violation <= 0.0,
+        },
+        near,
+    ))
 }
 
 /// The convex subproblem at `c` (module documentation): constraint rows over
@@ -770,6 +801,7 @@ fn subproblem<T: JointTrajectory + Clone>(
             }
         }
     }
+    times.extend_from_slice(&ctx.extra_times);
     times.sort_by(f64::total_cmp);
     times.dedup();
     let tau_scale = ctx.peak_ref;
