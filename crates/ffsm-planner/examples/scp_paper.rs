@@ -1,0 +1,86 @@
+//! Runs the SCP re-planner (`ffsm_planner::scp`) on the paper's 7-DOF scenario and prints what it reaches on the scenario's grid.
+//!
+//! `cargo run --release -p ffsm-planner --example scp_paper -- [peak|energy] [FRACTION]`
+//! (defaults: peak, 0.95). The ratios are against the original desired path (reduced inverse
+//! dynamics along it); the plan is not tracked by the SDRE here.
+
+use ffsm_planner::Problem;
+use ffsm_planner::replan::ReplanProblem;
+use ffsm_planner::scp::{ScpObjective, ScpSpec, scp_replan};
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let objective = match args.first().map(String::as_str) {
+        None | Some("peak") => ScpObjective::Peak,
+        Some("energy") => ScpObjective::Energy,
+        Some(other) => {
+            eprintln!("objective must be `peak` or `energy`, got `{other}`");
+            return ExitCode::from(2);
+        }
+    };
+    let fraction = match args.get(1).map(|s| s.parse::<f64>()) {
+        None => 0.95,
+        Some(Ok(f)) if f > 0.0 && f.is_finite() => f,
+        Some(_) => {
+            eprintln!("FRACTION must be a positive number");
+            return ExitCode::from(2);
+        }
+    };
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../robots/scenarios/paper-7dof.ron"
+    );
+    let pb = match Problem::from_ron_file(file) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("{e}");
+            return ExitCode::from(3);
+        }
+    };
+    let Some(mv) = pb.joint_move() else {
+        eprintln!("the paper scenario is a joint polynomial");
+        return ExitCode::from(3);
+    };
+    let lim = pb.limits();
+    let rp = ReplanProblem {
+        model: pb.model(),
+        base: mv,
+        base_pose0: *pb.base_pose0(),
+        ee_frame: pb.ee_frame(),
+        window: (mv.t0, mv.duration),
+        horizon: pb.grid().horizon,
+        tolerances: (lim.ee_position_tol, lim.ee_orientation_tol),
+    };
+    let spec = ScpSpec {
+        objective,
+        tolerance_fraction: fraction,
+        dt_linearize: 2.0,
+        dt_check: 0.5,
+        max_iterations: 60,
+        ..ScpSpec::default()
+    };
+    let t = std::time::Instant::now();
+    match scp_replan(&rp, &spec, lim, pb.grid().dt, &mut |_| {}) {
+        Ok((_, s)) => {
+            println!(
+                "objective {objective:?}, tolerance fraction {fraction}: peak ratio {:.4}, energy ratio {:.4}, \
+                 max EE deviation {:.5} m / {:.4}°, feasible {} (worst: {}), {} subproblems ({} accepted), {:.2} s",
+                s.torque_ratio,
+                s.energy_ratio,
+                s.max_ee_deviation.0,
+                s.max_ee_deviation.1.to_degrees(),
+                s.feasible,
+                s.worst_constraint,
+                s.iterations,
+                s.accepted,
+                t.elapsed().as_secs_f64()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("{e}");
+            ExitCode::from(4)
+        }
+    }
+}
