@@ -32,8 +32,9 @@
 //! iteration stops when the predicted decrease falls below `tol` or the radius below
 //! `Δ_min`. If the result violates a constraint on the caller's grid though not on the check
 //! grid (between check samples), the enforced fraction or limits are tightened by the overshoot
-//! and the iterations go on (up to three rounds, a quarter of `max_iterations` each); if it
-//! violates on the check grid too, the penalty was not exact and is raised ×10. Torque rows are screened: samples of the linearization grid and the local maxima of
+//! and the penalty raised ×10, and the iterations go on (up to three rounds, a quarter of
+//! `max_iterations` each); if it violates on the check grid too, the penalty was not exact and is
+//! raised ×10. Torque rows are screened: samples of the linearization grid and the local maxima of
 //! `|τ_j|` on the check grid above 60 % of the current peak (so the peak between coarse samples
 //! cannot escape), likewise joint rates and the limits near activity; screening is re-done at
 //! every iterate and the acceptance test sees every sample. Deterministic: Clarabel runs
@@ -197,6 +198,9 @@ struct Ctx<'a, T: JointTrajectory + Clone> {
     /// The tolerance fraction the iterations enforce (the spec's, tightened when the caller's
     /// grid finds a deviation between check samples).
     fraction: f64,
+    /// The tolerance fraction and limits the merit judges against: the spec's, tightened by the
+    /// rounds (without the subproblems' margin).
+    merit_fraction: f64,
     /// The penalty weight in force.
     penalty: f64,
     /// The factor on the torque, rate and position limits the subproblems enforce (1, tightened
@@ -242,7 +246,7 @@ impl<T: JointTrajectory + Clone> Ctx<'_, T> {
         dt: f64,
         reference: &DesiredMotion,
     ) -> Result<Eval, PlannerError> {
-        self.evaluate_at(c, dt, reference, self.spec.tolerance_fraction)
+        self.evaluate_at(c, dt, reference, self.merit_fraction, self.limit_scale)
     }
 
     /// [`Ctx::evaluate`] against the tolerance fraction `f`.
@@ -252,6 +256,7 @@ impl<T: JointTrajectory + Clone> Ctx<'_, T> {
         dt: f64,
         reference: &DesiredMotion,
         f: f64,
+        ls: f64,
     ) -> Result<Eval, PlannerError> {
         let pb = self.pb;
         let motion = DesiredMotion::build(
@@ -283,15 +288,17 @@ impl<T: JointTrajectory + Clone> Ctx<'_, T> {
             for j in 0..self.n {
                 let tau = motion.tau[k][j];
                 peak = peak.max(tau.abs());
-                see(tau / lim.u_max[j] - 1.0, "torque upper limit");
-                see(tau / lim.u_min[j] - 1.0, "torque lower limit");
+                see(tau / (ls * lim.u_max[j]) - 1.0, "torque upper limit");
+                see(tau / (ls * lim.u_min[j]) - 1.0, "torque lower limit");
                 see(
-                    motion.qd[k][j].abs() / lim.joint_rate_max[j] - 1.0,
+                    motion.qd[k][j].abs() / (ls * lim.joint_rate_max[j]) - 1.0,
                     "joint rate limit",
                 );
                 if let Some((lo, hi)) = lim.joint_position[j] {
                     let q = motion.q[k][j];
                     let span = (hi - lo).abs().max(1e-12);
+                    let shrink = 0.5 * span * (1.0 - ls);
+                    let (lo, hi) = (lo + shrink, hi - shrink);
                     see((q - hi) / span, "joint position upper limit");
                     see((lo - q) / span, "joint position lower limit");
                 }
@@ -299,7 +306,7 @@ impl<T: JointTrajectory + Clone> Ctx<'_, T> {
             let wb = motion.base_pose[k].rot.tr_mul(&motion.base_twist[k].ang);
             for a in 0..3 {
                 see(
-                    wb[a].abs() / lim.base_rate_max[a] - 1.0,
+                    wb[a].abs() / (ls * lim.base_rate_max[a]) - 1.0,
                     "base angular rate limit",
                 );
             }
@@ -444,6 +451,7 @@ pub fn scp_replan<T: JointTrajectory + Clone>(
         peak_ref,
         energy_ref,
         fraction: spec.tolerance_fraction * (1.0 - EE_MARGIN),
+        merit_fraction: spec.tolerance_fraction,
         penalty: spec.penalty,
         limit_scale: 1.0,
         budget: spec.max_iterations,
@@ -461,6 +469,8 @@ pub fn scp_replan<T: JointTrajectory + Clone>(
     // between check samples, tighten the enforced fraction by the overshoot and go on from
     // the iterate (at most three times).
     let mut rounds = 0;
+    // the trust region carries over from round to round
+    let mut radius = spec.trust_radius;
     loop {
         let cur = ctx.evaluate(&c, spec.dt_check, &ctx.reference_check)?;
         iterate(
@@ -471,6 +481,7 @@ pub fn scp_replan<T: JointTrajectory + Clone>(
             cur,
             &mut iterations,
             &mut accepted,
+            &mut radius,
             progress,
         )?;
         let (assessed, near) = assess_motion(&ctx, &c, dt)?;
@@ -482,6 +493,8 @@ pub fn scp_replan<T: JointTrajectory + Clone>(
             break;
         }
         ctx.budget = iterations + (spec.max_iterations / 4).max(5);
+        // a round starts from a radius large enough to move onto the tightened constraints
+        radius = radius.max(0.05 * spec.trust_radius);
         if check.violation > 0.0 {
             // the penalty was not exact: the iterations stopped at a violating point
             ctx.penalty *= 10.0;
@@ -493,9 +506,12 @@ pub fn scp_replan<T: JointTrajectory + Clone>(
             .max(a.max_ee_deviation.1 / (spec.tolerance_fraction * pb.tolerances.1));
         if over > 1.0 {
             ctx.fraction /= over * (1.0 + 1e-3);
+            ctx.merit_fraction /= over * (1.0 + 1e-3);
         } else {
             ctx.limit_scale /= (1.0 + a.max_violation) * (1.0 + 1e-3);
         }
+        // and the elastic slack must not buy the overshoot back
+        ctx.penalty *= 10.0;
     }
     let cur = ctx.evaluate(&c, spec.dt_check, &ctx.reference_check)?;
     let obj_end = ctx.objective(cur.peak, cur.energy);
@@ -525,10 +541,11 @@ fn iterate<T: JointTrajectory + Clone>(
     mut cur: Eval,
     iterations: &mut usize,
     accepted: &mut usize,
+    radius_io: &mut f64,
     progress: &mut dyn FnMut(&ScpProgress),
 ) -> Result<(), PlannerError> {
     let spec = ctx.spec;
-    let mut radius = spec.trust_radius;
+    let mut radius = *radius_io;
     // check-grid nodes where a trial came near the end-effector tolerance: their cones stay in
     // every later subproblem (the active set grows with what the steps run into)
     let mut watch = vec![false; ctx.reference_check.k_final + 1];
@@ -587,6 +604,7 @@ fn iterate<T: JointTrajectory + Clone>(
             radius *= 0.5;
         }
     }
+    *radius_io = radius;
     Ok(())
 }
 
@@ -672,6 +690,7 @@ pub fn assess<T: JointTrajectory + Clone>(
         reference_lin: reference.clone(),
         reference_check: reference,
         fraction: spec.tolerance_fraction,
+        merit_fraction: spec.tolerance_fraction,
         penalty: spec.penalty,
         limit_scale: 1.0,
         budget: spec.max_iterations,
@@ -706,7 +725,7 @@ fn assess_motion<T: JointTrajectory + Clone>(
         0.0,
     )?;
     // judged against the spec's fraction, whatever the iterations enforced
-    let fine = ctx.evaluate_at(c, dt, &fine_ref, ctx.spec.tolerance_fraction)?;
+    let fine = ctx.evaluate_at(c, dt, &fine_ref, ctx.spec.tolerance_fraction, 1.0)?;
     let kf = fine.motion.k_final;
     let peak_ref = crate::metrics::peak_abs(&fine_ref.tau[..=kf]).0.max(1e-300);
     let energy_ref = energy_index(&fine_ref.qd, &fine_ref.tau, fine_ref.dt, kf).max(1e-300);
