@@ -98,14 +98,7 @@ impl StepTangent {
             self.dtheta.copy_from(&self.ddth[s - 1]);
             self.dtheta.scale_mut(h);
         }
-        let jl = so3::left_jacobian(theta);
-        let r = so3::exp(theta);
-        mat3_times(&jl, &self.dtheta, &mut self.dth_world, 0.0);
-        for c in 0..3 {
-            for a in 0..3 {
-                self.dth_world[(a, 3 + c)] += r[(a, c)];
-            }
-        }
+        attitude_tangent(theta, &self.dtheta, &mut self.dth_world);
     }
 
     /// The stage slopes' tangents after the stage's derivatives are in `data` (from
@@ -118,40 +111,14 @@ impl StepTangent {
         // δẋ_b
         mat_times(&d.dbase_twist_dq, &self.dq, &mut self.dtw, 0.0);
         mat_times(&data.ff.j_bm, &self.dqd, &mut self.dtw, 1.0);
-        let (vx, wx) = (skew(&twist.lin), skew(&twist.ang));
-        for c in 0..self.dtw.ncols() {
-            let t = Vec3::new(
-                self.dth_world[(0, c)],
-                self.dth_world[(1, c)],
-                self.dth_world[(2, c)],
-            );
-            let (a, b) = (vx * t, wx * t);
-            for k in 0..3 {
-                self.dtw[(k, c)] -= a[k];
-                self.dtw[(k + 3, c)] -= b[k];
-            }
-        }
+        twist_attitude_terms(twist, &self.dth_world, &mut self.dtw);
         // δk^p, δk^Θ
         for c in 0..self.dtw.ncols() {
             for k in 0..3 {
                 self.ddp[s][(k, c)] = self.dtw[(k, c)];
             }
         }
-        let jli = so3::left_jacobian_inv(theta);
-        let djli = so3::left_jacobian_inv_derivative(theta, &twist.ang);
-        let ddth = &mut self.ddth[s];
-        for c in 0..ddth.ncols() {
-            let dw = Vec3::new(self.dtw[(3, c)], self.dtw[(4, c)], self.dtw[(5, c)]);
-            let dt = Vec3::new(
-                self.dtheta[(0, c)],
-                self.dtheta[(1, c)],
-                self.dtheta[(2, c)],
-            );
-            let v = jli * dw + djli * dt;
-            for k in 0..3 {
-                ddth[(k, c)] = v[k];
-            }
-        }
+        increment_rate(theta, twist, &self.dtw, &self.dtheta, &mut self.ddth[s]);
         // δk^q, δk^q̇
         self.dkq[s].copy_from(&self.dqd);
         let dkqd = &mut self.dkqd[s];
@@ -189,14 +156,7 @@ impl StepTangent {
                 }
             }
         }
-        let jl = so3::left_jacobian(theta);
-        let r = so3::exp(theta);
-        mat3_times(&jl, &self.dtheta, &mut self.dth_world, 0.0);
-        for c in 0..3 {
-            for a in 0..3 {
-                self.dth_world[(a, 3 + c)] += r[(a, c)];
-            }
-        }
+        attitude_tangent(theta, &self.dtheta, &mut self.dth_world);
         // joints
         self.dq.fill(0.0);
         self.dqd.fill(0.0);
@@ -462,14 +422,7 @@ impl PathSensitivity {
             self.dtheta.copy_from(&self.ddth[s - 1]);
             self.dtheta.scale_mut(hs);
         }
-        let jl = so3::left_jacobian(theta);
-        let r = so3::exp(theta);
-        mat3_times(&jl, &self.dtheta, &mut self.dth_world, 0.0);
-        for cc in 0..3 {
-            for a in 0..3 {
-                self.dth_world[(a, 3 + cc)] += r[(a, cc)];
-            }
-        }
+        attitude_tangent(theta, &self.dtheta, &mut self.dth_world);
         self.dtw.fill(0.0);
         let off = 6 + 2 * n * node;
         for j in 0..n {
@@ -478,32 +431,11 @@ impl PathSensitivity {
                 self.dtw[(k, off + n + j)] = data.ff.j_bm[(k, j)];
             }
         }
-        let (vx, wx) = (skew(&tw.lin), skew(&tw.ang));
+        twist_attitude_terms(tw, &self.dth_world, &mut self.dtw);
+        increment_rate(theta, tw, &self.dtw, &self.dtheta, &mut self.ddth[s]);
         for cc in 0..nc {
-            let t = Vec3::new(
-                self.dth_world[(0, cc)],
-                self.dth_world[(1, cc)],
-                self.dth_world[(2, cc)],
-            );
-            let (a, b) = (vx * t, wx * t);
-            for k in 0..3 {
-                self.dtw[(k, cc)] -= a[k];
-                self.dtw[(k + 3, cc)] -= b[k];
-            }
-        }
-        let jli = so3::left_jacobian_inv(theta);
-        let djli = so3::left_jacobian_inv_derivative(theta, &tw.ang);
-        for cc in 0..nc {
-            let dw = Vec3::new(self.dtw[(3, cc)], self.dtw[(4, cc)], self.dtw[(5, cc)]);
-            let dt = Vec3::new(
-                self.dtheta[(0, cc)],
-                self.dtheta[(1, cc)],
-                self.dtheta[(2, cc)],
-            );
-            let v = jli * dw + djli * dt;
             for k in 0..3 {
                 self.ddp[s][(k, cc)] = self.dtw[(k, cc)];
-                self.ddth[s][(k, cc)] = v[k];
             }
         }
     }
@@ -620,5 +552,54 @@ impl PathSensitivity {
             std::mem::swap(&mut p, &mut next);
         }
         Ok(())
+    }
+}
+
+/// The attitude's left tangent from the RKMK increment's: `δθ = J_l(Θ) δΘ + exp([Θ]×) δθ₀`, the
+/// `δθ₀` columns being 3..6 (`exp(Θ + δΘ) ≈ exp(J_l(Θ) δΘ) exp(Θ)`,
+/// `exp(Θ) exp(δθ₀) = exp(exp(Θ) δθ₀) exp(Θ)`).
+fn attitude_tangent(theta: &Vec3, dtheta: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    let jl = so3::left_jacobian(theta);
+    let r = so3::exp(theta);
+    mat3_times(&jl, dtheta, out, 0.0);
+    for c in 0..3 {
+        for a in 0..3 {
+            out[(a, 3 + c)] += r[(a, c)];
+        }
+    }
+}
+
+/// The zero-momentum base twist's attitude term: it is fixed in base axes, so turning the base by
+/// `δθ` turns it in Σ_I, `δẋ_b −= [[v_o]×; [ω]×] δθ`.
+fn twist_attitude_terms(twist: &Motion, dth_world: &DMatrix<f64>, dtw: &mut DMatrix<f64>) {
+    let (vx, wx) = (skew(&twist.lin), skew(&twist.ang));
+    for c in 0..dtw.ncols() {
+        let t = Vec3::new(dth_world[(0, c)], dth_world[(1, c)], dth_world[(2, c)]);
+        let (a, b) = (vx * t, wx * t);
+        for k in 0..3 {
+            dtw[(k, c)] -= a[k];
+            dtw[(k + 3, c)] -= b[k];
+        }
+    }
+}
+
+/// The RKMK increment's rate tangent `δΘ̇ = J_l(Θ)⁻¹ δω + ∂(J_l⁻¹(Θ) ω)/∂Θ δΘ`, `δω` the angular
+/// rows of `dtw`.
+fn increment_rate(
+    theta: &Vec3,
+    twist: &Motion,
+    dtw: &DMatrix<f64>,
+    dtheta: &DMatrix<f64>,
+    out: &mut DMatrix<f64>,
+) {
+    let jli = so3::left_jacobian_inv(theta);
+    let djli = so3::left_jacobian_inv_derivative(theta, &twist.ang);
+    for c in 0..out.ncols() {
+        let dw = Vec3::new(dtw[(3, c)], dtw[(4, c)], dtw[(5, c)]);
+        let dt = Vec3::new(dtheta[(0, c)], dtheta[(1, c)], dtheta[(2, c)]);
+        let v = jli * dw + djli * dt;
+        for k in 0..3 {
+            out[(k, c)] = v[k];
+        }
     }
 }

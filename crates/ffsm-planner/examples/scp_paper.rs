@@ -38,20 +38,11 @@ fn main() -> ExitCode {
             return ExitCode::from(3);
         }
     };
-    let Some(mv) = pb.joint_move() else {
+    let Some(rp) = ReplanProblem::from_problem(&pb) else {
         eprintln!("the paper scenario is a joint polynomial");
         return ExitCode::from(3);
     };
     let lim = pb.limits();
-    let rp = ReplanProblem {
-        model: pb.model(),
-        base: mv,
-        base_pose0: *pb.base_pose0(),
-        ee_frame: pb.ee_frame(),
-        window: (mv.t0, mv.duration),
-        horizon: pb.grid().horizon,
-        tolerances: (lim.ee_position_tol, lim.ee_orientation_tol),
-    };
     let spec = ScpSpec {
         objective,
         tolerance_fraction: fraction,
@@ -62,7 +53,8 @@ fn main() -> ExitCode {
     };
     let t = std::time::Instant::now();
     match scp_replan(&rp, &spec, lim, pb.grid().dt, &mut |_| {}) {
-        Ok((_, s)) => {
+        Ok((_, summary)) => {
+            let s = &summary.result;
             println!(
                 "objective {objective:?}, tolerance fraction {fraction}: peak ratio {:.4}, energy ratio {:.4}, \
                  max EE deviation {:.5} m / {:.4}°, feasible {} (worst: {}), {} subproblems ({} accepted), {:.2} s",
@@ -72,8 +64,8 @@ fn main() -> ExitCode {
                 s.max_ee_deviation.1.to_degrees(),
                 s.feasible,
                 s.worst_constraint,
-                s.iterations,
-                s.accepted,
+                summary.iterations,
+                summary.accepted,
                 t.elapsed().as_secs_f64()
             );
             ExitCode::SUCCESS

@@ -156,24 +156,14 @@ pub fn replanned_motion(
     let Some(spec) = pb.replan() else {
         return Ok(None);
     };
-    let Some(mv) = pb.joint_move() else {
+    let Some(rp) = ReplanProblem::from_problem(pb) else {
         return Err(PlannerError::InvalidArgument {
             name: "replan",
             reason: "re-planning is built for joint-polynomial motions only".into(),
         });
     };
     progress(Progress::Stage("re-planning the desired joint path".into()));
-    let lim = pb.limits();
     let g = pb.grid();
-    let rp = ReplanProblem {
-        model: pb.model(),
-        base: mv,
-        base_pose0: *pb.base_pose0(),
-        ee_frame: pb.ee_frame(),
-        window: (mv.t0, mv.duration),
-        horizon: g.horizon,
-        tolerances: (lim.ee_position_tol, lim.ee_orientation_tol),
-    };
     let (traj, summary) = replan(&rp, spec, g.dt, &mut |it, f| {
         if it % 25 == 0 {
             progress(Progress::Stage(format!(

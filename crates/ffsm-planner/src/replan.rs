@@ -130,6 +130,25 @@ pub struct ReplanProblem<'a, T: JointTrajectory + Clone> {
     pub tolerances: (f64, f64),
 }
 
+impl<'a> ReplanProblem<'a, crate::trajectory::PolynomialMove> {
+    /// The re-planning problem of a planning problem's joint move: its robot, base pose,
+    /// end-effector frame, the move's window, the grid's horizon and the tolerances of eq. 28.
+    /// `None` unless the problem's motion is a joint polynomial.
+    pub fn from_problem(pb: &'a crate::problem::Problem) -> Option<Self> {
+        let mv = pb.joint_move()?;
+        let lim = pb.limits();
+        Some(Self {
+            model: pb.model(),
+            base: mv,
+            base_pose0: *pb.base_pose0(),
+            ee_frame: pb.ee_frame(),
+            window: (mv.t0, mv.duration),
+            horizon: pb.grid().horizon,
+            tolerances: (lim.ee_position_tol, lim.ee_orientation_tol),
+        })
+    }
+}
+
 struct Eval<'a, T: JointTrajectory + Clone> {
     pb: &'a ReplanProblem<'a, T>,
     spec: &'a ReplanSpec,

@@ -147,28 +147,19 @@ impl ScpSpec {
     }
 }
 
-/// What [`scp_replan`] reached, measured on the grid it was given (the scenario's).
+/// What [`scp_replan`] reached: its iterations and the result judged on the grid it was given
+/// (the scenario's).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScpSummary {
     /// Subproblems solved.
     pub iterations: usize,
     /// Steps accepted.
     pub accepted: usize,
-    /// The objective (ratios against the original path) at the start and at the end.
+    /// The objective (ratios against the original path) at the start and at the end, on the
+    /// check grid.
     pub objective: (f64, f64),
-    /// Peak |τ| along the re-planned path / along the original path.
-    pub torque_ratio: f64,
-    /// E (eq. 31) along the re-planned path / along the original path.
-    pub energy_ratio: f64,
-    /// Largest end-effector deviation of the re-planned path from the original (m, rad).
-    pub max_ee_deviation: (f64, f64),
-    /// Largest relative violation of any constraint (0 when all hold).
-    pub max_violation: f64,
-    /// The constraint of that violation ("none" when every one holds).
-    pub worst_constraint: &'static str,
-    /// Every constraint holds on the grid (deviation within the fraction of the tolerances,
-    /// limits within their bounds).
-    pub feasible: bool,
+    /// The result on the caller's grid ([`assess`]).
+    pub result: Assessment,
     /// The coefficients (rad), joint-major.
     pub coeffs: Vec<f64>,
 }
@@ -519,12 +510,7 @@ pub fn scp_replan<T: JointTrajectory + Clone>(
         iterations,
         accepted,
         objective: (obj_start, obj_end),
-        torque_ratio: a.torque_ratio,
-        energy_ratio: a.energy_ratio,
-        max_ee_deviation: a.max_ee_deviation,
-        max_violation: a.max_violation,
-        worst_constraint: a.worst_constraint,
-        feasible: a.feasible,
+        result: a,
         coeffs: c.clone(),
     };
     Ok((ctx.trajectory(&c), summary))

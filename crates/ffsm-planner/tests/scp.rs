@@ -10,20 +10,8 @@ fn planar() -> Problem {
     Problem::from_ron_file(f).unwrap()
 }
 
-fn replan_problem<'a>(
-    pb: &'a Problem,
-    mv: &'a PolynomialMove,
-) -> ReplanProblem<'a, PolynomialMove> {
-    let lim = pb.limits();
-    ReplanProblem {
-        model: pb.model(),
-        base: mv,
-        base_pose0: *pb.base_pose0(),
-        ee_frame: pb.ee_frame(),
-        window: (mv.t0, mv.duration),
-        horizon: pb.grid().horizon,
-        tolerances: (lim.ee_position_tol, lim.ee_orientation_tol),
-    }
+fn replan_problem(pb: &Problem) -> ReplanProblem<'_, PolynomialMove> {
+    ReplanProblem::from_problem(pb).expect("planar2 is a joint polynomial")
 }
 
 fn spec(objective: ScpObjective, fraction: f64) -> ScpSpec {
@@ -73,12 +61,11 @@ fn brute_force(
 #[test]
 fn the_peak_optimum_matches_a_brute_force_grid_on_the_planar_arm() {
     let pb = planar();
-    let mv = pb.joint_move().unwrap().clone();
-    let rp = replan_problem(&pb, &mv);
+    let rp = replan_problem(&pb);
     let sp = spec(ScpObjective::Peak, 1.0);
     let (_, s) = scp_replan(&rp, &sp, pb.limits(), sp.dt_check, &mut |_| {}).unwrap();
-    assert!(s.feasible, "{s:?}");
-    assert!(s.torque_ratio < 1.0, "no improvement: {s:?}");
+    assert!(s.result.feasible, "{s:?}");
+    assert!(s.result.torque_ratio < 1.0, "no improvement: {s:?}");
     // ±0.3 rad (17°) in both coefficients, refined around the best point
     let (brute, at) = brute_force(&rp, &sp, pb.limits(), 0.3, 40);
     // the SCP optimum is at least as good as the best grid point, up to the fine grid's
@@ -93,12 +80,11 @@ fn the_peak_optimum_matches_a_brute_force_grid_on_the_planar_arm() {
 #[test]
 fn the_energy_optimum_matches_a_brute_force_grid_on_the_planar_arm() {
     let pb = planar();
-    let mv = pb.joint_move().unwrap().clone();
-    let rp = replan_problem(&pb, &mv);
+    let rp = replan_problem(&pb);
     let sp = spec(ScpObjective::Energy, 1.0);
     let (_, s) = scp_replan(&rp, &sp, pb.limits(), sp.dt_check, &mut |_| {}).unwrap();
-    assert!(s.feasible, "{s:?}");
-    assert!(s.energy_ratio < 1.0, "no improvement: {s:?}");
+    assert!(s.result.feasible, "{s:?}");
+    assert!(s.result.energy_ratio < 1.0, "no improvement: {s:?}");
     let (brute, at) = brute_force(&rp, &sp, pb.limits(), 0.3, 40);
     assert!(
         s.objective.1 <= brute * (1.0 + 2e-3),
@@ -110,20 +96,19 @@ fn the_energy_optimum_matches_a_brute_force_grid_on_the_planar_arm() {
 #[test]
 fn every_constraint_holds_on_the_fine_grid() {
     let pb = planar();
-    let mv = pb.joint_move().unwrap().clone();
-    let rp = replan_problem(&pb, &mv);
+    let rp = replan_problem(&pb);
     let mut sp = spec(ScpObjective::Mix { energy_weight: 0.5 }, 0.5);
     sp.basis = 3;
     let dt = pb.grid().dt;
     let (_, s) = scp_replan(&rp, &sp, pb.limits(), dt, &mut |_| {}).unwrap();
-    assert!(s.feasible && s.max_violation == 0.0, "{s:?}");
+    assert!(s.result.feasible && s.result.max_violation == 0.0, "{s:?}");
     let f = sp.tolerance_fraction;
-    assert!(s.max_ee_deviation.0 <= f * pb.limits().ee_position_tol);
-    assert!(s.max_ee_deviation.1 <= f * pb.limits().ee_orientation_tol);
+    assert!(s.result.max_ee_deviation.0 <= f * pb.limits().ee_position_tol);
+    assert!(s.result.max_ee_deviation.1 <= f * pb.limits().ee_orientation_tol);
     // the same coefficients judged independently on the scenario grid
     let a = assess(&rp, &sp, pb.limits(), &s.coeffs, dt).unwrap();
     assert!(a.feasible);
-    assert_eq!(a.torque_ratio, s.torque_ratio);
+    assert_eq!(a.torque_ratio, s.result.torque_ratio);
 }
 
 #[test]
@@ -131,22 +116,23 @@ fn an_unreachable_torque_limit_is_reported_infeasible_with_the_closest_plan() {
     let pb = planar()
         .with_torque_limit(1.0)
         .expect("a positive limit is accepted");
-    let mv = pb.joint_move().unwrap().clone();
-    let rp = replan_problem(&pb, &mv);
+    let rp = replan_problem(&pb);
     let sp = spec(ScpObjective::Peak, 0.5);
     let (_, s) = scp_replan(&rp, &sp, pb.limits(), sp.dt_check, &mut |_| {}).unwrap();
-    assert!(!s.feasible, "{s:?}");
-    assert!(s.max_violation > 0.0);
+    assert!(!s.result.feasible, "{s:?}");
+    assert!(s.result.max_violation > 0.0);
     // the closest plan: its violation is no worse than the uncorrected path's
     let zero = assess(&rp, &sp, pb.limits(), &[0.0, 0.0], sp.dt_check).unwrap();
-    assert!(s.max_violation <= zero.max_violation, "{s:?} vs {zero:?}");
+    assert!(
+        s.result.max_violation <= zero.max_violation,
+        "{s:?} vs {zero:?}"
+    );
 }
 
 #[test]
 fn the_same_input_gives_the_same_plan() {
     let pb = planar();
-    let mv = pb.joint_move().unwrap().clone();
-    let rp = replan_problem(&pb, &mv);
+    let rp = replan_problem(&pb);
     let sp = spec(ScpObjective::Peak, 1.0);
     let a = scp_replan(&rp, &sp, pb.limits(), sp.dt_check, &mut |_| {})
         .unwrap()
