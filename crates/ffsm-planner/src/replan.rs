@@ -149,6 +149,32 @@ impl<'a> ReplanProblem<'a, crate::trajectory::PolynomialMove> {
     }
 }
 
+impl<T: JointTrajectory + Clone> ReplanProblem<'_, T> {
+    /// `traj` sampled on the grid `dt` over the problem's horizon, with the zero-momentum base
+    /// motion from its initial pose and the end-effector path ([`DesiredMotion::build`], no
+    /// settling tail): the one way the re-planners judge a path.
+    pub fn motion_of(
+        &self,
+        traj: &dyn JointTrajectory,
+        dt: f64,
+    ) -> Result<DesiredMotion, PlannerError> {
+        DesiredMotion::build(
+            self.model,
+            traj,
+            &self.base_pose0,
+            self.ee_frame,
+            dt,
+            self.horizon,
+            0.0,
+        )
+    }
+
+    /// [`ReplanProblem::motion_of`] the original path `base`.
+    pub fn original(&self, dt: f64) -> Result<DesiredMotion, PlannerError> {
+        self.motion_of(self.base, dt)
+    }
+}
+
 struct Eval<'a, T: JointTrajectory + Clone> {
     pb: &'a ReplanProblem<'a, T>,
     spec: &'a ReplanSpec,
@@ -203,15 +229,7 @@ impl<T: JointTrajectory + Clone> Eval<'_, T> {
     fn objective(&mut self, c: &[f64]) -> Result<f64, PlannerError> {
         self.evaluations += 1;
         let pb = self.pb;
-        let m = DesiredMotion::build(
-            pb.model,
-            &self.trajectory(c),
-            &pb.base_pose0,
-            pb.ee_frame,
-            self.spec.dt,
-            pb.horizon,
-            0.0,
-        )?;
+        let m = pb.motion_of(&self.trajectory(c), self.spec.dt)?;
         let kf = m.k_final;
         let p = self.p;
         let peak = soft_peak(&m.tau, kf, p) / self.ref_soft_peak;
@@ -339,15 +357,7 @@ pub fn replan<T: JointTrajectory + Clone>(
             reason: format!("duration must be > 0, got {}", pb.window.1),
         });
     }
-    let reference = DesiredMotion::build(
-        pb.model,
-        pb.base,
-        &pb.base_pose0,
-        pb.ee_frame,
-        spec.dt,
-        pb.horizon,
-        0.0,
-    )?;
+    let reference = pb.original(spec.dt)?;
     let kf = reference.k_final;
     let mut ev = Eval {
         pb,
@@ -372,24 +382,8 @@ pub fn replan<T: JointTrajectory + Clone>(
     }
     let traj = ev.trajectory(&x);
     // Evaluate on the scenario's grid against the original path.
-    let fine_ref = DesiredMotion::build(
-        pb.model,
-        pb.base,
-        &pb.base_pose0,
-        pb.ee_frame,
-        dt,
-        pb.horizon,
-        0.0,
-    )?;
-    let fine = DesiredMotion::build(
-        pb.model,
-        &traj,
-        &pb.base_pose0,
-        pb.ee_frame,
-        dt,
-        pb.horizon,
-        0.0,
-    )?;
+    let fine_ref = pb.original(dt)?;
+    let fine = pb.motion_of(&traj, dt)?;
     let kf = fine.k_final;
     let peak = |m: &DesiredMotion| crate::metrics::peak_abs(&m.tau[..=kf]).0;
     let (mut dp, mut dr, mut dq) = (0.0f64, 0.0f64, 0.0f64);

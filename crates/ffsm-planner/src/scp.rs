@@ -250,15 +250,7 @@ impl<T: JointTrajectory + Clone> Ctx<'_, T> {
         ls: f64,
     ) -> Result<Eval, PlannerError> {
         let pb = self.pb;
-        let motion = DesiredMotion::build(
-            pb.model,
-            &self.trajectory(c),
-            &pb.base_pose0,
-            pb.ee_frame,
-            dt,
-            pb.horizon,
-            0.0,
-        )?;
+        let motion = pb.motion_of(&self.trajectory(c), dt)?;
         let kf = motion.k_final.min(reference.k_final);
         let lim = self.limits;
         let (tp, to) = (f * pb.tolerances.0, f * pb.tolerances.1);
@@ -408,18 +400,7 @@ pub fn scp_replan<T: JointTrajectory + Clone>(
     }
     let n = pb.model.nq();
     let m = n * spec.basis;
-    let build = |dt: f64| {
-        DesiredMotion::build(
-            pb.model,
-            pb.base,
-            &pb.base_pose0,
-            pb.ee_frame,
-            dt,
-            pb.horizon,
-            0.0,
-        )
-    };
-    let reference_check = build(spec.dt_check)?;
+    let reference_check = pb.original(spec.dt_check)?;
     let kf = reference_check.k_final;
     let peak_ref = crate::metrics::peak_abs(&reference_check.tau[..=kf])
         .0
@@ -437,7 +418,7 @@ pub fn scp_replan<T: JointTrajectory + Clone>(
         limits,
         n,
         m,
-        reference_lin: build(spec.dt_linearize)?,
+        reference_lin: pb.original(spec.dt_linearize)?,
         reference_check,
         peak_ref,
         energy_ref,
@@ -459,6 +440,8 @@ pub fn scp_replan<T: JointTrajectory + Clone>(
     // Iterate; when the caller's grid finds the end-effector deviation above the fraction
     // between check samples, tighten the enforced fraction by the overshoot and go on from
     // the iterate (at most three times).
+    // the original path on the caller's grid, for every round's judgement
+    let caller_ref = pb.original(dt)?;
     let mut rounds = 0;
     // the trust region carries over from round to round
     let mut radius = spec.trust_radius;
@@ -475,7 +458,7 @@ pub fn scp_replan<T: JointTrajectory + Clone>(
             &mut radius,
             progress,
         )?;
-        let (assessed, near) = assess_motion(&ctx, &c, dt)?;
+        let (assessed, near) = assess_motion(&ctx, &c, &caller_ref)?;
         a = assessed;
         ctx.extra_times.extend(near);
         rounds += 1;
@@ -653,15 +636,7 @@ pub fn assess<T: JointTrajectory + Clone>(
             ),
         });
     }
-    let reference = DesiredMotion::build(
-        pb.model,
-        pb.base,
-        &pb.base_pose0,
-        pb.ee_frame,
-        dt,
-        pb.horizon,
-        0.0,
-    )?;
+    let reference = pb.original(dt)?;
     let kf = reference.k_final;
     let ctx = Ctx {
         pb,
@@ -682,36 +657,20 @@ pub fn assess<T: JointTrajectory + Clone>(
         budget: spec.max_iterations,
         extra_times: Vec::new(),
     };
-    assess_with(&ctx, coeffs, dt)
+    Ok(assess_motion(&ctx, coeffs, &ctx.reference_check)?.0)
 }
 
-fn assess_with<T: JointTrajectory + Clone>(
-    ctx: &Ctx<'_, T>,
-    c: &[f64],
-    dt: f64,
-) -> Result<Assessment, PlannerError> {
-    Ok(assess_motion(ctx, c, dt)?.0)
-}
-
-/// [`assess_with`] and the times on that grid where a joint torque or rate comes within 0.5 % of
-/// its limit (the samples a tightening round adds to the subproblems).
+/// The assessment of `c` on the grid of `fine_ref` (the original path on it), and the times on
+/// that grid where a joint torque or rate comes within 0.5 % of its limit (the samples a
+/// tightening round adds to the subproblems).
 fn assess_motion<T: JointTrajectory + Clone>(
     ctx: &Ctx<'_, T>,
     c: &[f64],
-    dt: f64,
+    fine_ref: &DesiredMotion,
 ) -> Result<(Assessment, Vec<f64>), PlannerError> {
-    let pb = ctx.pb;
-    let fine_ref = DesiredMotion::build(
-        pb.model,
-        pb.base,
-        &pb.base_pose0,
-        pb.ee_frame,
-        dt,
-        pb.horizon,
-        0.0,
-    )?;
+    let dt = fine_ref.dt;
     // judged against the spec's fraction, whatever the iterations enforced
-    let fine = ctx.evaluate_at(c, dt, &fine_ref, ctx.spec.tolerance_fraction, 1.0)?;
+    let fine = ctx.evaluate_at(c, dt, fine_ref, ctx.spec.tolerance_fraction, 1.0)?;
     let kf = fine.motion.k_final;
     let peak_ref = crate::metrics::peak_abs(&fine_ref.tau[..=kf]).0.max(1e-300);
     let energy_ref = energy_index(&fine_ref.qd, &fine_ref.tau, fine_ref.dt, kf).max(1e-300);

@@ -58,18 +58,17 @@ fn brute_force(
     if fine.0 < coarse.0 { fine } else { coarse }
 }
 
-#[test]
-fn the_peak_optimum_matches_a_brute_force_grid_on_the_planar_arm() {
+/// The SCP optimum of `objective` (one bump per joint) is feasible, improves on the original
+/// path, and is at least as good as the best point of a brute-force grid over ±0.3 rad (17°) in
+/// both coefficients refined around its best point, up to the fine grid's resolution.
+fn matches_brute_force(objective: ScpObjective) {
     let pb = planar();
     let rp = replan_problem(&pb);
-    let sp = spec(ScpObjective::Peak, 1.0);
+    let sp = spec(objective, 1.0);
     let (_, s) = scp_replan(&rp, &sp, pb.limits(), sp.dt_check, &mut |_| {}).unwrap();
     assert!(s.result.feasible, "{s:?}");
-    assert!(s.result.torque_ratio < 1.0, "no improvement: {s:?}");
-    // ±0.3 rad (17°) in both coefficients, refined around the best point
+    assert!(s.objective.1 < 1.0, "no improvement: {s:?}");
     let (brute, at) = brute_force(&rp, &sp, pb.limits(), 0.3, 40);
-    // the SCP optimum is at least as good as the best grid point, up to the fine grid's
-    // resolution
     assert!(
         s.objective.1 <= brute * (1.0 + 2e-3),
         "SCP {} vs brute force {brute} at {at:?}",
@@ -78,19 +77,13 @@ fn the_peak_optimum_matches_a_brute_force_grid_on_the_planar_arm() {
 }
 
 #[test]
+fn the_peak_optimum_matches_a_brute_force_grid_on_the_planar_arm() {
+    matches_brute_force(ScpObjective::Peak);
+}
+
+#[test]
 fn the_energy_optimum_matches_a_brute_force_grid_on_the_planar_arm() {
-    let pb = planar();
-    let rp = replan_problem(&pb);
-    let sp = spec(ScpObjective::Energy, 1.0);
-    let (_, s) = scp_replan(&rp, &sp, pb.limits(), sp.dt_check, &mut |_| {}).unwrap();
-    assert!(s.result.feasible, "{s:?}");
-    assert!(s.result.energy_ratio < 1.0, "no improvement: {s:?}");
-    let (brute, at) = brute_force(&rp, &sp, pb.limits(), 0.3, 40);
-    assert!(
-        s.objective.1 <= brute * (1.0 + 2e-3),
-        "SCP {} vs brute force {brute} at {at:?}",
-        s.objective.1
-    );
+    matches_brute_force(ScpObjective::Energy);
 }
 
 #[test]
