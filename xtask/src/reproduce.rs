@@ -1,8 +1,10 @@
 //! `cargo xtask reproduce [--out DIR]`: the paper's 7-DOF case end to end — loads robots/scenarios/paper-7dof.ron, runs the planning loop of Fig. 2 (SDRE on the reduced model, truth = full free-floating simulator), a trade-off study (R scaled, and the computed-torque baseline), and writes the report (default target/reproduce/).
 
-use ffsm_planner::study::{run_study, tradeoff_and_ablations};
+use ffsm_planner::study::{FRONT_FRACTIONS, front, run_study, tradeoff_and_ablations};
 use ffsm_planner::{PlanResult, Problem, Progress, from_spec, plan_prepared, prepare_motions};
-use ffsm_report::{PaperFigures, ReportInput, StudyTables, TradeoffPoint, write_report};
+use ffsm_report::{
+    FrontPoint, PaperFigures, ReportInput, StudyTables, TradeoffPoint, write_report,
+};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -161,13 +163,25 @@ pub fn run(args: &[String]) -> Result<(), String> {
     for f in &study.failed {
         eprintln!("[{:6.1} s] {f}", t0.elapsed().as_secs_f64());
     }
+    // The trade-off front (ffsm_planner::study::front): both objectives at every fraction.
+    let front_t0 = std::time::Instant::now();
+    let front_runs = front(&sc, &motions.desired, &FRONT_FRACTIONS, &|label, p| {
+        if let Progress::Stage(s) | Progress::IterationDone(s) = p {
+            let _guard = lines.lock();
+            eprintln!("[{:6.1} s] {label}: {s}", t0.elapsed().as_secs_f64());
+        }
+    })
+    .map_err(|e| e.to_string())?;
+    let front_wall = front_t0.elapsed().as_secs_f64();
+    let (front_points, front_failed) = FrontPoint::from_runs(&front_runs);
     let mut tradeoff = vec![TradeoffPoint::from_plan(
         format!("scenario as given (re-planning within {frac} × tolerance)"),
         &res,
     )];
     tradeoff.extend(study.tradeoff);
     let ablations = study.ablations;
-    let failed = study.failed;
+    let mut failed = study.failed;
+    failed.extend(front_failed);
 
     let wall = t0.elapsed().as_secs_f64();
     let cpu = cpu_seconds().map(|c| c - cpu0.unwrap_or(0.0));
@@ -180,9 +194,11 @@ pub fn run(args: &[String]) -> Result<(), String> {
         not_built: NOT_BUILT.iter().map(|s| s.to_string()).collect(),
         tradeoff,
         ablations,
+        front: front_points.clone(),
         notes: {
             let mut n = vec![format!(
-                "wall time of the planning loop (with the re-planning) {main_wall:.2} s; of the whole reproduction (with the trade-off and ablation runs) {wall:.2} s; CPU time {}",
+                "wall time of the planning loop (with the re-planning) {main_wall:.2} s; of the trade-off front ({} re-plannings and tracked runs) {front_wall:.2} s; of the whole reproduction (with the trade-off and ablation runs) {wall:.2} s; CPU time {}",
+                front_points.len(),
                 cpu.map_or("unavailable".to_string(), |c| format!("{c:.2} s"))
             )];
             n.extend(failed);
@@ -235,7 +251,10 @@ pub fn run(args: &[String]) -> Result<(), String> {
     if let Some(rp) = &res.replan {
         println!(
             "re-planned path          : peak τ {:.4}, E {:.4} of the desired path's; EE within {:.4} m / {:.4} deg of it",
-            rp.torque_ratio, rp.energy_ratio, rp.max_ee_deviation.0, rp.max_ee_deviation.1
+            rp.result.torque_ratio,
+            rp.result.energy_ratio,
+            rp.result.max_ee_deviation.0,
+            rp.result.max_ee_deviation.1.to_degrees()
         );
     }
     println!(
@@ -259,6 +278,52 @@ pub fn run(args: &[String]) -> Result<(), String> {
                 p.feasible
             );
         }
+    }
+    println!(
+        "trade-off front ({front_wall:.2} s; objective, fraction: planned peak τ / E, tracked peak τ / E, max EE m / deg, max base deg/s, feasible):"
+    );
+    for p in &front_points {
+        let t = &p.tracked;
+        println!(
+            "  {:<6} {:.1}  planned {:.4} / {:.4}{}  tracked {:.4} / {:.4}  {:.4} / {:.4}  {:.4}  {}",
+            p.objective,
+            p.tolerance_fraction,
+            p.planned_torque_ratio,
+            p.planned_energy_ratio,
+            if p.kept_previous { " (kept)" } else { "" },
+            t.torque_ratio,
+            t.energy_ratio,
+            t.max_ee_position_error,
+            t.max_ee_orientation_error_deg,
+            t.max_base_rate_deg_s,
+            t.feasible
+        );
+    }
+    for (objective, what) in [("peak", "peak τ"), ("energy", "E")] {
+        let ratio = |p: &FrontPoint| {
+            if objective == "peak" {
+                (p.planned_torque_ratio, p.tracked.torque_ratio)
+            } else {
+                (p.planned_energy_ratio, p.tracked.energy_ratio)
+            }
+        };
+        let pts: Vec<(f64, f64)> = front_points
+            .iter()
+            .filter(|p| p.objective == objective)
+            .map(ratio)
+            .collect();
+        let rise = |v: &dyn Fn(&(f64, f64)) -> f64| {
+            pts.windows(2)
+                .map(|w| v(&w[1]) - v(&w[0]))
+                .fold(0.0f64, f64::max)
+        };
+        println!(
+            "front {objective}-optimal {what} non-increasing in the fraction: planned {} (largest rise {:.2e}), tracked {} (largest rise {:.2e})",
+            rise(&|p| p.0) <= 0.0,
+            rise(&|p| p.0),
+            rise(&|p| p.1) <= 0.0,
+            rise(&|p| p.1)
+        );
     }
     println!("not built / not run:");
     for s in NOT_BUILT {

@@ -125,6 +125,7 @@ pub fn run(a: &PlanArgs) -> Result<(), CliError> {
         not_built: Vec::new(),
         tradeoff: study.tradeoff,
         ablations: study.ablations,
+        front: Vec::new(),
         notes,
     };
     let files = write_report(&a.out, &input)?;

@@ -5,15 +5,16 @@
 //! dynamics along it); the plan is not tracked by the SDRE here.
 
 use ffsm_planner::Problem;
+use ffsm_planner::file::ReplanObjective;
 use ffsm_planner::replan::ReplanProblem;
-use ffsm_planner::scp::{ScpObjective, ScpSpec, scp_replan};
+use ffsm_planner::scp::{ScpSpec, scp_replan};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let objective = match args.first().map(String::as_str) {
-        None | Some("peak") => ScpObjective::Peak,
-        Some("energy") => ScpObjective::Energy,
+        None | Some("peak") => ReplanObjective::Peak,
+        Some("energy") => ReplanObjective::Energy,
         Some(other) => {
             eprintln!("objective must be `peak` or `energy`, got `{other}`");
             return ExitCode::from(2);
@@ -52,7 +53,7 @@ fn main() -> ExitCode {
         ..ScpSpec::default()
     };
     let t = std::time::Instant::now();
-    match scp_replan(&rp, &spec, lim, pb.grid().dt, &mut |_| {}) {
+    match scp_replan(&rp, &spec, lim, pb.grid().dt, None, &mut |_| {}) {
         Ok((_, summary)) => {
             let s = &summary.result;
             println!(

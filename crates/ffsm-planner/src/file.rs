@@ -414,10 +414,29 @@ pub fn parse_ron(text: &str, file: &Path) -> Result<ScenarioFile, PlannerError> 
         })
 }
 
-/// Options of the re-planning (scenario field `replan`).
+/// What the re-planning minimizes (scenario field `replan.objective`).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum ReplanObjective {
+    /// The peak `max |τ_ij|` over joints and samples, relative to the original path's.
+    Peak,
+    /// The energy index of paper eq. 31, relative to the original path's.
+    Energy,
+    /// `peak ratio + energy_weight · energy ratio`.
+    Mix {
+        /// Weight of the energy ratio (≥ 0).
+        energy_weight: f64,
+    },
+}
+
+/// Options of the re-planning (scenario field `replan`): the sequential convex programming
+/// re-planner of `crate::scp` (the defaults are its own).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ReplanSpec {
+    /// What is minimized (default `Mix(energy_weight: 0.3)`).
+    #[serde(default = "d_objective")]
+    pub objective: ReplanObjective,
     /// Number of basis functions per joint (1..=12): 64 (s(1−s))³ P_j(2s − 1), P_j Legendre.
     #[serde(default = "d_basis")]
     pub basis: usize,
@@ -425,50 +444,48 @@ pub struct ReplanSpec {
     /// (the rest is left to the closed-loop tracking error).
     #[serde(default = "d_frac")]
     pub tolerance_fraction: f64,
-    /// Weight of the energy ratio (eq. 31) against the peak-torque ratio in the objective (≥ 0).
-    #[serde(default = "d_energy")]
-    pub energy_weight: f64,
-    /// Exponent p of the smooth peak (‖τ‖_p over samples and joints), ≥ 2.
-    #[serde(default = "d_p")]
-    pub p: f64,
-    /// Grid step of the optimization (s); the result is then evaluated on the scenario's grid.
+    /// Step of the linearization grid (s): torque rows, base-rate rows and the energy model.
     #[serde(default = "d_dt")]
     pub dt: f64,
-    /// BFGS iterations (≥ 1).
+    /// Step of the check grid (s): the end-effector sensitivities and every step's judgement;
+    /// the result is then judged on the scenario's grid.
+    #[serde(default = "d_dt_check")]
+    pub dt_check: f64,
+    /// Convex subproblems at most (≥ 1), before up to three tightening rounds of a quarter each.
     #[serde(default = "d_it")]
     pub max_iterations: usize,
-    /// Smoothing continuation towards the true peak (minimax): after the first BFGS run at `p`,
-    /// further BFGS runs warm-started from the previous one at p × 3, p × 9, … up to `p_final`
-    /// (the p-norm tends to the max norm as p → ∞). `p_final` ≤ `p` (the default: equal) skips
-    /// the continuation.
-    #[serde(default)]
-    pub p_final: f64,
-    /// BFGS iterations of each continuation stage.
-    #[serde(default = "d_refine")]
-    pub refine_iterations: usize,
 }
 
-fn d_refine() -> usize {
+fn d_objective() -> ReplanObjective {
+    ReplanObjective::Mix { energy_weight: 0.3 }
+}
+fn d_basis() -> usize {
+    6
+}
+fn d_frac() -> f64 {
+    0.95
+}
+fn d_dt() -> f64 {
+    2.0
+}
+fn d_dt_check() -> f64 {
+    0.5
+}
+fn d_it() -> usize {
     60
 }
 
-fn d_basis() -> usize {
-    4
-}
-fn d_frac() -> f64 {
-    0.8
-}
-fn d_energy() -> f64 {
-    1.0
-}
-fn d_p() -> f64 {
-    24.0
-}
-fn d_dt() -> f64 {
-    1.0
-}
-fn d_it() -> usize {
-    40
+impl Default for ReplanSpec {
+    fn default() -> Self {
+        Self {
+            objective: d_objective(),
+            basis: d_basis(),
+            tolerance_fraction: d_frac(),
+            dt: d_dt(),
+            dt_check: d_dt_check(),
+            max_iterations: d_it(),
+        }
+    }
 }
 
 impl ReplanSpec {
@@ -486,17 +503,27 @@ impl ReplanSpec {
                 format!("must be in (0, 1], got {}", self.tolerance_fraction),
             ));
         }
-        if !(self.energy_weight >= 0.0 && self.energy_weight.is_finite()) {
-            return Err(("replan.energy_weight", "must be finite and ≥ 0".into()));
+        if let ReplanObjective::Mix { energy_weight } = self.objective
+            && !(energy_weight >= 0.0 && energy_weight.is_finite())
+        {
+            return Err((
+                "replan.objective.energy_weight",
+                format!("must be finite and ≥ 0, got {energy_weight}"),
+            ));
         }
-        if !(self.p >= 2.0 && self.p.is_finite()) {
-            return Err(("replan.p", "must be finite and ≥ 2".into()));
+        for (name, v) in [("replan.dt", self.dt), ("replan.dt_check", self.dt_check)] {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err((name, format!("must be finite and > 0, got {v}")));
+            }
         }
-        if !(self.dt > 0.0 && self.dt.is_finite()) {
-            return Err(("replan.dt", "must be finite and > 0".into()));
-        }
-        if !self.p_final.is_finite() || self.p_final < 0.0 {
-            return Err(("replan.p_final", "must be finite and ≥ 0".into()));
+        if self.dt_check > self.dt {
+            return Err((
+                "replan.dt_check",
+                format!(
+                    "must not exceed replan.dt = {} (the check grid is the finer one), got {}",
+                    self.dt, self.dt_check
+                ),
+            ));
         }
         if self.max_iterations == 0 {
             return Err(("replan.max_iterations", "must be ≥ 1".into()));

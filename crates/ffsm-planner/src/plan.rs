@@ -9,7 +9,9 @@ use crate::desired::DesiredMotion;
 use crate::ik::{TaskPath, solve_ik};
 use crate::metrics::RunMetrics;
 use crate::problem::{Motion, Problem};
-use crate::replan::{ReplanProblem, ReplanSummary, replan};
+use crate::replan::ReplanProblem;
+use crate::scp::{ScpSpec, ScpSummary, scp_replan};
+use crate::trajectory::JointTrajectory;
 use crate::weights::PlanWeights;
 use ffsm_dynamics::{Data, FloatingState, forward_kinematics};
 
@@ -68,7 +70,7 @@ pub struct PlanResult {
     /// path's so that every end-effector error is against the original path.
     pub tracked: Option<DesiredMotion>,
     /// What the re-planning reached.
-    pub replan: Option<ReplanSummary>,
+    pub replan: Option<ScpSummary>,
     /// IK accuracy, for task-space scenarios.
     pub ik: Option<IkSummary>,
     /// The controller.
@@ -152,7 +154,7 @@ pub fn replanned_motion(
     pb: &Problem,
     desired: &DesiredMotion,
     progress: &mut dyn FnMut(Progress),
-) -> Result<Option<(DesiredMotion, ReplanSummary)>, PlannerError> {
+) -> Result<Option<(DesiredMotion, ScpSummary)>, PlannerError> {
     let Some(spec) = pb.replan() else {
         return Ok(None);
     };
@@ -162,26 +164,55 @@ pub fn replanned_motion(
             reason: "re-planning is built for joint-polynomial motions only".into(),
         });
     };
-    progress(Progress::Stage("re-planning the desired joint path".into()));
+    progress(Progress::Stage(
+        "re-planning the desired joint path (sequential convex programming)".into(),
+    ));
     let g = pb.grid();
-    let (traj, summary) = replan(&rp, spec, g.dt, &mut |it, f| {
-        if it % 25 == 0 {
+    let sp = ScpSpec::from_replan(spec);
+    let (traj, summary) = scp_replan(&rp, &sp, pb.limits(), g.dt, None, &mut |p| {
+        if p.iteration % 10 == 0 {
             progress(Progress::Stage(format!(
-                "re-planning: BFGS iteration {it}, objective {f:.5}"
+                "re-planning: subproblem {}, merit {:.5}, trust radius {:.2e} rad",
+                p.iteration, p.merit, p.radius
             )))
         }
     })?;
+    let a = &summary.result;
     progress(Progress::Stage(format!(
-        "re-planned: peak torque ratio {:.4}, energy ratio {:.4}, EE deviation {:.4} m / {:.3}°, {} iterations",
-        summary.torque_ratio,
-        summary.energy_ratio,
-        summary.max_ee_deviation.0,
-        summary.max_ee_deviation.1,
-        summary.iterations
+        "re-planned{}: peak torque ratio {:.4}, energy ratio {:.4}, EE deviation {:.4} m / {:.3}°, {} subproblems, {:.2} s",
+        if a.feasible {
+            String::new()
+        } else {
+            format!(
+                " (no plan within the tolerance fraction {}: the closest one, {} exceeded by {:.2} %)",
+                spec.tolerance_fraction,
+                a.worst_constraint,
+                100.0 * a.max_violation
+            )
+        },
+        a.torque_ratio,
+        a.energy_ratio,
+        a.max_ee_deviation.0,
+        a.max_ee_deviation.1.to_degrees(),
+        summary.iterations,
+        summary.wall_time_s
     )));
+    Ok(Some((tracked_motion(pb, &traj, desired)?, summary)))
+}
+
+/// A re-planned joint path `traj` as the motion the closed loop tracks: sampled on the
+/// problem's grid with its zero-momentum base motion, and the original desired end-effector
+/// path (`desired.ee_pose`, `ee_twist`) in place of its own, so that eq. 28 is measured against
+/// the original path.
+pub fn tracked_motion(
+    pb: &Problem,
+    traj: &dyn JointTrajectory,
+    desired: &DesiredMotion,
+) -> Result<DesiredMotion, PlannerError> {
+    let g = pb.grid();
     let mut tracked = DesiredMotion::build(
         pb.model(),
-        &traj,
+        traj,
         pb.base_pose0(),
         pb.ee_frame(),
         g.dt,
@@ -190,7 +221,7 @@ pub fn replanned_motion(
     )?;
     tracked.ee_pose.clone_from(&desired.ee_pose);
     tracked.ee_twist.clone_from(&desired.ee_twist);
-    Ok(Some((tracked, summary)))
+    Ok(tracked)
 }
 
 /// Runs the planning loop of paper Fig. 2 for a problem with the controller it names.
@@ -218,7 +249,7 @@ pub struct Motions {
     /// IK accuracy, for task-space scenarios.
     pub ik: Option<IkSummary>,
     /// The re-planned joint path and its summary, when the scenario asks for it.
-    pub replanned: Option<(DesiredMotion, ReplanSummary)>,
+    pub replanned: Option<(DesiredMotion, ScpSummary)>,
 }
 
 impl Motions {

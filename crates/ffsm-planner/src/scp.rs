@@ -21,14 +21,19 @@
 //! base-rate limits `(1 + σ)`-relaxed, and the trust region `|δc| ≤ Δ`. The elastic slack keeps
 //! every subproblem feasible; a plan is feasible when every constraint holds on the caller's
 //! grid. The cones are placed where the deviation can reach the tolerance within the trust
-//! region (`‖e‖ + Δ Σ_l ‖J[:, l]‖ ≥ tol/2`, at the local maxima in time of that bound and their
-//! neighbours, the deviation being smooth along the path) and at every node a trial step came
-//! near the tolerance (kept from then on); the subproblems hold the deviation 0.5 % inside its
-//! bound so that the linearization's second-order overshoot does not land in the penalty.
+//! region (`‖e‖ + Δ Σ_l ‖J[:, l]‖ ≥ tol/2`): at the local maxima in time of that bound and their
+//! neighbours, and at every check node on the linearization grid's spacing, so that a long
+//! active arc is held all along (the deviation is smooth in time: what it does between cones is
+//! second order and the acceptance test sees every node). The subproblems hold the deviation
+//! 2 % inside its bound, so that the linearization's second-order overshoot does not land in the
+//! penalty: on the paper case, trial steps at a radius of 0.01 rad overshot a 0.5 % margin by
+//! 0.1–0.5 % and were rejected, which halved the usable steps. Every constraint row is one-sided
+//! and kept only on the side that can come near its bound.
 //!
 //! **Trust region.** A step is accepted when the true merit (objective + `μ`·largest relative
 //! violation, evaluated on the check grid) falls by at least a tenth of what the model predicted;
-//! the radius doubles after a ratio above 3/4 at the boundary, halves after a rejection. The
+//! the radius grows ×1.5 after a ratio above 3/4 at the boundary (×2 overshot into rejections
+//! every other step on the paper case), halves after a rejection. The
 //! iteration stops when the predicted decrease falls below `tol` or the radius below
 //! `Δ_min`. If the result violates a constraint on the caller's grid though not on the check
 //! grid (between check samples), the enforced fraction or limits are tightened by the overshoot
@@ -42,6 +47,7 @@
 
 use crate::PlannerError;
 use crate::desired::DesiredMotion;
+use crate::file::{ReplanObjective, ReplanSpec};
 use crate::metrics::{ee_error, energy_index};
 use crate::problem::Limits;
 use crate::replan::{CorrectedTrajectory, ReplanProblem, bump};
@@ -56,21 +62,6 @@ use ffsm_dynamics::{
 use ffsm_spatial::{Transform, Vec3, so3};
 use nalgebra::{DMatrix, DVector};
 
-/// What the optimal re-planner minimizes.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ScpObjective {
-    /// The peak `max |τ_ij|` over joints and samples (an epigraph variable, not a p-norm),
-    /// relative to the original path's.
-    Peak,
-    /// The energy index of paper eq. 31, relative to the original path's.
-    Energy,
-    /// `peak ratio + energy_weight · energy ratio`.
-    Mix {
-        /// Weight of the energy ratio.
-        energy_weight: f64,
-    },
-}
-
 /// Settings of [`scp_replan`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScpSpec {
@@ -79,7 +70,7 @@ pub struct ScpSpec {
     /// The end-effector path must stay within this fraction of the tolerances of eq. 28.
     pub tolerance_fraction: f64,
     /// What is minimized.
-    pub objective: ScpObjective,
+    pub objective: ReplanObjective,
     /// Step of the linearization grid of the end-effector path and base rate (s).
     pub dt_linearize: f64,
     /// Step of the check grid on which every step is judged (s).
@@ -98,23 +89,29 @@ pub struct ScpSpec {
 }
 
 impl Default for ScpSpec {
+    /// The defaults of a scenario's `replan` section ([`ReplanSpec::default`]).
     fn default() -> Self {
+        Self::from_replan(&ReplanSpec::default())
+    }
+}
+
+impl ScpSpec {
+    /// The settings of a scenario's `replan` section (the rest at their defaults).
+    pub fn from_replan(r: &ReplanSpec) -> Self {
         Self {
-            basis: 6,
-            tolerance_fraction: 0.95,
-            objective: ScpObjective::Peak,
-            dt_linearize: 2.0,
-            dt_check: 0.1,
-            max_iterations: 40,
+            basis: r.basis,
+            tolerance_fraction: r.tolerance_fraction,
+            objective: r.objective,
+            dt_linearize: r.dt,
+            dt_check: r.dt_check,
+            max_iterations: r.max_iterations,
             trust_radius: 0.02,
             min_trust_radius: 1e-7,
             tol: 1e-7,
             penalty: 10.0,
         }
     }
-}
 
-impl ScpSpec {
     fn validate(&self) -> Result<(), PlannerError> {
         let bad =
             |name: &'static str, reason: String| PlannerError::InvalidArgument { name, reason };
@@ -135,7 +132,7 @@ impl ScpSpec {
                 return Err(bad(name, format!("must be finite and > 0, got {v}")));
             }
         }
-        if let ScpObjective::Mix { energy_weight } = self.objective
+        if let ReplanObjective::Mix { energy_weight } = self.objective
             && !(energy_weight >= 0.0 && energy_weight.is_finite())
         {
             return Err(bad(
@@ -162,6 +159,10 @@ pub struct ScpSummary {
     pub result: Assessment,
     /// The coefficients (rad), joint-major.
     pub coeffs: Vec<f64>,
+    /// Largest |Δq| of the correction on the caller's grid (deg).
+    pub max_correction_deg: f64,
+    /// Wall time of the re-planning (s).
+    pub wall_time_s: f64,
 }
 
 /// One evaluation of a candidate on a grid: the true objective pieces and violations.
@@ -216,9 +217,9 @@ impl<T: JointTrajectory + Clone> Ctx<'_, T> {
 
     fn objective(&self, peak: f64, energy: f64) -> f64 {
         match self.spec.objective {
-            ScpObjective::Peak => peak / self.peak_ref,
-            ScpObjective::Energy => energy / self.energy_ref,
-            ScpObjective::Mix { energy_weight } => {
+            ReplanObjective::Peak => peak / self.peak_ref,
+            ReplanObjective::Energy => energy / self.energy_ref,
+            ReplanObjective::Mix { energy_weight } => {
                 peak / self.peak_ref + energy_weight * energy / self.energy_ref
             }
         }
@@ -329,7 +330,7 @@ impl<T: JointTrajectory + Clone> Ctx<'_, T> {
 /// The subproblems keep the end-effector deviation this fraction inside its bound, so that the
 /// linearization's second-order overshoot along an active deviation lands inside the true
 /// bound instead of in the merit's penalty.
-const EE_MARGIN: f64 = 5e-3;
+const EE_MARGIN: f64 = 2e-2;
 
 /// A linear constraint row `a·x ≤ b` (x = [δc; t; σ]) or a cone block.
 struct Rows {
@@ -381,17 +382,23 @@ fn csc_upper(p: &DMatrix<f64>) -> CscMatrix<f64> {
 }
 
 /// Optimizes the correction of `pb.base` by sequential convex programming (module
-/// documentation) and returns the corrected trajectory and what it reaches on the grid `dt`.
-/// Errors: invalid settings, the dynamics' errors, a subproblem the solver cannot solve
+/// documentation) from the coefficients `start` (rad, joint-major, `n·spec.basis`; `None`: the
+/// original path) and returns the corrected trajectory and what it reaches on the grid `dt`.
+/// Every accepted step lowers the merit (objective + μ·violation on the check grid), which is the
+/// objective at a feasible start: a start from a tighter tolerance's plan only improves while
+/// the iterations run.
+/// Errors: invalid settings or start, the dynamics' errors, a subproblem the solver cannot solve
 /// ([`PlannerError::InvalidArgument`] naming the status), non-finite evaluations.
 pub fn scp_replan<T: JointTrajectory + Clone>(
     pb: &ReplanProblem<'_, T>,
     spec: &ScpSpec,
     limits: &Limits,
     dt: f64,
+    start: Option<&[f64]>,
     progress: &mut dyn FnMut(&ScpProgress),
 ) -> Result<(CorrectedTrajectory<T>, ScpSummary), PlannerError> {
     spec.validate()?;
+    let clock = std::time::Instant::now();
     if !(pb.window.1 > 0.0 && pb.window.1.is_finite()) {
         return Err(PlannerError::InvalidArgument {
             name: "replan window",
@@ -432,7 +439,16 @@ pub fn scp_replan<T: JointTrajectory + Clone>(
     let mut data = Data::new(pb.model);
     let steps = ctx.reference_check.k_final;
     let mut path = PathSensitivity::new(pb.model, steps);
-    let mut c = vec![0.0; m];
+    let mut c = match start {
+        None => vec![0.0; m],
+        Some(s) if s.len() == m && s.iter().all(|v| v.is_finite()) => s.to_vec(),
+        Some(s) => {
+            return Err(PlannerError::InvalidArgument {
+                name: "start",
+                reason: format!("expected {m} finite coefficients, got {} ({s:?})", s.len()),
+            });
+        }
+    };
     let cur0 = ctx.evaluate(&c, spec.dt_check, &ctx.reference_check)?;
     let obj_start = ctx.objective(cur0.peak, cur0.energy);
     let (mut iterations, mut accepted) = (0, 0);
@@ -489,14 +505,27 @@ pub fn scp_replan<T: JointTrajectory + Clone>(
     }
     let cur = ctx.evaluate(&c, spec.dt_check, &ctx.reference_check)?;
     let obj_end = ctx.objective(cur.peak, cur.energy);
+    let traj = ctx.trajectory(&c);
+    let (mut q0, mut q1, mut scratch) = (vec![0.0; n], vec![0.0; n], (vec![0.0; n], vec![0.0; n]));
+    let mut max_dq = 0.0f64;
+    for &t in &caller_ref.t[..=caller_ref.k_final] {
+        pb.base.sample(t, &mut q0, &mut scratch.0, &mut scratch.1);
+        traj.sample(t, &mut q1, &mut scratch.0, &mut scratch.1);
+        max_dq = q0
+            .iter()
+            .zip(&q1)
+            .fold(max_dq, |m, (a, b)| m.max((a - b).abs()));
+    }
     let summary = ScpSummary {
         iterations,
         accepted,
         objective: (obj_start, obj_end),
         result: a,
-        coeffs: c.clone(),
+        coeffs: c,
+        max_correction_deg: max_dq.to_degrees(),
+        wall_time_s: clock.elapsed().as_secs_f64(),
     };
-    Ok((ctx.trajectory(&c), summary))
+    Ok((traj, summary))
 }
 
 /// The trust-region iterations from `c` (module documentation), counting into `iterations`
@@ -515,20 +544,17 @@ fn iterate<T: JointTrajectory + Clone>(
 ) -> Result<(), PlannerError> {
     let spec = ctx.spec;
     let mut radius = *radius_io;
-    // check-grid nodes where a trial came near the end-effector tolerance: their cones stay in
-    // every later subproblem (the active set grows with what the steps run into)
-    let mut watch = vec![false; ctx.reference_check.k_final + 1];
     while *iterations < ctx.budget && radius >= spec.min_trust_radius {
         *iterations += 1;
         let iterations = *iterations;
-        let (rows, pmat, qvec) = subproblem(ctx, data, path, c, &cur, radius, &watch)?;
+        let (rows, pmat, qvec) = subproblem(ctx, data, path, c, &cur, radius)?;
         let Some(step) = solve(ctx, &rows, &pmat, &qvec, radius)? else {
             radius *= 0.5;
             continue;
         };
         let merit0 = ctx.merit(&cur);
         // the model's decrease: peak ratio, energy ratio and μ·violation, from δc = 0 to δc
-        let peak0 = if matches!(spec.objective, ScpObjective::Energy) {
+        let peak0 = if matches!(spec.objective, ReplanObjective::Energy) {
             0.0
         } else {
             cur.peak / ctx.peak_ref
@@ -542,16 +568,6 @@ fn iterate<T: JointTrajectory + Clone>(
         let dc = step.dc;
         let trial: Vec<f64> = c.iter().zip(&dc).map(|(a, b)| a + b).collect();
         let next = ctx.evaluate(&trial, spec.dt_check, &ctx.reference_check)?;
-        let (tp, to) = (
-            ctx.fraction * ctx.pb.tolerances.0,
-            ctx.fraction * ctx.pb.tolerances.1,
-        );
-        for (k, w) in watch.iter_mut().enumerate().take(next.motion.k_final + 1) {
-            let (ep, eo) = ee_error(&ctx.reference_check.ee_pose[k], &next.motion.ee_pose[k]);
-            if ep.norm() >= 0.9 * tp || eo.norm() >= 0.9 * to {
-                *w = true;
-            }
-        }
         let rho = (merit0 - ctx.merit(&next)) / predicted;
         progress(&ScpProgress {
             iteration: iterations,
@@ -567,7 +583,7 @@ fn iterate<T: JointTrajectory + Clone>(
             *accepted += 1;
             let at_boundary = dc.iter().fold(0.0f64, |a, v| a.max(v.abs())) >= 0.99 * radius;
             if rho > 0.75 && at_boundary {
-                radius *= 2.0;
+                radius *= 1.5;
             }
         } else {
             radius *= 0.5;
@@ -688,9 +704,9 @@ fn assess_motion<T: JointTrajectory + Clone>(
         }
     }
     let objective = match ctx.spec.objective {
-        ScpObjective::Peak => tr,
-        ScpObjective::Energy => er,
-        ScpObjective::Mix { energy_weight } => tr + energy_weight * er,
+        ReplanObjective::Peak => tr,
+        ReplanObjective::Energy => er,
+        ReplanObjective::Mix { energy_weight } => tr + energy_weight * er,
     };
     Ok((
         Assessment {
@@ -715,7 +731,6 @@ fn subproblem<T: JointTrajectory + Clone>(
     c: &[f64],
     cur: &Eval,
     radius: f64,
-    watch: &[bool],
 ) -> Result<(Rows, DMatrix<f64>, DVector<f64>), PlannerError> {
     let (n, m) = (ctx.n, ctx.m);
     let nx = m + 2;
@@ -736,8 +751,8 @@ fn subproblem<T: JointTrajectory + Clone>(
     };
     let dyn_err = |what| PlannerError::dynamics(what, None);
     let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let want_peak = !matches!(spec.objective, ScpObjective::Energy);
-    let want_energy = !matches!(spec.objective, ScpObjective::Peak);
+    let want_peak = !matches!(spec.objective, ReplanObjective::Energy);
+    let want_energy = !matches!(spec.objective, ReplanObjective::Peak);
     // Torque and joint-rate samples: the linearization grid and the check grid's local maxima
     // of |τ_j| and |q̇_j| near activity.
     let mut times: Vec<f64> = ctx.reference_lin.t[..=ctx.reference_lin.k_final].to_vec();
@@ -796,10 +811,12 @@ fn subproblem<T: JointTrajectory + Clone>(
             // within the trust region |δc| ≤ Δ the row moves by at most Δ‖g‖₁: screen out the
             // samples that cannot come near the peak
             let reach = radius * g.iter().map(|v| v.abs()).sum::<f64>();
-            if want_peak && tau.abs() + 2.0 * reach >= 0.9 * cur.peak {
-                // ±(τ + gδc) ≤ t  (scaled by the reference peak)
+            // ±(τ + gδc) ≤ t  (scaled by the reference peak), each sign where it can come near
+            if want_peak && tau + 2.0 * reach >= 0.9 * cur.peak {
                 rows.lin
                     .push(row(&coef(1.0 / tau_scale, &[(it, -1.0)]), -tau / tau_scale));
+            }
+            if want_peak && -tau + 2.0 * reach >= 0.9 * cur.peak {
                 rows.lin
                     .push(row(&coef(-1.0 / tau_scale, &[(it, -1.0)]), tau / tau_scale));
             }
@@ -807,12 +824,14 @@ fn subproblem<T: JointTrajectory + Clone>(
                 lim.u_max[r] * ctx.limit_scale,
                 lim.u_min[r] * ctx.limit_scale,
             );
-            if tau >= 0.8 * hi || tau <= 0.8 * lo {
-                // τ + gδc ≤ u_max (1 + σ), −(τ + gδc) ≤ −u_min (1 + σ)
+            // τ + gδc ≤ u_max (1 + σ), −(τ + gδc) ≤ −u_min (1 + σ), each near its limit
+            if tau >= 0.8 * hi {
                 rows.lin.push(row(
                     &coef(1.0 / hi.abs(), &[(is, -1.0)]),
                     (hi - tau) / hi.abs(),
                 ));
+            }
+            if tau <= 0.8 * lo {
                 rows.lin.push(row(
                     &coef(-1.0 / lo.abs(), &[(is, -1.0)]),
                     (tau - lo) / lo.abs(),
@@ -820,17 +839,18 @@ fn subproblem<T: JointTrajectory + Clone>(
             }
             // joint rates: exact in c
             let rmax = lim.joint_rate_max[r] * ctx.limit_scale;
-            if qd[r].abs() >= 0.8 * rmax {
-                let gv: Vec<(usize, f64)> = phi
-                    .iter()
-                    .enumerate()
-                    .map(|(b, (_, f1, _))| (r * spec.basis + b, *f1 / rmax))
-                    .collect();
-                let neg: Vec<(usize, f64)> = gv.iter().map(|(i, v)| (*i, -v)).collect();
+            let gv: Vec<(usize, f64)> = phi
+                .iter()
+                .enumerate()
+                .map(|(b, (_, f1, _))| (r * spec.basis + b, *f1 / rmax))
+                .collect();
+            if qd[r] >= 0.8 * rmax {
                 let mut a = gv.clone();
                 a.push((is, -1.0));
                 rows.lin.push(row(&a, 1.0 - qd[r] / rmax));
-                let mut a = neg;
+            }
+            if qd[r] <= -0.8 * rmax {
+                let mut a: Vec<(usize, f64)> = gv.iter().map(|(i, v)| (*i, -v)).collect();
                 a.push((is, -1.0));
                 rows.lin.push(row(&a, 1.0 + qd[r] / rmax));
             }
@@ -838,15 +858,17 @@ fn subproblem<T: JointTrajectory + Clone>(
                 let span = (hi - lo).abs().max(1e-12);
                 let shrink = 0.5 * span * (1.0 - ctx.limit_scale);
                 let (lo, hi) = (lo + shrink, hi - shrink);
-                if q[r] >= hi - 0.2 * span || q[r] <= lo + 0.2 * span {
-                    let gv: Vec<(usize, f64)> = phi
-                        .iter()
-                        .enumerate()
-                        .map(|(b, (f, _, _))| (r * spec.basis + b, *f / span))
-                        .collect();
+                let gv: Vec<(usize, f64)> = phi
+                    .iter()
+                    .enumerate()
+                    .map(|(b, (f, _, _))| (r * spec.basis + b, *f / span))
+                    .collect();
+                if q[r] >= hi - 0.2 * span {
                     let mut a = gv.clone();
                     a.push((is, -1.0));
                     rows.lin.push(row(&a, (hi - q[r]) / span));
+                }
+                if q[r] <= lo + 0.2 * span {
                     let mut a: Vec<(usize, f64)> = gv.iter().map(|(i, v)| (*i, -v)).collect();
                     a.push((is, -1.0));
                     rows.lin.push(row(&a, (q[r] - lo) / span));
@@ -916,8 +938,11 @@ fn subproblem<T: JointTrajectory + Clone>(
         );
         node.push((ep, eo, jr, bound));
     }
+    // every `stride`-th node (the linearization grid's spacing) where the bound can come near the
+    // tolerance, so that a long active arc is held all along, not only at its maxima
+    let stride = ((spec.dt_linearize / h).round() as usize).max(1);
     let mut keep: Vec<bool> = (0..kn)
-        .map(|k| watch.get(k).copied().unwrap_or(false))
+        .map(|k| k % stride == 0 && (node[k].3.0 >= 0.5 || node[k].3.1 >= 0.5))
         .collect();
     for which in 0..2 {
         let b = |k: usize| if which == 0 { node[k].3.0 } else { node[k].3.1 };
@@ -969,7 +994,8 @@ fn subproblem<T: JointTrajectory + Clone>(
         let phi = ctx.basis_at(t);
         for a in 0..3 {
             let wmax = lim.base_rate_max[a] * ctx.limit_scale;
-            if wb[a].abs() < 0.5 * wmax {
+            let (up_near, down_near) = (wb[a] >= 0.5 * wmax, wb[a] <= -0.5 * wmax);
+            if !(up_near || down_near) {
                 continue;
             }
             // ∂ω_b/∂c = Rᵀ (∂ω/∂q Φ + J_bm,ω Φ')
@@ -990,12 +1016,18 @@ fn subproblem<T: JointTrajectory + Clone>(
                     g[j * spec.basis + b] = (bq[a] * fv + bv[a] * f1) / wmax;
                 }
             }
-            let mut up: Vec<(usize, f64)> = g.iter().enumerate().map(|(i, v)| (i, *v)).collect();
-            up.push((is, -1.0));
-            rows.lin.push(row(&up, 1.0 - wb[a] / wmax));
-            let mut dn: Vec<(usize, f64)> = g.iter().enumerate().map(|(i, v)| (i, -v)).collect();
-            dn.push((is, -1.0));
-            rows.lin.push(row(&dn, 1.0 + wb[a] / wmax));
+            if up_near {
+                let mut up: Vec<(usize, f64)> =
+                    g.iter().enumerate().map(|(i, v)| (i, *v)).collect();
+                up.push((is, -1.0));
+                rows.lin.push(row(&up, 1.0 - wb[a] / wmax));
+            }
+            if down_near {
+                let mut dn: Vec<(usize, f64)> =
+                    g.iter().enumerate().map(|(i, v)| (i, -v)).collect();
+                dn.push((is, -1.0));
+                rows.lin.push(row(&dn, 1.0 + wb[a] / wmax));
+            }
         }
     }
     // The energy model (Gauss–Newton on w = q̇ τ, trapezoid on the linearization grid, relative
@@ -1004,7 +1036,7 @@ fn subproblem<T: JointTrajectory + Clone>(
     let mut qvec = DVector::zeros(nx);
     if want_energy {
         let weight = match spec.objective {
-            ScpObjective::Mix { energy_weight } => energy_weight,
+            ReplanObjective::Mix { energy_weight } => energy_weight,
             _ => 1.0,
         };
         let kl = ctx.reference_lin.k_final;
@@ -1089,7 +1121,7 @@ fn solve<T: JointTrajectory + Clone>(
     let mut cones = vec![SupportedConeT::NonnegativeConeT(n_lin)];
     cones.extend(rows.soc.iter().map(|_| SupportedConeT::SecondOrderConeT(4)));
     let mut q = qvec.clone();
-    if !matches!(spec.objective, ScpObjective::Energy) {
+    if !matches!(spec.objective, ReplanObjective::Energy) {
         q[it] = 1.0;
     }
     q[is] = ctx.penalty;
@@ -1118,7 +1150,7 @@ fn solve<T: JointTrajectory + Clone>(
     let xv = DVector::from_column_slice(x);
     // the energy model's change from δc = 0 (its constant cancels in the predicted decrease)
     let quad = 0.5 * (xv.transpose() * pmat * &xv)[(0, 0)] + qvec.dot(&xv);
-    let peak = if matches!(spec.objective, ScpObjective::Energy) {
+    let peak = if matches!(spec.objective, ReplanObjective::Energy) {
         0.0
     } else {
         x[it]

@@ -1,4 +1,4 @@
-//! Studies over many planning runs, built from a problem's validated builders and run in parallel with rayon: the payload capacity (k-section of the payload mass), and the trade-off and ablation runs of a plan.
+//! Studies over many planning runs, built from a problem's validated builders and run in parallel with rayon: the payload capacity (k-section of the payload mass), the trade-off and ablation runs of a plan, and the trade-off front of the optimal re-planning.
 //!
 //! Every run of a study is an independent [`plan_prepared`] on a variant of one [`Problem`];
 //! the runs go to rayon's global pool (its size follows `RAYON_NUM_THREADS`, default the
@@ -8,9 +8,15 @@
 use crate::PlannerError;
 use crate::adapt::s_update;
 use crate::controller::from_spec;
-use crate::file::{ControllerSpec, PenaltySpec, SdreGainSpec};
-use crate::plan::{Motions, PlanResult, Progress, plan, plan_prepared, prepare_motions};
+use crate::desired::DesiredMotion;
+use crate::file::{ControllerSpec, PenaltySpec, ReplanObjective, SdreGainSpec};
+use crate::plan::{
+    Motions, PlanResult, Progress, plan, plan_prepared, prepare_motions, tracked_motion,
+};
 use crate::problem::Problem;
+use crate::replan::{CorrectedTrajectory, ReplanProblem};
+use crate::scp::{ScpSpec, ScpSummary, assess, scp_replan};
+use crate::trajectory::PolynomialMove;
 use rayon::prelude::*;
 
 /// How a capacity search ended.
@@ -248,8 +254,8 @@ pub struct StudyResult {
 
 /// The trade-off and ablation runs of a plan of `pb` (`main` is its result, on `motions`),
 /// each run with one iteration of the Fig. 2 loop:
-/// - trade-off: no re-planning (the desired path tracked); re-planning within 0.3 and 0.6 of
-///   the tolerances (when the problem re-plans); R × 10 and R × 100 on the re-planned path;
+/// - trade-off: no re-planning (the desired path tracked); R × 10 and R × 100 on the re-planned
+///   path (the tolerance is varied by [`front`]);
 /// - ablations on the re-planned path: costate feed-forward off; the deviation penalty
 ///   (u − u_des)ᵀR(u − u_des) instead of uᵀRu; the Taylor SDRE of order 1 (eq. 24) instead of
 ///   the exact one (SDRE controllers only); the base term S on by eq. 29 from the main plan's
@@ -277,16 +283,6 @@ pub fn tradeoff_and_ablations<'a>(
         one.without_replan(),
         Some(no_replan),
     );
-    if pb.replan().is_some() {
-        for f in [0.3, 0.6] {
-            push(
-                format!("re-planning within {f} × tolerance"),
-                RunGroup::Tradeoff,
-                one.with_tolerance_fraction(f)?,
-                None,
-            );
-        }
-    }
     for scale in [10.0, 100.0] {
         push(
             format!("R × {scale} (re-planned path)"),
@@ -398,4 +394,151 @@ pub fn run_study(
             }
         })
         .collect()
+}
+
+/// The tolerance fractions of the trade-off front ([`front`]): 0.1, 0.2, …, 1.0.
+pub const FRONT_FRACTIONS: [f64; 10] = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0];
+
+/// One point of the trade-off front: the plan optimal for `objective` within
+/// `tolerance_fraction` of the end-effector tolerances, and its closed-loop run.
+#[derive(Debug)]
+pub struct FrontRun {
+    /// What the re-planning minimized.
+    pub objective: ReplanObjective,
+    /// The fraction of the eq. 28 tolerances the re-planned path was held to.
+    pub tolerance_fraction: f64,
+    /// The re-planning that gave the point's path (for a kept point, the one it was kept from).
+    pub replan: ScpSummary,
+    /// The SCP from the previous point's plan ended with a worse objective than that plan (which
+    /// is feasible here too, its tolerance being tighter), so that plan was kept.
+    pub kept_previous: bool,
+    /// The path tracked by the scenario's controller (one iteration of the Fig. 2 loop), or the
+    /// error that stopped it.
+    pub result: Result<PlanResult, PlannerError>,
+}
+
+/// The trade-off front of a re-planning problem: for each objective (least peak torque, least
+/// energy of eq. 31) and each fraction of `fractions` (sorted ascending), the SCP re-planning
+/// (`crate::scp`, the scenario's `replan` settings otherwise) warm-started from the previous,
+/// tighter fraction's plan, which is feasible for the looser one too: the re-planned path's
+/// objective is non-increasing along the front (an SCP that ends worse than its start keeps the
+/// start, marked [`FrontRun::kept_previous`]). Each plan is then tracked by the scenario's
+/// controller in the closed loop (one iteration of the Fig. 2 loop, like the trade-off runs).
+/// The two objectives' chains run in parallel, then every tracking run (rayon); the result is
+/// in the order peak then energy, each by ascending fraction, whatever the number of threads.
+/// Errors: a problem without a `replan` section or not a joint polynomial, invalid fractions,
+/// and the re-planning's errors; a tracking run's error is kept in its point.
+pub fn front(
+    pb: &Problem,
+    desired: &DesiredMotion,
+    fractions: &[f64],
+    progress: &(dyn Fn(&str, Progress) + Sync),
+) -> Result<Vec<FrontRun>, PlannerError> {
+    let spec = pb.replan().ok_or_else(|| PlannerError::InvalidArgument {
+        name: "front",
+        reason: "the scenario has no `replan` section to take the re-planning settings from".into(),
+    })?;
+    let rp = ReplanProblem::from_problem(pb).ok_or_else(|| PlannerError::InvalidArgument {
+        name: "front",
+        reason: "re-planning is built for joint-polynomial motions only".into(),
+    })?;
+    let mut fr = fractions.to_vec();
+    if fr.iter().any(|f| !(*f > 0.0 && *f <= 1.0)) || fr.is_empty() {
+        return Err(PlannerError::InvalidArgument {
+            name: "front fractions",
+            reason: format!("must be a non-empty list in (0, 1], got {fractions:?}"),
+        });
+    }
+    fr.sort_by(f64::total_cmp);
+    fr.dedup();
+    let dt = pb.grid().dt;
+    type Chain = Vec<(f64, CorrectedTrajectory<PolynomialMove>, ScpSummary, bool)>;
+    let objectives = [ReplanObjective::Peak, ReplanObjective::Energy];
+    let chains: Vec<Result<Chain, PlannerError>> = objectives
+        .par_iter()
+        .map(|&objective| {
+            let name = front_label(objective);
+            let mut out: Chain = Vec::new();
+            for &f in &fr {
+                let sp = ScpSpec {
+                    objective,
+                    tolerance_fraction: f,
+                    ..ScpSpec::from_replan(spec)
+                };
+                let start = out.last().map(|p| p.2.coeffs.clone());
+                let (traj, s) =
+                    scp_replan(&rp, &sp, pb.limits(), dt, start.as_deref(), &mut |_| {})?;
+                // judged at this (looser) fraction, the previous plan may be better still
+                let previous = match out.last() {
+                    Some(prev) if s.result.objective > prev.2.result.objective => {
+                        let a = assess(&rp, &sp, pb.limits(), &prev.2.coeffs, dt)?;
+                        (a.feasible && a.objective <= s.result.objective).then(|| {
+                            let mut kept = prev.2.clone();
+                            kept.result = a;
+                            (prev.1.clone(), kept)
+                        })
+                    }
+                    _ => None,
+                };
+                let kept = previous.is_some();
+                let (traj, s) = previous.unwrap_or((traj, s));
+                progress(
+                    &format!("front {name} {f}"),
+                    Progress::Stage(format!(
+                        "re-planned: peak ratio {:.4}, energy ratio {:.4}, feasible {}{}, {:.2} s",
+                        s.result.torque_ratio,
+                        s.result.energy_ratio,
+                        s.result.feasible,
+                        if kept { " (the tighter plan kept)" } else { "" },
+                        s.wall_time_s
+                    )),
+                );
+                out.push((f, traj, s, kept));
+            }
+            Ok(out)
+        })
+        .collect();
+    let mut plans = Vec::new();
+    for (objective, chain) in objectives.iter().zip(chains) {
+        for (f, traj, s, kept) in chain? {
+            plans.push((*objective, f, traj, s, kept));
+        }
+    }
+    let one = pb.with_max_iterations(1)?;
+    Ok(plans
+        .into_par_iter()
+        .map(|(objective, f, traj, s, kept)| {
+            let label = format!("front {} {f}", front_label(objective));
+            let mut pr = |p: Progress| {
+                if !matches!(p, Progress::Step { .. }) {
+                    progress(&label, p)
+                }
+            };
+            let result = (|| {
+                let motions = Motions {
+                    desired: desired.clone(),
+                    ik: None,
+                    replanned: Some((tracked_motion(pb, &traj, desired)?, s.clone())),
+                };
+                let mut c = from_spec(one.model(), one.controller())?;
+                plan_prepared(&one, c.as_mut(), &motions, &mut pr)
+            })();
+            FrontRun {
+                objective,
+                tolerance_fraction: f,
+                replan: s,
+                kept_previous: kept,
+                result,
+            }
+        })
+        .collect())
+}
+
+/// `"peak"`, `"energy"` or `"mix"`: the objective's name in the front's tables and JSON.
+pub fn front_label(o: ReplanObjective) -> &'static str {
+    match o {
+        ReplanObjective::Peak => "peak",
+        ReplanObjective::Energy => "energy",
+        ReplanObjective::Mix { .. } => "mix",
+    }
 }

@@ -213,7 +213,7 @@ fn plan_with_replanning_end_to_end_on_the_planar_arm() {
     let pb = planar2(|t| {
         t.replace(
             "planning: (max_iterations: 6),",
-            "planning: (max_iterations: 3),\n    replan: Some((basis: 3, tolerance_fraction: 0.5, energy_weight: 0.5, p: 16.0, dt: 0.1, max_iterations: 15)),",
+            "planning: (max_iterations: 3),\n    replan: Some((objective: Mix(energy_weight: 0.5), basis: 3, tolerance_fraction: 0.5, dt: 0.2, dt_check: 0.05, max_iterations: 15)),",
         )
     });
     let r = plan(&pb, &mut |_| {}).unwrap();
@@ -222,8 +222,9 @@ fn plan_with_replanning_end_to_end_on_the_planar_arm() {
     assert!(rp.objective.1 <= rp.objective.0, "{:?}", rp.objective);
     // The re-planned path stays within the allowed fraction of the tolerances (m, deg).
     let lim = pb.limits();
-    assert!(rp.max_ee_deviation.0 <= 0.5 * lim.ee_position_tol * (1.0 + 1e-6));
-    assert!(rp.max_ee_deviation.1 <= 0.5 * lim.ee_orientation_tol.to_degrees() * (1.0 + 1e-6));
+    assert!(rp.result.feasible, "{rp:?}");
+    assert!(rp.result.max_ee_deviation.0 <= 0.5 * lim.ee_position_tol);
+    assert!(rp.result.max_ee_deviation.1 <= 0.5 * lim.ee_orientation_tol);
     // Its end-effector targets are the original desired path's, and its joints differ.
     assert_eq!(tracked.ee_pose.len(), r.desired.ee_pose.len());
     assert_eq!(tracked.ee_pose[40].trans, r.desired.ee_pose[40].trans);

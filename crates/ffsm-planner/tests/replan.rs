@@ -1,8 +1,8 @@
-//! Re-planning of the desired joint path (replan.rs) on the paper's 7-DOF robot: the objective falls, the end-effector path stays within the allowed fraction of the tolerance of the original path, the boundary states are kept, and the basis derivatives match finite differences.
+//! Re-planning of the desired joint path (replan.rs, scp.rs) on the paper's 7-DOF robot: the objective falls, the end-effector path stays within the allowed fraction of the tolerance of the original path on the judged grid, the boundary states are kept, bad settings are typed errors naming the field, and the basis derivatives match finite differences.
 
-use ffsm_planner::file::ReplanSpec;
-use ffsm_planner::replan::{ReplanProblem, bump, replan};
-use ffsm_planner::trajectory::PolynomialMove;
+use ffsm_planner::file::{ReplanObjective, ReplanSpec};
+use ffsm_planner::replan::{ReplanProblem, bump};
+use ffsm_planner::scp::{ScpSpec, scp_replan};
 use ffsm_planner::{JointTrajectory, Problem};
 
 fn scenario() -> Problem {
@@ -11,12 +11,6 @@ fn scenario() -> Problem {
         "/../../robots/scenarios/paper-7dof.ron"
     );
     Problem::from_ron_file(root).unwrap()
-}
-
-fn paper_move(sc: &Problem) -> PolynomialMove {
-    sc.joint_move()
-        .expect("the paper scenario is a joint polynomial")
-        .clone()
 }
 
 #[test]
@@ -48,45 +42,35 @@ fn bump_derivatives_match_finite_differences() {
     }
 }
 
+/// The SCP re-planning of the paper path (4 bumps per joint, 0.8 of the tolerance, the mixed
+/// objective) lowers both ratios, holds the end-effector path within the fraction at every
+/// sample of the judged grid (a hard constraint, not a penalty), and keeps the boundary states.
 #[test]
 fn replanning_lowers_torque_and_energy_within_the_tolerance_on_ffsm7() {
     let sc = scenario();
-    let mv = paper_move(&sc);
+    let rp = ReplanProblem::from_problem(&sc).expect("a joint polynomial");
     let lim = sc.limits();
-    let pb = ReplanProblem {
-        model: sc.model(),
-        base: &mv,
-        base_pose0: *sc.base_pose0(),
-        ee_frame: sc.ee_frame(),
-        window: (mv.t0, mv.duration),
-        horizon: sc.grid().horizon,
-        tolerances: (lim.ee_position_tol, lim.ee_orientation_tol),
-    };
-    let spec = ReplanSpec {
+    let spec = ScpSpec {
         basis: 4,
         tolerance_fraction: 0.8,
-        energy_weight: 1.0,
-        p: 24.0,
-        dt: 2.0,
-        max_iterations: 80,
-        p_final: 0.0,
-        refine_iterations: 0,
+        objective: ReplanObjective::Mix { energy_weight: 1.0 },
+        dt_linearize: 4.0,
+        dt_check: 1.0,
+        max_iterations: 20,
+        ..ScpSpec::default()
     };
-    let (traj, s) = replan(&pb, &spec, 0.5, &mut |_, _| {}).unwrap();
-    eprintln!("{s:?}");
+    let (traj, s) = scp_replan(&rp, &spec, lim, 0.5, None, &mut |_| {}).unwrap();
+    let a = &s.result;
+    assert!(s.objective.1 < s.objective.0, "objective must fall: {s:?}");
+    assert!(a.torque_ratio < 1.0 && a.energy_ratio < 1.0, "{s:?}");
+    assert!(a.feasible, "{s:?}");
+    assert!(a.max_ee_deviation.0 <= 0.8 * lim.ee_position_tol, "{s:?}");
     assert!(
-        s.objective.1 < s.objective.0,
-        "objective must fall: {:?}",
-        s.objective
-    );
-    assert!(s.torque_ratio < 1.0 && s.energy_ratio < 1.0, "{s:?}");
-    // The penalty is soft: allow 5 % over the allowed fraction, still inside the tolerance.
-    assert!(s.max_ee_deviation.0 < 0.85 * lim.ee_position_tol, "{s:?}");
-    assert!(
-        s.max_ee_deviation.1.to_radians() < 0.85 * lim.ee_orientation_tol,
+        a.max_ee_deviation.1 <= 0.8 * lim.ee_orientation_tol,
         "{s:?}"
     );
     // boundary states kept exactly
+    let mv = sc.joint_move().expect("a joint polynomial");
     let n = traj.dof();
     let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let (mut q2, mut qd2, mut qdd2) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
@@ -97,9 +81,10 @@ fn replanning_lowers_torque_and_energy_within_the_tolerance_on_ffsm7() {
     }
 }
 
-/// Exploration aid, not a check: with `FFSM_REPLAN_SPEC` set to a RON `ReplanSpec`, re-plans the
-/// paper path with it and prints the summary and the evaluation count. Ignored by default; run
-/// with `FFSM_REPLAN_SPEC='(...)' cargo test --release -p ffsm-planner --test replan -- --ignored`.
+/// Exploration aid, not a check: with `FFSM_REPLAN_SPEC` set to a RON `ReplanSpec` (the
+/// scenario's `replan` section), re-plans the paper path with it on the scenario's grid and
+/// prints the summary. Ignored by default; run with
+/// `FFSM_REPLAN_SPEC='(...)' cargo test --release -p ffsm-planner --test replan -- --ignored`.
 #[test]
 #[ignore = "exploration aid, not a check: needs FFSM_REPLAN_SPEC"]
 fn replan_explore_with_env_spec() {
@@ -107,116 +92,61 @@ fn replan_explore_with_env_spec() {
         .expect("set FFSM_REPLAN_SPEC to a RON ReplanSpec to run this exploration aid");
     let spec: ReplanSpec = ron::from_str(&text).unwrap();
     let sc = scenario();
-    let mv = paper_move(&sc);
-    let lim = sc.limits();
-    let pb = ReplanProblem {
-        model: sc.model(),
-        base: &mv,
-        base_pose0: *sc.base_pose0(),
-        ee_frame: sc.ee_frame(),
-        window: (mv.t0, mv.duration),
-        horizon: sc.grid().horizon,
-        tolerances: (lim.ee_position_tol, lim.ee_orientation_tol),
-    };
-    let t = std::time::Instant::now();
-    let (_, s) = replan(&pb, &spec, 0.01, &mut |it, f| eprintln!("it {it} f {f:.6}")).unwrap();
-    eprintln!(
-        "{:.1} s: torque {:.4} energy {:.4} ee {:.5} m {:.4} deg, it {} evals {} obj {:?}",
-        t.elapsed().as_secs_f64(),
-        s.torque_ratio,
-        s.energy_ratio,
-        s.max_ee_deviation.0,
-        s.max_ee_deviation.1,
-        s.iterations,
-        s.evaluations,
-        s.objective
-    );
+    let rp = ReplanProblem::from_problem(&sc).expect("a joint polynomial");
+    let sp = ScpSpec::from_replan(&spec);
+    let (_, s) = scp_replan(&rp, &sp, sc.limits(), sc.grid().dt, None, &mut |p| {
+        eprintln!(
+            "it {} radius {:.2e} merit {:.6} accepted {}",
+            p.iteration, p.radius, p.merit, p.accepted
+        )
+    })
+    .unwrap();
+    eprintln!("{s:?}");
 }
 
-/// The smoothing continuation (p → p_final, towards the minimax of |τ| over time and joints)
-/// lowers the true peak of the re-planned path on the paper's robot below that of the smooth
-/// objective's optimum it starts from (BFGS at p = 40 run until its line search stalls), and keeps the end-effector path within the allowed fraction of the tolerance (+5 %: the
-/// penalty is soft).
+/// Out-of-range `replan` settings in a scenario are typed errors naming the field, before any
+/// computation.
 #[test]
-fn continuation_towards_the_true_peak_lowers_it_within_the_tolerance_on_ffsm7() {
-    let sc = scenario();
-    let mv = paper_move(&sc);
-    let lim = sc.limits();
-    let pb = ReplanProblem {
-        model: sc.model(),
-        base: &mv,
-        base_pose0: *sc.base_pose0(),
-        ee_frame: sc.ee_frame(),
-        window: (mv.t0, mv.duration),
-        horizon: sc.grid().horizon,
-        tolerances: (lim.ee_position_tol, lim.ee_orientation_tol),
-    };
-    let smooth = ReplanSpec {
-        basis: 4,
-        tolerance_fraction: 0.9,
-        energy_weight: 0.25,
-        p: 40.0,
-        dt: 2.0,
-        max_iterations: 400,
-        p_final: 0.0,
-        refine_iterations: 0,
-    };
-    let minimax = ReplanSpec {
-        p_final: 360.0,
-        refine_iterations: 40,
-        ..smooth.clone()
-    };
-    let (_, a) = replan(&pb, &smooth, 0.5, &mut |_, _| {}).unwrap();
-    let (_, b) = replan(&pb, &minimax, 0.5, &mut |_, _| {}).unwrap();
-    eprintln!("smooth {a:?}\nminimax {b:?}");
-    assert!(
-        a.iterations < 400,
-        "the smooth stage stalled before its budget: {a:?}"
-    );
-    assert!(b.iterations > a.iterations, "the continuation ran");
-    assert!(
-        b.torque_ratio < a.torque_ratio - 0.002,
-        "true peak {} (continued) vs {} (smooth only)",
-        b.torque_ratio,
-        a.torque_ratio
-    );
-    assert!(
-        b.max_ee_deviation.0 < 1.05 * 0.9 * lim.ee_position_tol,
-        "{b:?}"
-    );
-    assert!(
-        b.max_ee_deviation.1.to_radians() < 1.05 * 0.9 * lim.ee_orientation_tol,
-        "{b:?}"
-    );
-}
-
-/// A negative or non-finite `p_final` is rejected with the field's name, before any computation.
-#[test]
-fn invalid_p_final_is_a_typed_error_naming_the_field() {
-    let sc = scenario();
-    let mv = paper_move(&sc);
-    let lim = sc.limits();
-    let pb = ReplanProblem {
-        model: sc.model(),
-        base: &mv,
-        base_pose0: *sc.base_pose0(),
-        ee_frame: sc.ee_frame(),
-        window: (mv.t0, mv.duration),
-        horizon: sc.grid().horizon,
-        tolerances: (lim.ee_position_tol, lim.ee_orientation_tol),
-    };
-    for bad in [-1.0, f64::NAN, f64::INFINITY] {
-        let spec = ReplanSpec {
-            basis: 2,
-            tolerance_fraction: 0.5,
-            energy_weight: 0.0,
-            p: 8.0,
-            dt: 10.0,
-            max_iterations: 1,
-            p_final: bad,
-            refine_iterations: 1,
-        };
-        let err = replan(&pb, &spec, 10.0, &mut |_, _| {}).unwrap_err();
-        assert!(err.to_string().contains("replan.p_final"), "{err}");
+fn invalid_replan_settings_are_typed_errors_naming_the_field() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../robots/scenarios/paper-7dof.ron"
+    ))
+    .unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.trim_start().starts_with("replan:"))
+        .expect("the paper scenario re-plans")
+        .to_string();
+    for (bad, field) in [
+        (
+            "    replan: Some((objective: Mix(energy_weight: -1.0))),",
+            "replan.objective.energy_weight",
+        ),
+        (
+            "    replan: Some((dt: 1.0, dt_check: 2.0)),",
+            "replan.dt_check",
+        ),
+        (
+            "    replan: Some((tolerance_fraction: 1.5)),",
+            "replan.tolerance_fraction",
+        ),
+        (
+            "    replan: Some((max_iterations: 0)),",
+            "replan.max_iterations",
+        ),
+        ("    replan: Some((basis: 13)),", "replan.basis"),
+    ] {
+        let dir = std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../robots/scenarios"
+        ));
+        let err = Problem::from_ron_str(
+            &text.replace(&line, bad),
+            std::path::Path::new("bad.ron"),
+            dir,
+        )
+        .unwrap_err();
+        assert!(err.to_string().contains(field), "{bad}: {err}");
     }
 }

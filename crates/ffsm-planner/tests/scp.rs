@@ -1,7 +1,8 @@
 //! The SCP re-planner (scp.rs) on the planar 2-link arm on a free base: its optimum against a brute-force grid of the correction, constraint satisfaction on the fine grid, an unreachable tolerance reported as infeasible with the closest plan, and determinism.
 
+use ffsm_planner::file::ReplanObjective;
 use ffsm_planner::replan::ReplanProblem;
-use ffsm_planner::scp::{ScpObjective, ScpSpec, assess, scp_replan};
+use ffsm_planner::scp::{ScpSpec, assess, scp_replan};
 use ffsm_planner::trajectory::PolynomialMove;
 use ffsm_planner::{Limits, Problem};
 
@@ -14,7 +15,7 @@ fn replan_problem(pb: &Problem) -> ReplanProblem<'_, PolynomialMove> {
     ReplanProblem::from_problem(pb).expect("planar2 is a joint polynomial")
 }
 
-fn spec(objective: ScpObjective, fraction: f64) -> ScpSpec {
+fn spec(objective: ReplanObjective, fraction: f64) -> ScpSpec {
     ScpSpec {
         basis: 1,
         tolerance_fraction: fraction,
@@ -61,11 +62,11 @@ fn brute_force(
 /// The SCP optimum of `objective` (one bump per joint) is feasible, improves on the original
 /// path, and is at least as good as the best point of a brute-force grid over ±0.3 rad (17°) in
 /// both coefficients refined around its best point, up to the fine grid's resolution.
-fn matches_brute_force(objective: ScpObjective) {
+fn matches_brute_force(objective: ReplanObjective) {
     let pb = planar();
     let rp = replan_problem(&pb);
     let sp = spec(objective, 1.0);
-    let (_, s) = scp_replan(&rp, &sp, pb.limits(), sp.dt_check, &mut |_| {}).unwrap();
+    let (_, s) = scp_replan(&rp, &sp, pb.limits(), sp.dt_check, None, &mut |_| {}).unwrap();
     assert!(s.result.feasible, "{s:?}");
     assert!(s.objective.1 < 1.0, "no improvement: {s:?}");
     let (brute, at) = brute_force(&rp, &sp, pb.limits(), 0.3, 40);
@@ -78,22 +79,22 @@ fn matches_brute_force(objective: ScpObjective) {
 
 #[test]
 fn the_peak_optimum_matches_a_brute_force_grid_on_the_planar_arm() {
-    matches_brute_force(ScpObjective::Peak);
+    matches_brute_force(ReplanObjective::Peak);
 }
 
 #[test]
 fn the_energy_optimum_matches_a_brute_force_grid_on_the_planar_arm() {
-    matches_brute_force(ScpObjective::Energy);
+    matches_brute_force(ReplanObjective::Energy);
 }
 
 #[test]
 fn every_constraint_holds_on_the_fine_grid() {
     let pb = planar();
     let rp = replan_problem(&pb);
-    let mut sp = spec(ScpObjective::Mix { energy_weight: 0.5 }, 0.5);
+    let mut sp = spec(ReplanObjective::Mix { energy_weight: 0.5 }, 0.5);
     sp.basis = 3;
     let dt = pb.grid().dt;
-    let (_, s) = scp_replan(&rp, &sp, pb.limits(), dt, &mut |_| {}).unwrap();
+    let (_, s) = scp_replan(&rp, &sp, pb.limits(), dt, None, &mut |_| {}).unwrap();
     assert!(s.result.feasible && s.result.max_violation == 0.0, "{s:?}");
     let f = sp.tolerance_fraction;
     assert!(s.result.max_ee_deviation.0 <= f * pb.limits().ee_position_tol);
@@ -110,8 +111,8 @@ fn an_unreachable_torque_limit_is_reported_infeasible_with_the_closest_plan() {
         .with_torque_limit(1.0)
         .expect("a positive limit is accepted");
     let rp = replan_problem(&pb);
-    let sp = spec(ScpObjective::Peak, 0.5);
-    let (_, s) = scp_replan(&rp, &sp, pb.limits(), sp.dt_check, &mut |_| {}).unwrap();
+    let sp = spec(ReplanObjective::Peak, 0.5);
+    let (_, s) = scp_replan(&rp, &sp, pb.limits(), sp.dt_check, None, &mut |_| {}).unwrap();
     assert!(!s.result.feasible, "{s:?}");
     assert!(s.result.max_violation > 0.0);
     // the closest plan: its violation is no worse than the uncorrected path's
@@ -126,12 +127,14 @@ fn an_unreachable_torque_limit_is_reported_infeasible_with_the_closest_plan() {
 fn the_same_input_gives_the_same_plan() {
     let pb = planar();
     let rp = replan_problem(&pb);
-    let sp = spec(ScpObjective::Peak, 1.0);
-    let a = scp_replan(&rp, &sp, pb.limits(), sp.dt_check, &mut |_| {})
-        .unwrap()
-        .1;
-    let b = scp_replan(&rp, &sp, pb.limits(), sp.dt_check, &mut |_| {})
-        .unwrap()
-        .1;
-    assert_eq!(a, b);
+    let sp = spec(ReplanObjective::Peak, 1.0);
+    let run = || {
+        let mut s = scp_replan(&rp, &sp, pb.limits(), sp.dt_check, None, &mut |_| {})
+            .unwrap()
+            .1;
+        // everything but the wall time
+        s.wall_time_s = 0.0;
+        s
+    };
+    assert_eq!(run(), run());
 }

@@ -19,6 +19,7 @@
 //!     not_built: Vec::new(),
 //!     tradeoff: Vec::new(),
 //!     ablations: Vec::new(),
+//!     front: Vec::new(),
 //!     notes: Vec::new(),
 //! };
 //! let files = write_report(&dir, &input)?;
@@ -115,6 +116,56 @@ impl TradeoffPoint {
     }
 }
 
+/// One point of the trade-off front ([`ffsm_planner::study::front`]): the re-planned path's
+/// ratios (inverse dynamics, before tracking) and its closed-loop run's.
+#[derive(Debug, Clone)]
+pub struct FrontPoint {
+    /// `"peak"` or `"energy"`: what the re-planning minimized.
+    pub objective: &'static str,
+    /// The fraction of the eq. 28 tolerances the re-planned path was held to.
+    pub tolerance_fraction: f64,
+    /// Peak |τ| of the re-planned path / the desired path's (before tracking).
+    pub planned_torque_ratio: f64,
+    /// E of the re-planned path / the desired path's (before tracking).
+    pub planned_energy_ratio: f64,
+    /// The re-planned path met every constraint within the fraction.
+    pub planned_feasible: bool,
+    /// The tighter fraction's plan was kept ([`ffsm_planner::study::FrontRun::kept_previous`]).
+    pub kept_previous: bool,
+    /// Wall time of the re-planning (s).
+    pub replan_wall_time_s: f64,
+    /// The tracked run (label: objective and fraction).
+    pub tracked: TradeoffPoint,
+}
+
+impl FrontPoint {
+    /// The points of a front's runs, in order, and one line per run that failed (no numbers).
+    pub fn from_runs(runs: &[ffsm_planner::study::FrontRun]) -> (Vec<FrontPoint>, Vec<String>) {
+        let (mut points, mut failed) = (Vec::new(), Vec::new());
+        for r in runs {
+            let objective = ffsm_planner::study::front_label(r.objective);
+            let label = format!(
+                "{objective}-optimal within {} × tolerance",
+                r.tolerance_fraction
+            );
+            match &r.result {
+                Ok(plan) => points.push(FrontPoint {
+                    objective,
+                    tolerance_fraction: r.tolerance_fraction,
+                    planned_torque_ratio: r.replan.result.torque_ratio,
+                    planned_energy_ratio: r.replan.result.energy_ratio,
+                    planned_feasible: r.replan.result.feasible,
+                    kept_previous: r.kept_previous,
+                    replan_wall_time_s: r.replan.wall_time_s,
+                    tracked: TradeoffPoint::from_plan(label, plan),
+                }),
+                Err(e) => failed.push(format!("front run `{label}` failed (no numbers): {e}")),
+            }
+        }
+        (points, failed)
+    }
+}
+
 /// The trade-off and ablation tables of a study ([`ffsm_planner::study::run_study`]): one row per
 /// finished run, in list order; a run that failed is a note with its error, not a row.
 #[derive(Debug, Clone, Default)]
@@ -165,6 +216,8 @@ pub struct ReportInput<'a> {
     pub tradeoff: Vec<TradeoffPoint>,
     /// Ablations (same columns as the trade-off table), each a separate run.
     pub ablations: Vec<TradeoffPoint>,
+    /// The trade-off front of the optimal re-planning (empty when not run).
+    pub front: Vec<FrontPoint>,
     /// Extra notes (one line each).
     pub notes: Vec<String>,
 }
@@ -177,6 +230,63 @@ pub const TORQUES_CSV: &str = "torques.csv";
 pub const DESIRED_CSV: &str = "desired.csv";
 /// Trade-off plot (written when the trade-off has at least two points).
 pub const TRADEOFF_SVG: &str = "tradeoff.svg";
+/// Trade-off front plot (written when the front has points).
+pub const FRONT_SVG: &str = "front.svg";
+
+/// The front plot: the tracked runs' peak-torque and energy ratios against their max
+/// end-effector position error, one marked series per objective and ratio, with the desired
+/// path tracked as it is (`desired`) and the scenario's own plan (`scenario`) as single marked
+/// points.
+pub fn front_svg(
+    points: &[FrontPoint],
+    desired: Option<&TradeoffPoint>,
+    scenario: Option<&TradeoffPoint>,
+) -> String {
+    let mut series = Vec::new();
+    for objective in ["peak", "energy"] {
+        let mut p: Vec<&FrontPoint> = points.iter().filter(|p| p.objective == objective).collect();
+        p.sort_by(|a, b| a.tolerance_fraction.total_cmp(&b.tolerance_fraction));
+        if p.is_empty() {
+            continue;
+        }
+        let x: Vec<f64> = p.iter().map(|q| q.tracked.max_ee_position_error).collect();
+        series.push(Series {
+            name: format!("{objective}-optimal: peak torque ratio"),
+            x: x.clone(),
+            y: p.iter().map(|q| q.tracked.torque_ratio).collect(),
+            dashed: false,
+        });
+        series.push(Series {
+            name: format!("{objective}-optimal: energy ratio"),
+            x,
+            y: p.iter().map(|q| q.tracked.energy_ratio).collect(),
+            dashed: true,
+        });
+    }
+    for (name, p) in [
+        ("desired path tracked", desired),
+        ("scenario's plan", scenario),
+    ] {
+        if let Some(p) = p {
+            series.push(Series {
+                name: format!("{name} (peak, energy)"),
+                x: vec![p.max_ee_position_error, p.max_ee_position_error],
+                y: vec![p.torque_ratio, p.energy_ratio],
+                dashed: true,
+            });
+        }
+    }
+    LinePlot {
+        title: "Trade-off front: least peak torque and energy against tracking accuracy".into(),
+        x_label: "max EE position error of the tracked run (m)".into(),
+        y_label: "ratio actual / desired path's".into(),
+        series,
+    }
+    .to_svg_styled(&svg::Style {
+        markers: true,
+        ..svg::Style::default()
+    })
+}
 
 /// The trade-off plot: peak-torque and energy ratios against the max EE position error, the
 /// points sorted by that error.
@@ -313,13 +423,33 @@ pub fn summary_json(input: &ReportInput<'_>) -> serde_json::Value {
         },
         "controller_time_per_step_s": m.controller_time_per_step_s,
         "wall_time_s": input.wall_time_s,
+        "front": input.front.iter().map(|p| json!({
+            "objective": p.objective,
+            "tolerance_fraction": p.tolerance_fraction,
+            "torque_ratio": p.tracked.torque_ratio,
+            "energy_ratio": p.tracked.energy_ratio,
+            "max_ee_position_error": p.tracked.max_ee_position_error,
+            "max_ee_orientation_error_deg": p.tracked.max_ee_orientation_error_deg,
+            "max_base_angular_rate_deg_s": p.tracked.max_base_rate_deg_s,
+            "feasible": p.tracked.feasible,
+            "planned_torque_ratio": p.planned_torque_ratio,
+            "planned_energy_ratio": p.planned_energy_ratio,
+            "planned_feasible": p.planned_feasible,
+            "kept_previous": p.kept_previous,
+            "replan_wall_time_s": p.replan_wall_time_s,
+        })).collect::<Vec<_>>(),
         "replan": plan.replan.as_ref().map(|r| json!({
-            "torque_ratio": r.torque_ratio,
-            "energy_ratio": r.energy_ratio,
-            "max_ee_deviation_m": r.max_ee_deviation.0,
-            "max_ee_deviation_deg": r.max_ee_deviation.1,
+            "method": "scp",
+            "torque_ratio": r.result.torque_ratio,
+            "energy_ratio": r.result.energy_ratio,
+            "max_ee_deviation_m": r.result.max_ee_deviation.0,
+            "max_ee_deviation_deg": r.result.max_ee_deviation.1.to_degrees(),
             "max_correction_deg": r.max_correction_deg,
+            "feasible": r.result.feasible,
+            "worst_constraint": r.result.worst_constraint,
             "iterations": r.iterations,
+            "accepted_steps": r.accepted,
+            "wall_time_s": r.wall_time_s,
         })),
         "trajectory_csv": TRAJECTORY_CSV,
         "torques_csv": TORQUES_CSV,
@@ -595,6 +725,45 @@ pub fn report_md(input: &ReportInput<'_>) -> String {
         }
         let _ = writeln!(o);
     }
+    if !input.front.is_empty() {
+        let _ = writeln!(
+            o,
+            "## Trade-off front: the least peak torque and energy at each tolerance\n"
+        );
+        let _ = writeln!(
+            o,
+            "For each fraction of the end-effector tolerances (eq. 28), the joint path re-planned for the least peak torque and, separately, for the least energy (eq. 31) by the SCP re-planner (crates/ffsm-planner/src/scp.rs), warm-started from the tighter fraction's plan, then tracked by the scenario's controller in the closed loop (one iteration of the Fig. 2 loop). `planned` columns: the re-planned path (reduced inverse dynamics, before tracking); the others: the tracked run against the desired path. The plot is [{FRONT_SVG}]({FRONT_SVG}).\n"
+        );
+        let _ = writeln!(
+            o,
+            "| objective | fraction | planned peak τ | planned E | tracked peak τ actual/desired | tracked E actual/desired | max EE pos (m) | max EE ori (deg) | max base rate (deg/s) | all constraints | re-planning (s) |"
+        );
+        let _ = writeln!(o, "|---|---|---|---|---|---|---|---|---|---|---|");
+        for p in &input.front {
+            let t = &p.tracked;
+            let _ = writeln!(
+                o,
+                "| {} | {} | {:.4}{} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {} | {:.2} |",
+                p.objective,
+                p.tolerance_fraction,
+                p.planned_torque_ratio,
+                match (p.planned_feasible, p.kept_previous) {
+                    (false, _) => " (not within the fraction)",
+                    (true, true) => " (the tighter plan kept)",
+                    _ => "",
+                },
+                p.planned_energy_ratio,
+                t.torque_ratio,
+                t.energy_ratio,
+                t.max_ee_position_error,
+                t.max_ee_orientation_error_deg,
+                t.max_base_rate_deg_s,
+                t.feasible,
+                p.replan_wall_time_s
+            );
+        }
+        let _ = writeln!(o);
+    }
     if !input.ablations.is_empty() {
         let _ = writeln!(o, "## Ablations (separate runs)\n");
         let _ = writeln!(
@@ -621,20 +790,30 @@ pub fn report_md(input: &ReportInput<'_>) -> String {
         let _ = writeln!(o, "## Re-planned joint path (what is tracked)\n");
         let _ = writeln!(
             o,
-            "The **desired path** is the scenario's desired motion (joint trajectories of Fig. 5 and the end-effector path of Fig. 4 they give under free-floating kinematics); every end-effector error, the desired peak torque (Fig. 7) and E_desired are along it. Before tracking, the joint path is re-planned (crates/ffsm-planner/src/replan.rs): a smooth correction that lowers a smooth peak torque and E (eq. 31) along the reduced inverse dynamics while its end-effector path stays within a fraction of the tolerances of the desired one (it uses the tolerance slack and the 7th joint's redundancy; it does **not** keep the end-effector path exactly). The SDRE then tracks the re-planned joint path; Fig. 8 shows the applied torques.\n"
+            "The **desired path** is the scenario's desired motion (joint trajectories of Fig. 5 and the end-effector path of Fig. 4 they give under free-floating kinematics); every end-effector error, the desired peak torque (Fig. 7) and E_desired are along it. Before tracking, the joint path is re-planned (crates/ffsm-planner/src/scp.rs): a smooth correction optimized by sequential convex programming on the analytical derivatives (each subproblem a second-order cone program solved by Clarabel) for the least peak torque, energy (eq. 31) or their stated mix along the reduced inverse dynamics, while its end-effector path stays within a fraction of the tolerances of the desired one at every sample (it uses the tolerance slack and the 7th joint's redundancy; it does **not** keep the end-effector path exactly). The SDRE then tracks the re-planned joint path; Fig. 8 shows the applied torques.\n"
         );
         let _ = writeln!(
             o,
-            "| re-planned path (inverse dynamics, before tracking) | value |\n|---|---|\n| peak τ re-planned/desired | {:.4} |\n| E re-planned/desired | {:.4} |\n| max EE deviation from the desired path | {:.4} m / {:.4}° |\n| largest joint correction | {:.3}° |\n| objective start → end | {:.5} → {:.5} |\n| BFGS iterations / objective evaluations | {} / {} |\n",
-            rp.torque_ratio,
-            rp.energy_ratio,
-            rp.max_ee_deviation.0,
-            rp.max_ee_deviation.1,
+            "| re-planned path (inverse dynamics, before tracking) | value |\n|---|---|\n| peak τ re-planned/desired | {:.4} |\n| E re-planned/desired | {:.4} |\n| max EE deviation from the desired path | {:.4} m / {:.4}° |\n| within the tolerance fraction | {} |\n| largest joint correction | {:.3}° |\n| objective start → end | {:.5} → {:.5} |\n| convex subproblems / accepted steps | {} / {} |\n| wall time | {:.2} s |\n",
+            rp.result.torque_ratio,
+            rp.result.energy_ratio,
+            rp.result.max_ee_deviation.0,
+            rp.result.max_ee_deviation.1.to_degrees(),
+            if rp.result.feasible {
+                "yes".to_string()
+            } else {
+                format!(
+                    "no: {} exceeded by {:.2} % (the closest plan found)",
+                    rp.result.worst_constraint,
+                    100.0 * rp.result.max_violation
+                )
+            },
             rp.max_correction_deg,
             rp.objective.0,
             rp.objective.1,
             rp.iterations,
-            rp.evaluations
+            rp.accepted,
+            rp.wall_time_s
         );
     }
     if let Some(ik) = plan.ik {
@@ -906,6 +1085,16 @@ pub fn write_report(out_dir: &Path, input: &ReportInput<'_>) -> Result<Vec<PathB
     }
     if input.tradeoff.len() >= 2 {
         files.push((TRADEOFF_SVG.into(), tradeoff_svg(&input.tradeoff)));
+    }
+    if !input.front.is_empty() {
+        let desired = input
+            .tradeoff
+            .iter()
+            .find(|p| p.label.starts_with("no re-planning"));
+        files.push((
+            FRONT_SVG.into(),
+            front_svg(&input.front, desired, input.tradeoff.first()),
+        ));
     }
     for (name, text) in &files {
         write_file(&staging.join(name), text)?;
