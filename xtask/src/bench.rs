@@ -211,6 +211,61 @@ fn reproduce_wall() -> Result<(f64, bool), BenchError> {
     ))
 }
 
+/// The re-planning's and the trade-off front's wall times of the reproduction just run, read
+/// from its summary.json (`replan.wall_time_s`, `front_wall_time_s`; NaN when absent).
+fn replan_and_front_wall(root: &Path) -> (f64, f64) {
+    let v: Value = std::fs::read_to_string(root.join("target/reproduce/summary.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or(Value::Null);
+    (
+        v["replan"]["wall_time_s"].as_f64().unwrap_or(f64::NAN),
+        v["front_wall_time_s"].as_f64().unwrap_or(f64::NAN),
+    )
+}
+
+/// Wall time of `ffsm capacity` on the paper scenario with its default search (the release
+/// CLI, built first, as a subprocess writing into target/bench/capacity).
+fn capacity_wall(root: &Path) -> Result<f64, BenchError> {
+    let build = Command::new(env!("CARGO"))
+        .args(["build", "--release", "-q", "-p", "ffsm-cli"])
+        .current_dir(root)
+        .status()
+        .map_err(|e| BenchError::Process {
+            what: "cargo build -p ffsm-cli".into(),
+            detail: e.to_string(),
+        })?;
+    if !build.success() {
+        return Err(BenchError::Process {
+            what: "cargo build -p ffsm-cli".into(),
+            detail: format!("exit status {build}"),
+        });
+    }
+    let t0 = Instant::now();
+    let out = Command::new(root.join("target/release/ffsm"))
+        .args([
+            "capacity",
+            "robots/scenarios/paper-7dof.ron",
+            "--out",
+            "target/bench/capacity",
+        ])
+        .current_dir(root)
+        .stdin(Stdio::null())
+        .output()
+        .map_err(|e| BenchError::Process {
+            what: "ffsm capacity".into(),
+            detail: e.to_string(),
+        })?;
+    let wall = t0.elapsed().as_secs_f64();
+    if !out.status.success() {
+        return Err(BenchError::Process {
+            what: "ffsm capacity robots/scenarios/paper-7dof.ron".into(),
+            detail: String::from_utf8_lossy(&out.stderr).trim().to_string(),
+        });
+    }
+    Ok(wall)
+}
+
 fn max_rel(ours: impl Iterator<Item = f64>, peer: &Value) -> f64 {
     let mut flat = Vec::new();
     fn walk(v: &Value, out: &mut Vec<f64>) {
@@ -425,6 +480,13 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
     let planner_steps = planner::controller_steps(&root, if o.quick { 1 } else { 3 })?;
     say("reproduce (subprocess)");
     let (repro_wall, repro_interim) = reproduce_wall()?;
+    let (replan_wall, front_wall) = replan_and_front_wall(&root);
+    let capacity_wall_s = if o.quick {
+        None
+    } else {
+        say("ffsm capacity on the paper scenario (subprocess)");
+        Some(capacity_wall(&root)?)
+    };
 
     // ---- scaling ----------------------------------------------------------------------------
     let chain_sizes: Vec<usize> = if o.quick {
@@ -580,6 +642,9 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
     j.insert("care14_relative_residual".into(), json!(care14_res));
     j.insert("lyap14_relative_residual".into(), json!(lyap.residual));
     j.insert("reproduce_wall_s".into(), json!(repro_wall));
+    j.insert("replan_wall_s".into(), json!(replan_wall));
+    j.insert("front_wall_s".into(), json!(front_wall));
+    j.insert("capacity_wall_s".into(), json!(capacity_wall_s));
     j.insert(
         "reproduce_note".into(),
         json!(if repro_interim {

@@ -3,7 +3,7 @@
 use ffsm_planner::study::{FRONT_FRACTIONS, front, run_study, tradeoff_and_ablations};
 use ffsm_planner::{PlanResult, Problem, Progress, from_spec, plan_prepared, prepare_motions};
 use ffsm_report::{
-    FrontPoint, PaperFigures, ReportInput, StudyTables, TradeoffPoint, write_report,
+    Front, FrontPoint, PaperFigures, ReportInput, StudyTables, TradeoffPoint, write_report,
 };
 use std::path::PathBuf;
 use std::time::Instant;
@@ -194,7 +194,10 @@ pub fn run(args: &[String]) -> Result<(), String> {
         not_built: NOT_BUILT.iter().map(|s| s.to_string()).collect(),
         tradeoff,
         ablations,
-        front: front_points.clone(),
+        front: Front {
+            points: front_points.clone(),
+            wall_time_s: front_wall,
+        },
         notes: {
             let mut n = vec![format!(
                 "wall time of the planning loop (with the re-planning) {main_wall:.2} s; of the trade-off front ({} re-plannings and tracked runs) {front_wall:.2} s; of the whole reproduction (with the trade-off and ablation runs) {wall:.2} s; CPU time {}",

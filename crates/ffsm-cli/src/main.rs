@@ -125,10 +125,17 @@ pub struct PlanArgs {
     /// Replace every joint's torque limits by ±NM (N·m).
     #[arg(long, value_name = "NM", allow_hyphen_values = true)]
     pub torque_limit: Option<String>,
-    /// Also run the trade-off and ablation study (tolerance fraction, R scaled, feed-forward,
-    /// penalty, Taylor gain, base term, computed-torque baseline; in parallel) into the report.
+    /// Also run the trade-off and ablation study (R scaled, feed-forward, penalty, Taylor gain,
+    /// base term, computed-torque baseline; in parallel) into the report.
     #[arg(long)]
     pub study: bool,
+    /// Also run the trade-off front: the joint path re-planned for the least peak torque and,
+    /// separately, the least energy (eq. 31) within each tolerance fraction 0.1, 0.2, …, 1.0
+    /// (the scenario's `replan` settings otherwise; it needs a `replan` section and a joint
+    /// polynomial motion), each tracked in the closed loop, into report.md, front.svg and
+    /// summary.json's `front`. Twenty re-plannings: about 80 s on the paper scenario.
+    #[arg(long)]
+    pub front: bool,
 }
 
 /// Flags of `ffsm capacity`.

@@ -4,11 +4,13 @@ use crate::PlanArgs;
 use crate::error::CliError;
 use crate::output::outln;
 use crate::scenario_io;
-use ffsm_planner::study::{run_study, tradeoff_and_ablations};
+use ffsm_planner::study::{FRONT_FRACTIONS, front, run_study, tradeoff_and_ablations};
 use ffsm_planner::{
     Motions, PlanResult, Problem, Progress, from_spec, plan_prepared, prepare_motions,
 };
-use ffsm_report::{ReportInput, StudyTables, TradeoffPoint, summary_json, write_report};
+use ffsm_report::{
+    Front, FrontPoint, ReportInput, StudyTables, TradeoffPoint, summary_json, write_report,
+};
 use serde_json::json;
 use std::time::Instant;
 
@@ -104,6 +106,21 @@ pub fn run(a: &PlanArgs) -> Result<(), CliError> {
             TradeoffPoint::from_plan("scenario as given".into(), &res),
         );
     }
+    let front_t0 = Instant::now();
+    let front_points = if a.front {
+        let lines = std::sync::Mutex::new(());
+        let runs = front(&sc, &motions.desired, &FRONT_FRACTIONS, &|label, p| {
+            if let Progress::Stage(s) | Progress::IterationDone(s) = p {
+                let _guard = lines.lock();
+                eprintln!("[{:6.1} s] {label}: {s}", t0.elapsed().as_secs_f64());
+            }
+        })?;
+        let (points, failed) = FrontPoint::from_runs(&runs);
+        study.failed.extend(failed);
+        points
+    } else {
+        Vec::new()
+    };
     let mut notes = vec![format!(
         "written by `ffsm plan {}`; wall time {wall:.2} s",
         a.scenario.display()
@@ -125,7 +142,10 @@ pub fn run(a: &PlanArgs) -> Result<(), CliError> {
         not_built: Vec::new(),
         tradeoff: study.tradeoff,
         ablations: study.ablations,
-        front: Vec::new(),
+        front: Front {
+            points: front_points,
+            wall_time_s: front_t0.elapsed().as_secs_f64(),
+        },
         notes,
     };
     let files = write_report(&a.out, &input)?;

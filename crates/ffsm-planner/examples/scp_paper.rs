@@ -1,7 +1,7 @@
 //! Runs the SCP re-planner (`ffsm_planner::scp`) on the paper's 7-DOF scenario and prints what it reaches on the scenario's grid.
 //!
-//! `cargo run --release -p ffsm-planner --example scp_paper -- [peak|energy] [FRACTION]`
-//! (defaults: peak, 0.95). The ratios are against the original desired path (reduced inverse
+//! `cargo run --release -p ffsm-planner --example scp_paper -- [peak|energy|mix:W] [FRACTION]`
+//! (defaults: peak, 0.95; the other settings are the scenario's `replan` section's). The ratios are against the original desired path (reduced inverse
 //! dynamics along it); the plan is not tracked by the SDRE here.
 
 use ffsm_planner::Problem;
@@ -15,10 +15,13 @@ fn main() -> ExitCode {
     let objective = match args.first().map(String::as_str) {
         None | Some("peak") => ReplanObjective::Peak,
         Some("energy") => ReplanObjective::Energy,
-        Some(other) => {
-            eprintln!("objective must be `peak` or `energy`, got `{other}`");
-            return ExitCode::from(2);
-        }
+        Some(other) => match other.strip_prefix("mix:").map(str::parse::<f64>) {
+            Some(Ok(w)) if w >= 0.0 && w.is_finite() => ReplanObjective::Mix { energy_weight: w },
+            _ => {
+                eprintln!("objective must be `peak`, `energy` or `mix:W` (W ≥ 0), got `{other}`");
+                return ExitCode::from(2);
+            }
+        },
     };
     let fraction = match args.get(1).map(|s| s.parse::<f64>()) {
         None => 0.95,
@@ -44,13 +47,12 @@ fn main() -> ExitCode {
         return ExitCode::from(3);
     };
     let lim = pb.limits();
+    // the scenario's own settings (its `replan` section), objective and fraction from the
+    // command line
     let spec = ScpSpec {
         objective,
         tolerance_fraction: fraction,
-        dt_linearize: 2.0,
-        dt_check: 0.5,
-        max_iterations: 60,
-        ..ScpSpec::default()
+        ..pb.replan().map(ScpSpec::from_replan).unwrap_or_default()
     };
     let t = std::time::Instant::now();
     match scp_replan(&rp, &spec, lim, pb.grid().dt, None, &mut |_| {}) {

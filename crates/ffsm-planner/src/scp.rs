@@ -677,8 +677,8 @@ pub fn assess<T: JointTrajectory + Clone>(
 }
 
 /// The assessment of `c` on the grid of `fine_ref` (the original path on it), and the times on
-/// that grid where a joint torque or rate comes within 0.5 % of its limit (the samples a
-/// tightening round adds to the subproblems).
+/// that grid where a joint torque or rate peaks within 0.5 % of its limit or above (the samples
+/// a tightening round adds to the subproblems).
 fn assess_motion<T: JointTrajectory + Clone>(
     ctx: &Ctx<'_, T>,
     c: &[f64],
@@ -692,17 +692,26 @@ fn assess_motion<T: JointTrajectory + Clone>(
     let energy_ref = energy_index(&fine_ref.qd, &fine_ref.tau, fine_ref.dt, kf).max(1e-300);
     let (tr, er) = (fine.peak / peak_ref, fine.energy / energy_ref);
     let lim = ctx.limits;
+    // per joint, the local maxima in time of its torque's and rate's use of their limits (the
+    // signals are smooth: a long stretch at or over a limit gives one time, not every sample)
     let mut near = Vec::new();
-    for k in 0..=kf {
-        let m = &fine.motion;
-        if (0..ctx.n).any(|j| {
-            m.tau[k][j] >= 0.995 * lim.u_max[j]
-                || m.tau[k][j] <= 0.995 * lim.u_min[j]
-                || m.qd[k][j].abs() >= 0.995 * lim.joint_rate_max[j]
-        }) {
-            near.push(m.t[k]);
+    let m = &fine.motion;
+    for j in 0..ctx.n {
+        let use_tau = |k: usize| (m.tau[k][j] / lim.u_max[j]).max(m.tau[k][j] / lim.u_min[j]);
+        let use_rate = |k: usize| m.qd[k][j].abs() / lim.joint_rate_max[j];
+        for f in [&use_tau as &dyn Fn(usize) -> f64, &use_rate] {
+            for k in 0..=kf {
+                let v = f(k);
+                let left = k == 0 || v >= f(k - 1);
+                let right = k == kf || v > f(k + 1);
+                if v >= 0.995 && left && right {
+                    near.push(m.t[k]);
+                }
+            }
         }
     }
+    near.sort_by(f64::total_cmp);
+    near.dedup();
     let objective = match ctx.spec.objective {
         ReplanObjective::Peak => tr,
         ReplanObjective::Energy => er,

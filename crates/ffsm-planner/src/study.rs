@@ -436,7 +436,10 @@ pub fn front(
 ) -> Result<Vec<FrontRun>, PlannerError> {
     let spec = pb.replan().ok_or_else(|| PlannerError::InvalidArgument {
         name: "front",
-        reason: "the scenario has no `replan` section to take the re-planning settings from".into(),
+        reason: "the scenario has no `replan` section to take the re-planning settings from: \
+                 add one, e.g. `replan: Some((dt: 0.5, dt_check: 0.05))` with grid steps suited \
+                 to the move's duration (docs/reproduction.md, \"Re-planning\")"
+            .into(),
     })?;
     let rp = ReplanProblem::from_problem(pb).ok_or_else(|| PlannerError::InvalidArgument {
         name: "front",

@@ -24,7 +24,7 @@ fn main() {
                 not_built: Vec::new(),
                 tradeoff: Vec::new(),
                 ablations: Vec::new(),
-                front: Vec::new(),
+                front: Default::default(),
                 notes: vec![format!(
                     "written by the ffsm-report example from {scenario}"
                 )],

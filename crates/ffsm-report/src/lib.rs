@@ -19,7 +19,7 @@
 //!     not_built: Vec::new(),
 //!     tradeoff: Vec::new(),
 //!     ablations: Vec::new(),
-//!     front: Vec::new(),
+//!     front: Default::default(),
 //!     notes: Vec::new(),
 //! };
 //! let files = write_report(&dir, &input)?;
@@ -138,6 +138,15 @@ pub struct FrontPoint {
     pub tracked: TradeoffPoint,
 }
 
+/// The trade-off front of a report: its points and the wall time of the whole front.
+#[derive(Debug, Clone, Default)]
+pub struct Front {
+    /// The points, in the order of [`ffsm_planner::study::front`].
+    pub points: Vec<FrontPoint>,
+    /// Wall time of the front, re-plannings and tracked runs (s).
+    pub wall_time_s: f64,
+}
+
 impl FrontPoint {
     /// The points of a front's runs, in order, and one line per run that failed (no numbers).
     pub fn from_runs(runs: &[ffsm_planner::study::FrontRun]) -> (Vec<FrontPoint>, Vec<String>) {
@@ -216,8 +225,8 @@ pub struct ReportInput<'a> {
     pub tradeoff: Vec<TradeoffPoint>,
     /// Ablations (same columns as the trade-off table), each a separate run.
     pub ablations: Vec<TradeoffPoint>,
-    /// The trade-off front of the optimal re-planning (empty when not run).
-    pub front: Vec<FrontPoint>,
+    /// The trade-off front of the optimal re-planning (no points when not run).
+    pub front: Front,
     /// Extra notes (one line each).
     pub notes: Vec<String>,
 }
@@ -233,43 +242,43 @@ pub const TRADEOFF_SVG: &str = "tradeoff.svg";
 /// Trade-off front plot (written when the front has points).
 pub const FRONT_SVG: &str = "front.svg";
 
-/// The front plot: the tracked runs' peak-torque and energy ratios against their max
-/// end-effector position error, one marked series per objective and ratio, with the desired
-/// path tracked as it is (`desired`) and the scenario's own plan (`scenario`) as single marked
-/// points.
+/// The front plot: the tracked runs' optimized ratio (peak torque for the peak-optimal plans,
+/// energy for the energy-optimal ones; the other ratio is in the table) against their max
+/// end-effector position error, with the desired path tracked as it is (`desired`) and the
+/// scenario's own plan (`scenario`) as marked pairs of points (peak τ, E).
 pub fn front_svg(
     points: &[FrontPoint],
     desired: Option<&TradeoffPoint>,
     scenario: Option<&TradeoffPoint>,
 ) -> String {
     let mut series = Vec::new();
-    for objective in ["peak", "energy"] {
+    for (objective, name) in [
+        ("peak", "peak τ, peak-optimal"),
+        ("energy", "E, energy-optimal"),
+    ] {
         let mut p: Vec<&FrontPoint> = points.iter().filter(|p| p.objective == objective).collect();
         p.sort_by(|a, b| a.tolerance_fraction.total_cmp(&b.tolerance_fraction));
         if p.is_empty() {
             continue;
         }
-        let x: Vec<f64> = p.iter().map(|q| q.tracked.max_ee_position_error).collect();
+        let ratio = |q: &FrontPoint| {
+            if objective == "peak" {
+                q.tracked.torque_ratio
+            } else {
+                q.tracked.energy_ratio
+            }
+        };
         series.push(Series {
-            name: format!("{objective}-optimal: peak torque ratio"),
-            x: x.clone(),
-            y: p.iter().map(|q| q.tracked.torque_ratio).collect(),
-            dashed: false,
-        });
-        series.push(Series {
-            name: format!("{objective}-optimal: energy ratio"),
-            x,
-            y: p.iter().map(|q| q.tracked.energy_ratio).collect(),
-            dashed: true,
+            name: name.into(),
+            x: p.iter().map(|q| q.tracked.max_ee_position_error).collect(),
+            y: p.iter().map(|q| ratio(q)).collect(),
+            dashed: objective == "energy",
         });
     }
-    for (name, p) in [
-        ("desired path tracked", desired),
-        ("scenario's plan", scenario),
-    ] {
+    for (name, p) in [("desired path", desired), ("scenario", scenario)] {
         if let Some(p) = p {
             series.push(Series {
-                name: format!("{name} (peak, energy)"),
+                name: format!("{name} (τ, E)"),
                 x: vec![p.max_ee_position_error, p.max_ee_position_error],
                 y: vec![p.torque_ratio, p.energy_ratio],
                 dashed: true,
@@ -277,7 +286,7 @@ pub fn front_svg(
         }
     }
     LinePlot {
-        title: "Trade-off front: least peak torque and energy against tracking accuracy".into(),
+        title: "Trade-off front: least peak torque and energy against accuracy".into(),
         x_label: "max EE position error of the tracked run (m)".into(),
         y_label: "ratio actual / desired path's".into(),
         series,
@@ -423,7 +432,8 @@ pub fn summary_json(input: &ReportInput<'_>) -> serde_json::Value {
         },
         "controller_time_per_step_s": m.controller_time_per_step_s,
         "wall_time_s": input.wall_time_s,
-        "front": input.front.iter().map(|p| json!({
+        "front_wall_time_s": (!input.front.points.is_empty()).then_some(input.front.wall_time_s),
+        "front": input.front.points.iter().map(|p| json!({
             "objective": p.objective,
             "tolerance_fraction": p.tolerance_fraction,
             "torque_ratio": p.tracked.torque_ratio,
@@ -725,7 +735,7 @@ pub fn report_md(input: &ReportInput<'_>) -> String {
         }
         let _ = writeln!(o);
     }
-    if !input.front.is_empty() {
+    if !input.front.points.is_empty() {
         let _ = writeln!(
             o,
             "## Trade-off front: the least peak torque and energy at each tolerance\n"
@@ -739,7 +749,7 @@ pub fn report_md(input: &ReportInput<'_>) -> String {
             "| objective | fraction | planned peak τ | planned E | tracked peak τ actual/desired | tracked E actual/desired | max EE pos (m) | max EE ori (deg) | max base rate (deg/s) | all constraints | re-planning (s) |"
         );
         let _ = writeln!(o, "|---|---|---|---|---|---|---|---|---|---|---|");
-        for p in &input.front {
+        for p in &input.front.points {
             let t = &p.tracked;
             let _ = writeln!(
                 o,
@@ -1086,14 +1096,14 @@ pub fn write_report(out_dir: &Path, input: &ReportInput<'_>) -> Result<Vec<PathB
     if input.tradeoff.len() >= 2 {
         files.push((TRADEOFF_SVG.into(), tradeoff_svg(&input.tradeoff)));
     }
-    if !input.front.is_empty() {
+    if !input.front.points.is_empty() {
         let desired = input
             .tradeoff
             .iter()
             .find(|p| p.label.starts_with("no re-planning"));
         files.push((
             FRONT_SVG.into(),
-            front_svg(&input.front, desired, input.tradeoff.first()),
+            front_svg(&input.front.points, desired, input.tradeoff.first()),
         ));
     }
     for (name, text) in &files {

@@ -14,7 +14,7 @@ fn input<'a>(sc: &'a Problem, res: &'a PlanResult, not_built: Vec<String>) -> Re
         not_built,
         tradeoff: vec![],
         ablations: vec![],
-        front: vec![],
+        front: Default::default(),
         notes: vec![],
     }
 }

@@ -502,6 +502,36 @@ pub fn table(
         j["reproduce_wall_s"].as_f64().unwrap_or(f64::NAN),
         j["reproduce_note"].as_str().unwrap_or("")
     );
+    let _ = writeln!(
+        s,
+        "wall-time goals of the re-planning (this machine; not ratios):"
+    );
+    for (key, what, goal) in [
+        ("replan_wall_s", "one re-planning of the paper case", 1.0),
+        ("front_wall_s", "the whole trade-off front", 10.0),
+        ("reproduce_wall_s", "cargo xtask reproduce once built", 15.0),
+        (
+            "capacity_wall_s",
+            "ffsm capacity on the paper scenario",
+            20.0,
+        ),
+    ] {
+        match j[key].as_f64() {
+            Some(v) if v.is_finite() => {
+                let _ = writeln!(
+                    s,
+                    "  {key:<18} {v:>9.2} s  goal <= {goal} s  {}  ({what})",
+                    if v <= goal { "PASS" } else { "MISS" }
+                );
+            }
+            _ => {
+                let _ = writeln!(
+                    s,
+                    "  {key:<18}         - (not measured in this run; {what})"
+                );
+            }
+        }
+    }
     let _ = writeln!(s);
     let _ = writeln!(s, "-- ratios against the goals (smaller is faster) --");
     let rounds = j["ratios"]
@@ -811,7 +841,10 @@ pub fn markdown(j: &Value, table: &str) -> String {
          exact pointwise and Taylor order 1 with the planner's re-centring), timed inside closed-loop runs of the \
          paper scenario (desired path, one iteration, 13 001 steps): its `Controller::control` wall time per step, \
          gain update, feed-forward lookup and law; statistics over 3 runs.\n\
-         - `reproduce_wall_s`: wall time of `xtask reproduce` run as a subprocess.\n\n",
+         - `reproduce_wall_s`: wall time of `xtask reproduce` run as a subprocess; `replan_wall_s` and \
+         `front_wall_s`: the scenario's re-planning and the whole trade-off front inside that run (its \
+         summary.json); `capacity_wall_s`: `ffsm capacity robots/scenarios/paper-7dof.ron` (default search) \
+         as a subprocess, not measured with `--quick`.\n\n",
     );
     s.push_str("## Output of the run\n\n```text\n");
     s.push_str(table);
