@@ -46,7 +46,8 @@ pub enum ReplayError {
     Exceeded(usize),
 }
 
-const USAGE: &str = "cargo xtask replay [--dir DIR] [--tol TOL] [--ref-tol TOL] [--ref-substeps M]
+const USAGE: &str = "cargo xtask replay [--dir DIR] [--front] [--tol TOL] [--ref-tol TOL] [--ref-substeps M]
+  --front: also replay every tracked run of the trade-off front, DIR/front/*/ (about 80 s each)
   defaults: --dir target/reproduce (a `cargo xtask reproduce` output),
             --tol 1e-9 (relative, replay A and B(a)), --ref-tol 1e-7 (relative, B(b): RK4 error at dt 0.01 measured 1.5e-9),
             --ref-substeps 4 (the reference step is dt / M)";
@@ -56,6 +57,7 @@ struct Opts {
     tol: f64,
     ref_tol: f64,
     ref_substeps: usize,
+    front: bool,
 }
 
 fn parse_opts(root: &Path, args: &[String]) -> Result<Opts, ReplayError> {
@@ -64,6 +66,7 @@ fn parse_opts(root: &Path, args: &[String]) -> Result<Opts, ReplayError> {
         tol: 1e-9,
         ref_tol: 1e-7,
         ref_substeps: 4,
+        front: false,
     };
     let mut it = args.iter();
     while let Some(a) = it.next() {
@@ -75,6 +78,7 @@ fn parse_opts(root: &Path, args: &[String]) -> Result<Opts, ReplayError> {
         let bad = |v: &str| ReplayError::Usage(format!("{a}: bad value {v:?}"));
         match a.as_str() {
             "--dir" => o.dir = PathBuf::from(val()?),
+            "--front" => o.front = true,
             "--tol" | "--ref-tol" => {
                 let v = val()?;
                 let x: f64 = v.parse().map_err(|_| bad(&v))?;
@@ -197,6 +201,50 @@ pub fn run(args: &[String]) -> Result<(), ReplayError> {
         .map(Path::to_path_buf)
         .unwrap_or_default();
     let o = parse_opts(&root, args)?;
+    replay_dir(&root, &o)?;
+    if !o.front {
+        return Ok(());
+    }
+    let front = o.dir.join("front");
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(&front)
+        .map_err(|e| ReplayError::Io(front.clone(), e))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.join("summary.json").is_file())
+        .collect();
+    dirs.sort();
+    if dirs.is_empty() {
+        return Err(ReplayError::Malformed {
+            file: front,
+            line: 0,
+            detail: "no front runs (summary.json in a subdirectory) to replay".into(),
+        });
+    }
+    let mut failed = Vec::new();
+    for d in &dirs {
+        println!("\n== front run {} ==", d.display());
+        let sub = Opts {
+            dir: d.clone(),
+            front: false,
+            ..o
+        };
+        if let Err(e) = replay_dir(&root, &sub) {
+            println!("replay of {} failed: {e}", d.display());
+            failed.push(d.display().to_string());
+        }
+    }
+    if !failed.is_empty() {
+        return Err(ReplayError::Exceeded(failed.len()));
+    }
+    println!(
+        "replay: all {} front runs reproduce their reported trajectories within tolerance",
+        dirs.len()
+    );
+    Ok(())
+}
+
+/// Replays the run in `o.dir` (module documentation).
+fn replay_dir(root: &Path, o: &Opts) -> Result<(), ReplayError> {
+    let root = root.to_path_buf();
 
     // --- the report -------------------------------------------------------------------
     let sum_path = o.dir.join("summary.json");

@@ -209,6 +209,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
         },
     };
     let files = write_report(&out, &input).map_err(|e| e.to_string())?;
+    let front_dirs = write_front_runs(&out, &sc, &front_runs)?;
 
     let m = &res.best_iteration().metrics;
     println!("== ffsm reproduce: {} ==", sc.name());
@@ -332,7 +333,13 @@ pub fn run(args: &[String]) -> Result<(), String> {
     for s in NOT_BUILT {
         println!("  - {s}");
     }
-    println!("wrote {} files to {}", files.len(), out.display());
+    println!(
+        "wrote {} files to {} (and the front's {} tracked runs to {}/front/*/, replayed by `cargo xtask replay --front`)",
+        files.len(),
+        out.display(),
+        front_dirs,
+        out.display()
+    );
     let claims = claim_failures(&res);
     if !claims.is_empty() {
         return Err(format!(
@@ -344,4 +351,54 @@ pub fn run(args: &[String]) -> Result<(), String> {
         "paper's claims met: feasible, peak torque ratio ≤ {CLAIM_TORQUE_RATIO}, energy ratio ≤ {CLAIM_ENERGY_RATIO}"
     );
     Ok(())
+}
+
+/// Writes each tracked front run's summary.json, trajectory.csv and torques.csv into
+/// `out/front/<objective>-<fraction>/` (the directories `cargo xtask replay --front` replays),
+/// after removing the previous reproduction's; two writer threads. Returns the runs written.
+fn write_front_runs(
+    out: &std::path::Path,
+    sc: &ffsm_planner::Problem,
+    runs: &[ffsm_planner::study::FrontRun],
+) -> Result<usize, String> {
+    let dir = out.join("front");
+    if dir.exists() {
+        std::fs::remove_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    }
+    let jobs: Vec<(std::path::PathBuf, &ffsm_planner::PlanResult)> = runs
+        .iter()
+        .filter_map(|r| {
+            let plan = r.result.as_ref().ok()?;
+            let name = format!(
+                "{}-{:.1}",
+                ffsm_planner::study::front_label(r.objective),
+                r.tolerance_fraction
+            );
+            Some((dir.join(name), plan))
+        })
+        .collect();
+    let write = |(d, plan): &(std::path::PathBuf, &ffsm_planner::PlanResult)| {
+        let input = ReportInput {
+            problem: sc,
+            paper: None,
+            plan,
+            wall_time_s: 0.0,
+            not_built: Vec::new(),
+            tradeoff: Vec::new(),
+            ablations: Vec::new(),
+            front: Front::default(),
+            notes: Vec::new(),
+        };
+        ffsm_report::write_run_files(d, &input).map_err(|e| e.to_string())
+    };
+    let half = jobs.len().div_ceil(2);
+    std::thread::scope(|s| {
+        let (a, b) = jobs.split_at(half);
+        let h = s.spawn(|| a.iter().try_for_each(|j| write(j).map(|_| ())));
+        let rb = b.iter().try_for_each(|j| write(j).map(|_| ()));
+        h.join()
+            .map_err(|_| "a front writer thread panicked".to_string())??;
+        rb
+    })?;
+    Ok(jobs.len())
 }

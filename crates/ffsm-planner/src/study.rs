@@ -463,12 +463,12 @@ pub fn front(
             let name = front_label(objective);
             let mut out: Chain = Vec::new();
             for &f in &fr {
+                let start = out.last().map(|p| p.2.coeffs.clone());
                 let sp = ScpSpec {
                     objective,
                     tolerance_fraction: f,
                     ..ScpSpec::from_replan(spec)
                 };
-                let start = out.last().map(|p| p.2.coeffs.clone());
                 let (traj, s) =
                     scp_replan(&rp, &sp, pb.limits(), dt, start.as_deref(), &mut |_| {})?;
                 // judged at this (looser) fraction, the previous plan may be better still

@@ -1070,16 +1070,6 @@ fn write_file(path: &Path, text: &str) -> Result<(), ReportError> {
 /// directory inside `out_dir`, then renamed into place, so a failure while writing leaves the
 /// previous report intact. Returns the paths written.
 pub fn write_report(out_dir: &Path, input: &ReportInput<'_>) -> Result<Vec<PathBuf>, ReportError> {
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |error| ReportError::Io { path, error }
-    };
-    std::fs::create_dir_all(out_dir).map_err(io(out_dir))?;
-    let staging = out_dir.join(format!(".staging-{}", std::process::id()));
-    if staging.exists() {
-        std::fs::remove_dir_all(&staging).map_err(io(&staging))?;
-    }
-    std::fs::create_dir_all(&staging).map_err(io(&staging))?;
     let mut files: Vec<(String, String)> = vec![
         ("report.md".into(), report_md(input)),
         (
@@ -1106,11 +1096,48 @@ pub fn write_report(out_dir: &Path, input: &ReportInput<'_>) -> Result<Vec<PathB
             front_svg(&input.front.points, desired, input.tradeoff.first()),
         ));
     }
-    for (name, text) in &files {
+    write_staged(out_dir, &files)
+}
+
+/// Writes the files of one closed-loop run into `out_dir`, what `cargo xtask replay` reads:
+/// `summary.json` (with `desired_csv` null: the desired motion is the main report's),
+/// `trajectory.csv` and `torques.csv`, staged like [`write_report`]. Used for the trade-off
+/// front's runs.
+pub fn write_run_files(
+    out_dir: &Path,
+    input: &ReportInput<'_>,
+) -> Result<Vec<PathBuf>, ReportError> {
+    let mut summary = summary_json(input);
+    summary["desired_csv"] = serde_json::Value::Null;
+    let files: Vec<(String, String)> = vec![
+        (
+            "summary.json".into(),
+            serde_json::to_string_pretty(&summary).unwrap_or_default() + "\n",
+        ),
+        (TRAJECTORY_CSV.into(), trajectory_csv(input.plan)),
+        (TORQUES_CSV.into(), torques_csv(input.plan)),
+    ];
+    write_staged(out_dir, &files)
+}
+
+/// Writes `files` (name, text) into a staging directory inside `out_dir`, then renames each
+/// into place, so a failure while writing leaves the previous files intact.
+fn write_staged(out_dir: &Path, files: &[(String, String)]) -> Result<Vec<PathBuf>, ReportError> {
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |error| ReportError::Io { path, error }
+    };
+    std::fs::create_dir_all(out_dir).map_err(io(out_dir))?;
+    let staging = out_dir.join(format!(".staging-{}", std::process::id()));
+    if staging.exists() {
+        std::fs::remove_dir_all(&staging).map_err(io(&staging))?;
+    }
+    std::fs::create_dir_all(&staging).map_err(io(&staging))?;
+    for (name, text) in files {
         write_file(&staging.join(name), text)?;
     }
     let mut out = Vec::new();
-    for (name, _) in &files {
+    for (name, _) in files {
         let dst = out_dir.join(name);
         std::fs::rename(staging.join(name), &dst).map_err(io(&dst))?;
         out.push(dst);
