@@ -177,11 +177,19 @@ impl Gain {
 }
 
 /// The SDRE tracking controller on the reduced model, a thin adapter over ffsm-sdre's
+/// The planned trajectory of the total-torque law on the sweep's grid (states x*, torques τ*)
+/// and the deviation-penalty law that tracks it.
+type Planned = (Vec<DVector<f64>>, Vec<DVector<f64>>, TrackingLaw);
+
 /// [`TrackingLaw`] with gain hold: u = u_ref + R⁻¹B(X)ᵀ(K(X) e + λ_ff), e = X_des − X (paper
 /// eq. 8, 12, 14), K from the exact pointwise SDRE (eq. 15) or the Taylor series (eq. 16-24),
 /// λ_ff from a backward costate sweep along the desired path when `feedforward`
 /// (ffsm_sdre::CostateSweep), u_ref = τ_des for the deviation penalty and 0 for the paper's
-/// total-torque penalty uᵀRu (eq. 9). The gain is updated every `gain_update_period` steps and
+/// total-torque penalty uᵀRu (eq. 9). With the total-torque penalty and the feed-forward, the
+/// trajectory x* the sweep plans on the frozen models is realized on the true system instead:
+/// u = τ* + R⁻¹B(X)ᵀK(X)(x* − X), τ* = H*(q*) q̈* + c*(q*, q̇*) (eq. 5), because the frozen
+/// model's feed-forward torque applied open loop diverged at larger R (docs/theory.md §3,
+/// "Realizing the planned trajectory"). The gain is updated every `gain_update_period` steps and
 /// held in between (the law itself runs every step); with period 1 and the Taylor gain of order
 /// 1, each step takes the fast Schur-coordinate path that never forms K.
 pub struct SdreController {
@@ -191,6 +199,13 @@ pub struct SdreController {
     gain: Option<Gain>,
     sweep: Option<CostateSweep>,
     law: TrackingLaw,
+    /// With the total-torque penalty and the feed-forward: the trajectory the law plans on the
+    /// frozen models (state x*, exact reduced inverse-dynamics torque τ* of its ẋ*) and the
+    /// deviation-penalty law that tracks it (docs/theory.md §3, "Realizing the planned
+    /// trajectory").
+    planned: Option<Planned>,
+    /// τ* at the current step (interpolated), preallocated.
+    tau_ref: DVector<f64>,
     x: DVector<f64>,
     x_des: DVector<f64>,
     lam: DVector<f64>,
@@ -230,6 +245,8 @@ impl SdreController {
             sys,
             gain: None,
             sweep: None,
+            planned: None,
+            tau_ref: DVector::zeros(n),
             law,
             x: DVector::zeros(2 * n),
             x_des: DVector::zeros(2 * n),
@@ -310,7 +327,49 @@ impl Controller for SdreController {
                     u: desired.tau[k].clone(),
                 })
                 .collect();
-            let sweep = if samples.len() >= 2 {
+            self.planned = None;
+            let sweep = if samples.len() < 2 {
+                None
+            } else if self.law.penalty() == TorquePenalty::Total {
+                let (sweep, pred) = CostateSweep::compute_with_prediction(
+                    &mut self.sys,
+                    gain.as_dyn(),
+                    &samples,
+                    TorquePenalty::Total,
+                    &desired.state(0),
+                )
+                .map_err(PlannerError::sdre("the costate sweep", None))?;
+                // τ* = H*(q*) q̈* + c*(q*, q̇*): the torque that makes the true reduced dynamics
+                // follow the planned trajectory (eq. 5)
+                let mut data = Data::new(self.sys.model());
+                let mut taus = Vec::with_capacity(pred.x.len());
+                for (k, (x, xd)) in pred.x.iter().zip(&pred.xdot).enumerate() {
+                    let (q, qd) = (x.rows(0, n).clone_owned(), x.rows(n, n).clone_owned());
+                    free_floating_terms(
+                        self.sys.model(),
+                        &mut data,
+                        &Transform::identity(),
+                        q.as_slice(),
+                        qd.as_slice(),
+                        0,
+                    )
+                    .map_err(PlannerError::dynamics(
+                        "the inverse dynamics of the planned trajectory",
+                        Some(samples[k].t),
+                    ))?;
+                    let ff = &data.ff;
+                    taus.push(&ff.h_star * xd.rows(n, n) + &ff.c_star);
+                }
+                let track = TrackingLaw::with_gain_hold(
+                    2 * n,
+                    n,
+                    TorquePenalty::Deviation,
+                    self.law.gain_update_period(),
+                )
+                .map_err(PlannerError::sdre("building the tracking law", None))?;
+                self.planned = Some((pred.x, taus, track));
+                Some(sweep)
+            } else {
                 Some(
                     CostateSweep::compute(
                         &mut self.sys,
@@ -320,8 +379,6 @@ impl Controller for SdreController {
                     )
                     .map_err(PlannerError::sdre("the costate sweep", None))?,
                 )
-            } else {
-                None
             };
             if let Gain::Exact(g) = &mut gain {
                 g.reset_warm_start();
@@ -354,6 +411,38 @@ impl Controller for SdreController {
             self.x[n + i] = state.qd[i];
             self.x_des[i] = desired.q[k][i];
             self.x_des[n + i] = desired.qd[k][i];
+        }
+        if let Some((xs, taus, track)) = &mut self.planned {
+            // the planned state and torque at t, interpolated between the sweep's samples
+            let p = track.gain_update_period();
+            let j = (k / p).min(xs.len() - 1);
+            let j1 = (j + 1).min(xs.len() - 1);
+            let w = (k % p) as f64 / p as f64;
+            self.x_des.copy_from(&xs[j]);
+            self.x_des *= 1.0 - w;
+            self.x_des.axpy(w, &xs[j1], 1.0);
+            self.tau_ref.copy_from(&taus[j]);
+            self.tau_ref *= 1.0 - w;
+            self.tau_ref.axpy(w, &taus[j1], 1.0);
+            track
+                .control_held(
+                    k,
+                    g,
+                    &mut self.sys,
+                    &self.x,
+                    &self.x_des,
+                    &self.tau_ref,
+                    None,
+                    tau,
+                )
+                .map_err(|source| PlannerError::SdreAtState {
+                    context: "updating the SDRE gain",
+                    step: k,
+                    time: t,
+                    state: self.x.as_slice().to_vec(),
+                    source: Box::new(source),
+                })?;
+            return Ok(());
         }
         let lam = match &self.sweep {
             Some(s) => {

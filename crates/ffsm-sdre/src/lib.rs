@@ -36,5 +36,5 @@ pub use gain::{GainInfo, SdreGain};
 pub use pointwise::{PointwiseOptions, PointwiseSdre, PointwiseStats};
 pub use system::{FnSystem, LinearSystem, SdcMatrices, SdcSystem, evaluate_checked};
 pub use taylor::{Expansion, RecenterPolicy, SeparableBasis, TaylorOptions, TaylorSdre};
-pub use tracking::{CostateSweep, DesiredSample, TorquePenalty, TrackingLaw};
+pub use tracking::{CostateSweep, DesiredSample, PredictedTrajectory, TorquePenalty, TrackingLaw};
 pub use weights::Weights;

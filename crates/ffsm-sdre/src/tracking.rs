@@ -44,6 +44,21 @@ pub struct CostateSweep {
     penalty: TorquePenalty,
 }
 
+/// The trajectory the tracking law with a costate feed-forward plans on the frozen SDC models
+/// ([`CostateSweep::compute_with_prediction`]): at each grid time the predicted state x*, its
+/// rate ẋ* = A_cl x* + B(F X_des + R⁻¹Bᵀλ_ff) and the predicted input
+/// u* = F(X_des − x*) + R⁻¹Bᵀλ_ff, with A, B, F = R⁻¹BᵀK frozen at X_des over each step and
+/// each step integrated exactly (zero-order hold).
+#[derive(Clone, Debug)]
+pub struct PredictedTrajectory {
+    /// x*(t_k).
+    pub x: Vec<DVector<f64>>,
+    /// ẋ*(t_k) (the frozen model's rate at the start of step k; the last repeats the one before).
+    pub xdot: Vec<DVector<f64>>,
+    /// u*(t_k).
+    pub u: Vec<DVector<f64>>,
+}
+
 impl CostateSweep {
     /// Runs the sweep with the gain provider `gain` (its state is advanced along the path, so a
     /// pointwise SDRE warm-starts from step to step). `desired` must have strictly increasing times
@@ -53,6 +68,79 @@ impl CostateSweep {
         gain: &mut dyn SdreGain,
         desired: &[DesiredSample],
         penalty: TorquePenalty,
+    ) -> Result<Self, SdreError> {
+        Self::sweep(sys, gain, desired, penalty, None)
+    }
+
+    /// [`CostateSweep::compute`], and the trajectory the law plans from `x0` on the same frozen
+    /// models ([`PredictedTrajectory`]): what the feed-forward assumes the state will do. With
+    /// [`TorquePenalty::Total`] it departs from X_des where the torque saving is worth the
+    /// error; a controller can then realize it on the true system by tracking x* with the exact
+    /// inverse dynamics of ẋ* instead of applying the frozen-model torque open loop.
+    pub fn compute_with_prediction(
+        sys: &mut dyn SdcSystem,
+        gain: &mut dyn SdreGain,
+        desired: &[DesiredSample],
+        penalty: TorquePenalty,
+        x0: &DVector<f64>,
+    ) -> Result<(Self, PredictedTrajectory), SdreError> {
+        check_len("initial state", x0, sys.state_dim())?;
+        check_finite_vec("initial state", x0)?;
+        let mut steps = Vec::with_capacity(desired.len().saturating_sub(1));
+        let sweep = Self::sweep(sys, gain, desired, penalty, Some(&mut steps))?;
+        let n = sys.state_dim();
+        let len = desired.len();
+        let mut x = vec![DVector::zeros(n); len];
+        let mut xdot = vec![DVector::zeros(n); len];
+        let mut u = vec![DVector::zeros(sys.input_dim()); len];
+        x[0].copy_from(x0);
+        let mut aug = DMatrix::zeros(n + 1, n + 1);
+        // steps were stored backward: step k is steps[len - 2 - k]
+        for k in 0..len - 1 {
+            let st = &steps[len - 2 - k];
+            // g = B F X_des + B R⁻¹Bᵀλ, ẋ = A_cl x + g, u = F (X_des − x) + R⁻¹Bᵀλ
+            let lam = &sweep.lambda[k];
+            let ff = &st.rinv_bt * lam;
+            let mut g = &st.bf * &desired[k].x;
+            g.gemv(1.0, &st.b, &ff, 1.0);
+            let mut xd = g.clone();
+            xd.gemv(1.0, &st.acl, &x[k], 1.0);
+            let e = &desired[k].x - &x[k];
+            let mut uk = ff;
+            uk.gemv(1.0, &st.f, &e, 1.0);
+            xdot[k] = xd;
+            u[k] = uk;
+            let h = desired[k + 1].t - desired[k].t;
+            aug.fill(0.0);
+            for j in 0..n {
+                for i in 0..n {
+                    aug[(i, j)] = st.acl[(i, j)] * h;
+                }
+                aug[(j, n)] = g[j] * h;
+            }
+            let ex = aug.exp();
+            let mut next = DVector::zeros(n);
+            for i in 0..n {
+                let mut v = ex[(i, n)];
+                for j in 0..n {
+                    v += ex[(i, j)] * x[k][j];
+                }
+                next[i] = v;
+            }
+            check_finite_vec("predicted state", &next)?;
+            x[k + 1] = next;
+        }
+        xdot[len - 1] = xdot[len - 2].clone();
+        u[len - 1] = u[len - 2].clone();
+        Ok((sweep, PredictedTrajectory { x, xdot, u }))
+    }
+
+    fn sweep(
+        sys: &mut dyn SdcSystem,
+        gain: &mut dyn SdreGain,
+        desired: &[DesiredSample],
+        penalty: TorquePenalty,
+        mut steps: Option<&mut Vec<FrozenStep>>,
     ) -> Result<Self, SdreError> {
         let n = sys.state_dim();
         let m = sys.input_dim();
@@ -95,6 +183,16 @@ impl CostateSweep {
             if penalty == TorquePenalty::Total {
                 bu.gemv(1.0, &sdc.b, &s.u, 0.0);
                 r.gemv(-1.0, kk, &bu, 1.0);
+            }
+            if let Some(st) = steps.as_deref_mut() {
+                let rinv_bt = gain.weights().r_inv() * sdc.b.transpose();
+                st.push(FrozenStep {
+                    acl: acl.clone(),
+                    bf: &sdc.b * fb,
+                    b: sdc.b.clone(),
+                    f: fb.clone(),
+                    rinv_bt,
+                });
             }
             let h = desired[k + 1].t - s.t;
             aug.fill(0.0);
@@ -159,6 +257,17 @@ impl CostateSweep {
         out.axpy(w, &self.lambda[k + 1], 1.0);
         Ok(())
     }
+}
+
+/// One step's frozen matrices of a sweep, kept for the prediction: A_cl, B F, B, F = R⁻¹BᵀK
+/// and R⁻¹Bᵀ.
+#[derive(Clone, Debug)]
+struct FrozenStep {
+    acl: DMatrix<f64>,
+    bf: DMatrix<f64>,
+    b: DMatrix<f64>,
+    f: DMatrix<f64>,
+    rinv_bt: DMatrix<f64>,
 }
 
 /// The tracking law u = u_ref + R⁻¹B(x)ᵀ(K(x) e + λ_ff), e = X_des − X (docs/theory.md §3).

@@ -807,3 +807,68 @@ fn a_held_step_before_any_update_and_a_zero_period_are_errors() {
     assert!(e.to_string().contains("never updated"), "{e}");
     assert_eq!(sys.state_dim(), 2);
 }
+
+/// The trajectory `compute_with_prediction` plans is the one the law produces on the (here
+/// linear, so exact) model: the Total-cost law run on the LTI system of `lti_tracking_cost`
+/// (RK4, input held over each 1 ms step) stays within 1e-3 of the prediction over 10 s (exact
+/// zero-order hold of the frozen closed loop, the feedback acting within the step: the gap is
+/// first order in the step, 4.7e-3 at 10 ms), the predicted input matches the law's, and the
+/// sweep is the one `compute` gives.
+#[test]
+fn the_predicted_trajectory_is_what_the_law_does_on_the_frozen_model() {
+    let a = dmatrix![0.0, 1.0; -1.0, -0.2];
+    let b = dmatrix![0.0; 1.0];
+    let w = weights(
+        dmatrix![1.0, 0.0; 0.0, 0.1],
+        dmatrix![1.0],
+        DMatrix::zeros(0, 0),
+    );
+    let mut sys = LinearSystem::new(a.clone(), b.clone(), DMatrix::zeros(0, 2)).unwrap();
+    let mut gain = PointwiseSdre::new(&sys, w, PointwiseOptions::default()).unwrap();
+    let dt = 0.001;
+    let desired: Vec<DesiredSample> = (0..=10000)
+        .map(|k| {
+            let t = k as f64 * dt;
+            DesiredSample {
+                t,
+                x: dvector![(2.0 * t).sin(), 2.0 * (2.0 * t).cos()],
+                u: dvector![-3.0 * (2.0 * t).sin() + 0.4 * (2.0 * t).cos()],
+            }
+        })
+        .collect();
+    let plain = CostateSweep::compute(&mut sys, &mut gain, &desired, TorquePenalty::Total).unwrap();
+    let (sweep, pred) = CostateSweep::compute_with_prediction(
+        &mut sys,
+        &mut gain,
+        &desired,
+        TorquePenalty::Total,
+        &desired[0].x,
+    )
+    .unwrap();
+    assert_eq!(plain.values(), sweep.values());
+    let mut law = TrackingLaw::new(2, 1, TorquePenalty::Total);
+    let (mut x, mut u, mut lam) = (desired[0].x.clone(), DVector::zeros(1), DVector::zeros(2));
+    let (mut worst_x, mut worst_u) = (0.0f64, 0.0f64);
+    for (k, d) in desired.iter().enumerate().take(10000) {
+        worst_x = worst_x.max((&x - &pred.x[k]).norm());
+        sweep.at(d.t, &mut lam).unwrap();
+        law.control(&mut gain, &mut sys, &x, &d.x, &d.u, Some(&lam), &mut u)
+            .unwrap();
+        worst_u = worst_u.max((u[0] - pred.u[k][0]).abs());
+        let f = |x: &DVector<f64>| &a * x + &b * &u;
+        let k1 = f(&x);
+        let k2 = f(&(&x + &k1 * (dt / 2.0)));
+        let k3 = f(&(&x + &k2 * (dt / 2.0)));
+        let k4 = f(&(&x + &k3 * dt));
+        x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
+    }
+    // the rate is the frozen model's at the predicted state
+    let xd0 = &a * &pred.x[10] + &b * &pred.u[10];
+    assert!(
+        (&xd0 - &pred.xdot[10]).norm() < 1e-12,
+        "{xd0} vs {}",
+        pred.xdot[10]
+    );
+    assert!(worst_x < 1e-3, "state {worst_x}");
+    assert!(worst_u < 1e-2, "input {worst_u}");
+}
