@@ -41,9 +41,22 @@ pub struct RunRecord {
     pub controller_seconds: f64,
 }
 
+/// The divergence guard of [`run_closed_loop`]: a run stops with
+/// [`PlannerError::Diverged`] when a joint's rate error |q̇_i − q̇_des,i| exceeds this factor times
+/// the largest desired joint rate of the run (at least [`DIVERGENCE_RATE_FLOOR`]). A tracking
+/// controller, however loose, does not move a joint 50 times faster than the whole desired
+/// motion; the runaways measured before the fix of the total-torque law reached 1e3 to 1e8 rad/s
+/// from desired rates of 0.016 rad/s, and the guard stops them long before a solver fails.
+pub const DIVERGENCE_RATE_FACTOR: f64 = 50.0;
+
+/// The smallest desired-rate scale of the divergence guard (rad/s or m/s), for motions that
+/// barely move.
+pub const DIVERGENCE_RATE_FLOOR: f64 = 1e-3;
+
 /// Runs the closed loop from `initial` along `desired` with `controller` and `weights`;
 /// `progress(k, K)` is called every few hundred steps. Stops with [`PlannerError::NonFinite`]
-/// naming the quantity and the time if a torque or state turns NaN/Inf.
+/// naming the quantity and the time if a torque or state turns NaN/Inf, and with
+/// [`PlannerError::Diverged`] when the divergence guard ([`DIVERGENCE_RATE_FACTOR`]) trips.
 pub fn run_closed_loop(
     model: &Model,
     ee_frame: usize,
@@ -74,10 +87,34 @@ pub fn run_closed_loop(
         base_twist_base: Vec::with_capacity(cap),
         controller_seconds: 0.0,
     };
+    // the divergence guard's bound on the joint-rate error (rad/s or m/s)
+    let rate_scale = desired.qd[..=kk]
+        .iter()
+        .flat_map(|v| v.iter().map(|x| x.abs()))
+        .fold(DIVERGENCE_RATE_FLOOR, f64::max);
+    let rate_bound = DIVERGENCE_RATE_FACTOR * rate_scale;
     for k in 0..=kk {
         let t = desired.t[k];
         check_finite("actual state q", state.q.as_slice(), t)?;
         check_finite("actual state q̇", state.qd.as_slice(), t)?;
+        let worst = (0..n)
+            .map(|i| (i, (state.qd[i] - desired.qd[k][i]).abs()))
+            .fold((0, 0.0f64), |a, b| if b.1 > a.1 { b } else { a });
+        if worst.1 > rate_bound {
+            let mut x = state.q.as_slice().to_vec();
+            x.extend_from_slice(state.qd.as_slice());
+            return Err(PlannerError::Diverged {
+                step: k,
+                time: t,
+                what: format!(
+                    "joint {} rate error |q̇ − q̇_des| = {:.3e} above {DIVERGENCE_RATE_FACTOR} × the largest desired joint rate ({:.3e})",
+                    worst.0 + 1,
+                    worst.1,
+                    rate_scale
+                ),
+                state: x,
+            });
+        }
         let pose = state.base_pose();
         forward_velocity(
             model,

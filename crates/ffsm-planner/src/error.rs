@@ -68,6 +68,22 @@ pub enum PlannerError {
         #[source]
         source: Box<ffsm_sdre::SdreError>,
     },
+    /// The closed loop ran away ([`crate::closed_loop::DIVERGENCE_RATE_FACTOR`]): stopped at
+    /// step `step` before any solver failed, with the state and what grew.
+    #[error(
+        "the closed loop diverged at step {step} (t = {time} s): {what}; state X = [q; q̇] = [{}]. Likely causes: a gain too fast for the control period dt (lower Q or raise R, or a smaller dt), or weights so loose that the run leaves the desired path (raise Q / lower R)",
+        fmt_state(state)
+    )]
+    Diverged {
+        /// Grid step k of the run.
+        step: usize,
+        /// Simulation time t_k (s).
+        time: f64,
+        /// What exceeded its bound, with the values.
+        what: String,
+        /// The actual state X = [q; q̇] (rad, rad/s).
+        state: Vec<f64>,
+    },
     /// The SDRE gain (a CARE at the current state, or its Taylor series) failed during a
     /// closed-loop run: names the step, the time and the state at which it happened.
     #[error(

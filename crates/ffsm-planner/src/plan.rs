@@ -328,14 +328,26 @@ pub fn plan_prepared(
         );
         let rec = match run {
             Ok(r) => r,
-            // A failed later run (divergence, solver failure under the adapted weights) ends the
-            // loop; the best plan so far is returned with the reason. A failed first run is an
-            // error: there is no plan at all.
+            // A failed later run (divergence, solver failure under the adapted weights) is
+            // treated like an infeasible one: the weights back off halfway (geometrically)
+            // towards the best run's, and the loop goes on; it ends, returning the best plan so
+            // far with the reason, when the budget is spent or the back-off no longer moves the
+            // weights. A failed first run is an error: there is no plan at all.
             Err(e) if !iterations.is_empty() => {
-                let msg = format!("iteration {it} aborted: {e}");
-                progress(Progress::IterationDone(msg.clone()));
-                aborted = Some(msg);
-                break;
+                let bi = best.as_ref().map_or(0, |b| b.0);
+                let toward = back_off(&iterations[bi].weights, &weights);
+                if it == budget || toward == weights {
+                    let msg = format!("iteration {it} aborted: {e}");
+                    progress(Progress::IterationDone(msg.clone()));
+                    aborted = Some(msg);
+                    break;
+                }
+                progress(Progress::IterationDone(format!(
+                    "iteration {it} failed ({e}); backing the weights off halfway towards iteration {}'s",
+                    bi + 1
+                )));
+                weights = toward;
+                continue;
             }
             Err(e) => return Err(e),
         };
@@ -358,6 +370,25 @@ pub fn plan_prepared(
         let ok = report.satisfied();
         let (next, note) = if ok || it == budget {
             (weights.clone(), AdaptationNote::default())
+        } else if let Some((bi, _, _)) = best
+            .as_ref()
+            .filter(|(_, _, s)| score > BACK_OFF_FACTOR * s + 1e-3)
+        {
+            // the adaptation made this run much worse than the best one: back off halfway
+            // towards the best run's weights instead of adapting further from here (a slightly
+            // worse run is part of the eq. 30 adaptation's way to a binding limit)
+            let toward = back_off(&iterations[*bi].weights, &weights);
+            let changed = toward != weights;
+            (
+                toward,
+                AdaptationNote {
+                    lines: vec![format!(
+                        "worse than iteration {}: weights backed off halfway towards its (geometric mean)",
+                        bi + 1
+                    )],
+                    changed,
+                },
+            )
         } else {
             adapt(
                 &weights,
@@ -410,4 +441,31 @@ pub fn plan_prepared(
         feasible,
         aborted,
     })
+}
+
+/// A run whose violation score exceeds this factor times the best run's (plus 1e-3) is "much
+/// worse": the Fig. 2 loop backs off towards the best run's weights instead of adapting on.
+pub const BACK_OFF_FACTOR: f64 = 2.0;
+
+/// The weights halfway between `best` and `current`, entry by entry in the logarithm
+/// (√(best·current)): the Fig. 2 loop's back-off after a run that failed or came out worse than
+/// the best one.
+fn back_off(best: &PlanWeights, current: &PlanWeights) -> PlanWeights {
+    let mid = |a: &[f64], b: &[f64]| -> Vec<f64> {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| {
+                if *x > 0.0 && *y > 0.0 {
+                    (x * y).sqrt()
+                } else {
+                    0.5 * (x + y)
+                }
+            })
+            .collect()
+    };
+    PlanWeights {
+        q: mid(&best.q, &current.q),
+        r: mid(&best.r, &current.r),
+        s: mid(&best.s, &current.s),
+    }
 }

@@ -53,7 +53,7 @@ impl Controller for Glitch {
     ) -> Result<(), PlannerError> {
         let mut s = state.clone();
         if k >= self.from {
-            s.qd.add_scalar_mut(1e6);
+            s.qd.add_scalar_mut(1e10);
             let mut x = s.q.as_slice().to_vec();
             x.extend_from_slice(s.qd.as_slice());
             self.seen = Some(x);
@@ -302,4 +302,36 @@ fn a_task_space_scenario_reports_the_rank_loss_in_its_ik_summary() {
         "{c:?}"
     );
     assert!(d.qd.iter().all(|v| v.iter().all(|x| x.is_finite())));
+}
+
+/// The divergence guard: a deliberately unstable loop (the computed-torque baseline with a
+/// negative damping ratio, error dynamics ë − 10 ė + 25 e = 0) is stopped early and reported as a
+/// divergence with the step, the time and the state, not as a solver failure or NaN.
+#[test]
+fn an_unstable_loop_is_stopped_and_reported_as_a_divergence() {
+    let sc = planar2();
+    let (d, _) = desired_motion(&sc).unwrap();
+    let mut c = ffsm_planner::ComputedTorquePd::new(sc.model(), 5.0, -1.0);
+    let err = run_closed_loop(
+        sc.model(),
+        sc.ee_frame(),
+        &d,
+        &mut c,
+        &sc.weights().initial,
+        &initial_state(&sc),
+        &mut |_, _| {},
+    )
+    .unwrap_err();
+    match &err {
+        PlannerError::Diverged {
+            step, time, state, ..
+        } => {
+            assert!(*step > 0 && *step < d.len() - 1, "step {step}");
+            assert!((time - *step as f64 * d.dt).abs() < 1e-12, "t = {time}");
+            assert_eq!(state.len(), 2 * sc.n());
+            assert!(state.iter().all(|v| v.is_finite()));
+        }
+        other => panic!("expected a divergence, got {other}"),
+    }
+    assert!(err.to_string().contains("diverged at step"), "{err}");
 }
