@@ -295,6 +295,8 @@ pub(crate) struct DerivScratch {
     pub ls: DMatrix<f64>,
     pub hsinv: DMatrix<f64>,
     pub k6: DMatrix<f64>,
+    /// The joint rows `τ − c_m` of the forward-dynamics right-hand side (n).
+    pub rm: Vec<f64>,
 }
 
 impl DerivScratch {
@@ -319,6 +321,7 @@ impl DerivScratch {
             ls: DMatrix::zeros(n, n),
             hsinv: DMatrix::zeros(n, n),
             k6: DMatrix::zeros(6, n),
+            rm: vec![0.0; n],
         }
     }
 }

@@ -29,14 +29,15 @@
 //! with the base treated as a six-column joint. The base pose's tangent is the left
 //! perturbation in Σ_I (docs/conventions.md, "Derivatives"): `p ← p + δp`, `R ← exp([δθ]×) R`.
 
-use crate::crba::crba_outputs;
+use crate::aba::base_classical_acc;
+use crate::crba::{crba_base, crba_outputs};
 use crate::free_floating::{ff_reduced, ic0, jbm_base, reduced_unchecked_with};
 use crate::kinematics::{
     base_pass, check_finite6, check_state, check_vec, inertia_pass, to_base, velocity_pass,
 };
 use crate::linalg::{cholesky_into, neg_mul_into, spd_inverse_into};
 use crate::rnea::{base_spatial_acc, rnea_base, wrench_to_world};
-use crate::{Data, DynamicsError, Model, aba::aba_unchecked};
+use crate::{Data, DynamicsError, Model};
 use ffsm_spatial::{Force, Mat3, Motion, Transform, Vec3, skew};
 
 /// The angular block of `E_i = crf(v)·I − I·crm(v) + H̄(I v)` for one body (base coordinates,
@@ -318,8 +319,9 @@ pub fn rnea_derivatives(
     Ok(())
 }
 
-/// `kinematics_done`: the placements, axes, inertias and velocities of this state are already in
-/// `data` (after the ABA at the same `(base_pose, q, ẋ_b, q̇)`).
+/// `prepared`: the placements, axes, inertias, velocities and the CRBA (`b_ic`, `b_hbm`,
+/// `ff.h_m`) of this state are already in `data` (as [`aba_derivatives`] leaves them at the same
+/// `(base_pose, q, ẋ_b, q̇)`).
 #[allow(clippy::too_many_arguments)]
 fn rnea_derivatives_unchecked(
     data: &mut Data,
@@ -329,11 +331,11 @@ fn rnea_derivatives_unchecked(
     qd: &[f64],
     base_acc: &Motion,
     qdd: &[f64],
-    kinematics_done: bool,
+    prepared: bool,
 ) {
     let n = data.nb - 1;
     let v0 = to_base(base_pose, base_twist);
-    if !kinematics_done {
+    if !prepared {
         data.base_pose = *base_pose;
         base_pass(data, q);
         inertia_pass(data);
@@ -344,14 +346,16 @@ fn rnea_derivatives_unchecked(
     rnea_base(data, &a0, qd, Some(qdd), tau.as_mut_slice());
     data.tau = tau;
     data.base_wrench = wrench_to_world(base_pose, &data.b_f[0]);
-    // composite inertias (the CRBA's, whose H_bm and H_m columns the core fills on the way)
-    data.b_ic.copy_from_slice(&data.b_i);
-    for i in (1..data.nb).rev() {
-        let p = data.consts[i].parent;
-        let ci = data.b_ic[i];
-        data.b_ic[p].add_assign(&ci);
+    if !prepared {
+        // composite inertias (the CRBA's, whose H_bm and H_m columns the core fills on the way)
+        data.b_ic.copy_from_slice(&data.b_i);
+        for i in (1..data.nb).rev() {
+            let p = data.consts[i].parent;
+            let ci = data.b_ic[i];
+            data.b_ic[p].add_assign(&ci);
+        }
     }
-    held_base_core(data, true);
+    held_base_core(data, !prepared);
     crba_outputs(data);
 
     let r = base_pose.rot;
@@ -466,7 +470,10 @@ fn rnea_derivatives_unchecked(
 /// `daba_dv = −H⁻¹ ∂[F_b; τ]/∂[ẋ_b; q̇]` (the RNEA derivatives of [`rnea_derivatives`] at the
 /// computed accelerations, which it also leaves in `drnea_dq`, `drnea_dv`, `mass`) and
 /// `daba_dtau = H⁻¹` (differentiating `rnea(q, v, aba(q, v, τ)) = τ`; the approach of
-/// Carpentier & Mansard 2018, §IV). `H⁻¹` comes by blocks through `H*` (paper eq. 5).
+/// Carpentier & Mansard 2018, §IV). `H⁻¹` comes by blocks through `H*` (paper eq. 5), and with it
+/// the accelerations: the same solution of paper eq. 1 as the ABA's (up to rounding), as
+/// `H⁻¹ ([F_b; τ] − [c_b; c_m])` with the bias of one RNEA pass at zero acceleration, in base
+/// coordinates.
 #[allow(clippy::too_many_arguments)]
 pub fn aba_derivatives(
     model: &Model,
@@ -482,9 +489,57 @@ pub fn aba_derivatives(
     check_vec("tau", tau, n)?;
     check_finite6("base_twist", &base_twist.lin, &base_twist.ang)?;
     check_finite6("base_wrench", &base_wrench.lin, &base_wrench.ang)?;
-    aba_unchecked(data, base_pose, q, base_twist, qd, tau, base_wrench)?;
+    data.base_pose = *base_pose;
+    base_pass(data, q);
+    inertia_pass(data);
+    let v0 = to_base(base_pose, base_twist);
+    velocity_pass(data, &v0, qd);
+    crba_base(data);
+    let tl = mass_inverse(data, base_pose)?;
+    // the bias [c_0; c_m] at zero (spatial, base-coordinate) base acceleration and q̈ = 0
+    let mut qdd = std::mem::take(&mut data.qdd);
+    rnea_base(data, &Motion::zero(), qd, None, qdd.as_mut_slice());
+    // r = [F_0 − c_0; τ − c_m], F_0 the base wrench in base axes; then [a_0; q̈] = H⁻¹ r by
+    // blocks: q̈ = H*⁻¹ r_m + Kᵀ r_b, a_0 = T r_b + K r_m (K = J_bm H*⁻¹, T the top-left block)
+    let c0 = data.b_f[0];
+    let rb = [
+        base_pose.rot.tr_mul(&base_wrench.lin) - c0.lin,
+        base_pose.rot.tr_mul(&base_wrench.ang) - c0.ang,
+    ];
+    let rb = [rb[0][0], rb[0][1], rb[0][2], rb[1][0], rb[1][1], rb[1][2]];
+    let rm = &mut data.der.rm;
+    for ((r, t), c) in rm.iter_mut().zip(tau).zip(qdd.iter()) {
+        *r = t - c;
+    }
+    let d = &data.der;
+    let (k6, hsinv) = (d.k6.as_slice(), d.hsinv.as_slice());
+    let mut a0 = [0.0f64; 6];
+    for c in 0..6 {
+        for r in 0..6 {
+            a0[r] += tl[(r, c)] * rb[c];
+        }
+    }
+    for ((o, kc), (sc, x)) in qdd
+        .iter_mut()
+        .zip(k6.chunks_exact(6))
+        .zip(hsinv.chunks_exact(n).zip(d.rm.iter()))
+    {
+        // row j of H*⁻¹ is its column j (symmetric)
+        let mut v = dot6(kc, &rb);
+        for (s, r) in sc.iter().zip(d.rm.iter()) {
+            v += s * r;
+        }
+        *o = v;
+        for r in 0..6 {
+            a0[r] += kc[r] * x;
+        }
+    }
+    let a0 = Motion {
+        lin: Vec3::new(a0[0], a0[1], a0[2]),
+        ang: Vec3::new(a0[3], a0[4], a0[5]),
+    };
+    data.base_acc = base_classical_acc(base_pose, &v0, &a0);
     let acc = data.base_acc;
-    let qdd = std::mem::take(&mut data.qdd);
     rnea_derivatives_unchecked(
         data,
         base_pose,
@@ -496,7 +551,6 @@ pub fn aba_derivatives(
         true,
     );
     data.qdd = qdd;
-    mass_inverse(data, base_pose)?;
     let out = &mut data.deriv;
     neg_mul_into(&out.daba_dtau, &out.drnea_dq, &mut out.daba_dq, 3);
     neg_mul_into(&out.daba_dtau, &out.drnea_dv, &mut out.daba_dv, 3);
@@ -507,8 +561,13 @@ pub fn aba_derivatives(
 /// `J = J_bm = −H_b⁻¹ H_bm` and `H* = H_m + H_bmᵀ J` (paper eq. 4-5),
 /// `H⁻¹ = [[H_b⁻¹ + J H*⁻¹ Jᵀ, J H*⁻¹], [H*⁻¹ Jᵀ, H*⁻¹]]`, formed in base coordinates (`H_b⁻¹`
 /// by the inertia's centre-of-mass solve, `H*⁻¹` by an n×n Cholesky factorization) and rotated to
-/// Σ_I by `diag(R̄, 1)`: a third of the work of factorizing the (6+n)×(6+n) `H`.
-fn mass_inverse(data: &mut Data, base_pose: &Transform) -> Result<(), DynamicsError> {
+/// Σ_I by `diag(R̄, 1)`: a third of the work of factorizing the (6+n)×(6+n) `H`. Leaves
+/// `H*⁻¹` in `der.hsinv` and `K = J H*⁻¹` in `der.k6` and returns the top-left block
+/// `T = H_b⁻¹ + K Jᵀ`, all in base coordinates (for the accelerations of [`aba_derivatives`]).
+fn mass_inverse(
+    data: &mut Data,
+    base_pose: &Transform,
+) -> Result<nalgebra::Matrix6<f64>, DynamicsError> {
     let n = data.nb - 1;
     jbm_base(data)?;
     let solver = ic0(data)?;
@@ -596,7 +655,7 @@ fn mass_inverse(data: &mut Data, base_pose: &Transform) -> Result<(), DynamicsEr
             col[6 + c] = oc[r];
         }
     }
-    Ok(())
+    Ok(tl)
 }
 
 /// The reduced part after `ff_reduced` (kinematics, CRBA, `J_bm`, zero-momentum velocities and
