@@ -27,16 +27,24 @@ impl RigidInertia {
     }
     /// The inertia of `si` (given in body frame i) expressed in the frame where
     /// body i sits at `x` (Featherstone 2008, eq. 2.66).
+    ///
+    /// `I_o = R I_c Rᵀ − m[c]×[c]× = R I_c Rᵀ + m(|c|²·1 − c cᵀ)`, evaluated on its six distinct
+    /// entries (symmetric by construction).
     #[inline]
     pub(crate) fn from_body(si: &SpatialInertia, x: &Transform) -> Self {
-        let c = x.rot * si.com + x.trans;
-        let cx = skew(&c);
-        let io = x.rot * si.inertia_com * x.rot.transpose() - si.mass * cx * cx;
-        Self {
-            m: si.mass,
-            h: c * si.mass,
-            io,
-        }
+        let r = &x.rot;
+        let c = r * si.com + x.trans;
+        let m = si.mass;
+        let a = r * si.inertia_com;
+        let c2 = c.norm_squared();
+        // (R I_c Rᵀ)_ij = a_i·r_j with a_i, r_j the rows of R I_c and R
+        let e = |i: usize, j: usize| {
+            a[(i, 0)] * r[(j, 0)] + a[(i, 1)] * r[(j, 1)] + a[(i, 2)] * r[(j, 2)] - m * c[i] * c[j]
+        };
+        let (xx, yy, zz) = (e(0, 0) + m * c2, e(1, 1) + m * c2, e(2, 2) + m * c2);
+        let (xy, xz, yz) = (e(0, 1), e(0, 2), e(1, 2));
+        let io = Mat3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz);
+        Self { m, h: c * m, io }
     }
     /// `I v` (momentum at the origin).
     #[inline]
@@ -344,7 +352,7 @@ pub struct Data {
     pub(crate) b_m: Vec<Transform>,
     /// Joint motion subspace `S_i` of body i's joint in base coordinates.
     pub(crate) b_s: Vec<Motion>,
-    /// Body inertias in base coordinates.
+    /// Body inertias in base coordinates (the base's own, `b_i[0]`, set once by `Data::new`).
     pub(crate) b_i: Vec<RigidInertia>,
     /// Composite inertias (CRBA) in base coordinates.
     pub(crate) b_ic: Vec<RigidInertia>,
@@ -443,6 +451,11 @@ impl Data {
             .enumerate()
             .skip(1)
             .all(|(i, c)| c.parent == i - 1);
+        let mut b_i = vec![RigidInertia::zero(); nb];
+        if let Some(c) = consts.first() {
+            // the base's own inertia in base coordinates: constant (inertia_pass skips it)
+            b_i[0] = RigidInertia::from_body(&c.inertia, &Transform::identity());
+        }
         Data {
             nb,
             chain,
@@ -451,7 +464,7 @@ impl Data {
             base_pose: Transform::identity(),
             b_m: vec![Transform::identity(); nb],
             b_s: vec![Motion::zero(); nb],
-            b_i: vec![RigidInertia::zero(); nb],
+            b_i,
             b_ic: vec![RigidInertia::zero(); nb],
             b_v: vec![Motion::zero(); nb],
             b_a: vec![Motion::zero(); nb],

@@ -121,11 +121,18 @@ pub(crate) fn base_pass(data: &mut Data, q: &[f64]) {
             }
             JointKind::Prismatic => (c.rot0, c.trans + c.pa * qi),
         };
-        let par = data.b_m[c.parent];
-        let axis = par.rot * c.pa;
-        let x = Transform {
-            rot: par.rot * rot,
-            trans: par.trans + par.rot * trans,
+        // children of the base: its placement is the identity
+        let (x, axis) = if c.parent == 0 {
+            (Transform { rot, trans }, c.pa)
+        } else {
+            let par = data.b_m[c.parent];
+            (
+                Transform {
+                    rot: par.rot * rot,
+                    trans: par.trans + par.rot * trans,
+                },
+                par.rot * c.pa,
+            )
         };
         data.b_s[i] = match c.kind {
             JointKind::Revolute => Motion {
@@ -141,10 +148,11 @@ pub(crate) fn base_pass(data: &mut Data, q: &[f64]) {
     }
 }
 
-/// Body inertias in base coordinates (Featherstone 2008, eq. 2.66).
+/// Body inertias in base coordinates (Featherstone 2008, eq. 2.66); the base's own, `b_i[0]`,
+/// is constant (its placement is the identity) and was set by `Data::new`.
 #[inline]
 pub(crate) fn inertia_pass(data: &mut Data) {
-    for i in 0..data.nb {
+    for i in 1..data.nb {
         data.b_i[i] = RigidInertia::from_body(&data.consts[i].inertia, &data.b_m[i]);
     }
 }
