@@ -54,26 +54,6 @@ pub(crate) fn cholesky_solve(l: &DMatrix<f64>, b: &mut DVector<f64>) {
     }
 }
 
-/// `Σ a_k b_k` with four partial sums (independent chains the compiler can keep in vector
-/// lanes; a single running sum must be added in order).
-#[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0f64; 4];
-    let (ac, bc) = (a.chunks_exact(4), b.chunks_exact(4));
-    let tail: f64 = ac
-        .remainder()
-        .iter()
-        .zip(bc.remainder())
-        .map(|(x, y)| x * y)
-        .sum();
-    for (x, y) in ac.zip(bc) {
-        for l in 0..4 {
-            acc[l] += x[l] * y[l];
-        }
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
-}
-
 /// `out = −a·b` (`a` n×n, `b` and `out` n×m, column-major), the columns `0..c0` of `out` set
 /// to zero instead (for a `b` whose leading columns are known to be zero). Register-blocked:
 /// each 4×4 block of `out` keeps its sixteen partial sums in registers while `k` runs over the
@@ -143,52 +123,104 @@ fn block<const R: usize, const C: usize>(
 }
 
 /// `S = (L Lᵀ)⁻¹` into `s` (n×n, both triangles) with `l` from [`cholesky_into`], through
-/// `W = L⁻¹` (lower triangular, into `w`): column `j` of `W` by forward substitution from
-/// `e_j` (axpys with the contiguous columns of `L`, rows `j..n` only), then
-/// `S[r, c] = Σ_{k ≥ max(r, c)} W[k, r] W[k, c]`, dot products of contiguous columns of `W`, the
-/// lower triangle mirrored: n³/3 multiply-adds against the 2n³/3 of solving `L Lᵀ X = 1`
-/// column by column.
+/// `U = L⁻ᵀ` (upper triangular, into `w` with its zeros below the diagonal; column `i` of `U` is
+/// row `i` of `L⁻¹`): column `i` from `U Lᵀ = 1` as
+/// `U[:, i] = (e_i − Σ_{k<i} L[i, k] U[:, k]) / L[i, i]` (axpys with the contiguous columns of
+/// `U`, rows `0..=k` only), then `S = U Uᵀ` by register-blocked 4×4 tiles of its lower triangle
+/// (each tile's sixteen sums `Σ_{k ≥ r} U[r + a, k] U[c + b, k]` kept in registers over the
+/// contiguous columns of `U`, as in [`neg_mul_into`]), mirrored: about n³/3 multiply-adds,
+/// against the 2n³/3 of solving `L Lᵀ X = 1` column by column.
 pub(crate) fn spd_inverse_into(l: &DMatrix<f64>, w: &mut DMatrix<f64>, s: &mut DMatrix<f64>) {
     let n = l.nrows();
     let ls = l.as_slice();
-    let ws = w.as_mut_slice();
-    for (j, x) in ws.chunks_exact_mut(n).enumerate() {
-        x.fill(0.0);
-        x[j] = 1.0;
-        // two substitution steps per sweep over the remaining rows (half the passes)
-        let mut i = j;
-        while i + 1 < n {
-            let (c0, c1) = (&ls[i * n..(i + 1) * n], &ls[(i + 1) * n..(i + 2) * n]);
-            let x0 = x[i] / c0[i];
-            let x1 = (x[i + 1] - x0 * c0[i + 1]) / c1[i + 1];
-            x[i] = x0;
-            x[i + 1] = x1;
-            let xs = &mut x[i + 2..];
-            let m = xs.len();
-            let (a0, a1) = (&c0[i + 2..i + 2 + m], &c1[i + 2..i + 2 + m]);
-            for t in 0..m {
-                xs[t] = (xs[t] - x0 * a0[t]) - x1 * a1[t];
+    let us = w.as_mut_slice();
+    for i in 0..n {
+        let (done, rest) = us.split_at_mut(i * n);
+        let col = &mut rest[..n];
+        col.fill(0.0);
+        let x = &mut col[..=i];
+        x[i] = 1.0;
+        // two columns of U a sweep (half the passes over x)
+        let mut k = 0;
+        while k + 1 < i {
+            let (f0, f1) = (ls[k * n + i], ls[(k + 1) * n + i]);
+            let u0 = &done[k * n..k * n + k + 1];
+            let u1 = &done[(k + 1) * n..(k + 1) * n + k + 2];
+            for ((xt, a0), a1) in x[..=k].iter_mut().zip(u0).zip(&u1[..=k]) {
+                *xt = (*xt - f0 * a0) - f1 * a1;
             }
-            i += 2;
+            x[k + 1] -= f1 * u1[k + 1];
+            k += 2;
         }
-        if i < n {
-            x[i] /= ls[i * n + i];
+        if k < i {
+            let f0 = ls[k * n + i];
+            for (xt, a0) in x[..=k].iter_mut().zip(&done[k * n..k * n + k + 1]) {
+                *xt -= f0 * a0;
+            }
+        }
+        let d = ls[i * n + i];
+        for xt in x.iter_mut() {
+            *xt /= d;
         }
     }
-    let ws = w.as_slice();
+    let us = w.as_slice();
     let ss = s.as_mut_slice();
-    for r in 0..n {
-        let wr = &ws[r * n + r..(r + 1) * n];
-        for c in 0..=r {
-            let wc = &ws[c * n + r..(c + 1) * n];
-            // short columns: one running sum (the four-lane dot's set-up costs more)
-            let v = if wr.len() < 8 {
-                wr.iter().zip(wc).fold(0.0, |acc, (a, b)| acc + a * b)
-            } else {
-                dot(wr, wc)
-            };
-            ss[c * n + r] = v;
-            ss[r * n + c] = v;
+    let mut c = 0;
+    while c < n {
+        let cw = (n - c).min(4);
+        let mut r = c;
+        while r < n {
+            let rw = (n - r).min(4);
+            let at = (us, &mut *ss, n, r, c);
+            match (rw, cw) {
+                (4, 4) => syrk_tile::<4, 4>(at),
+                (4, 3) => syrk_tile::<4, 3>(at),
+                (4, 2) => syrk_tile::<4, 2>(at),
+                (4, _) => syrk_tile::<4, 1>(at),
+                (3, 4) => syrk_tile::<3, 4>(at),
+                (3, 3) => syrk_tile::<3, 3>(at),
+                (3, 2) => syrk_tile::<3, 2>(at),
+                (3, _) => syrk_tile::<3, 1>(at),
+                (2, 4) => syrk_tile::<2, 4>(at),
+                (2, 3) => syrk_tile::<2, 3>(at),
+                (2, 2) => syrk_tile::<2, 2>(at),
+                (2, _) => syrk_tile::<2, 1>(at),
+                (_, 4) => syrk_tile::<1, 4>(at),
+                (_, 3) => syrk_tile::<1, 3>(at),
+                (_, 2) => syrk_tile::<1, 2>(at),
+                _ => syrk_tile::<1, 1>(at),
+            }
+            r += rw;
+        }
+        c += cw;
+    }
+}
+
+/// One `R×C` tile of `S = U Uᵀ` in [`spd_inverse_into`], rows `r..r+R` and columns `c..c+C`
+/// (`r ≥ c`), written with its mirror: `S[r + a, c + b] = Σ_{k ≥ r} U[r + a, k] U[c + b, k]`
+/// (the terms `k < r` vanish: `U` is upper triangular).
+#[inline(always)]
+fn syrk_tile<const R: usize, const C: usize>(
+    (us, ss, n, r, c): (&[f64], &mut [f64], usize, usize, usize),
+) {
+    let mut acc = [[0.0f64; R]; C];
+    if r + R > n || c + C > n {
+        return;
+    }
+    for ucol in us.chunks_exact(n).skip(r) {
+        let a = &ucol[r..r + R];
+        let b = &ucol[c..c + C];
+        for j in 0..C {
+            let f = b[j];
+            for l in 0..R {
+                acc[j][l] += f * a[l];
+            }
+        }
+    }
+    for j in 0..C {
+        ss[(c + j) * n + r..(c + j) * n + r + R].copy_from_slice(&acc[j]);
+        for l in 0..R {
+            ss[(r + l) * n + c + j] = acc[j][l];
         }
     }
 }
