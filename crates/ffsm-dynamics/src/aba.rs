@@ -59,12 +59,12 @@ pub(crate) fn aba_base(
         data.aba_uu[i] = uu;
     }
     // Pass 3: base acceleration a_0 = −(I^A_0)⁻¹ p^A_0 (§9.3), then joints.
-    let chol =
-        nalgebra::Cholesky::new(data.aba_ia[0]).ok_or(DynamicsError::NotPositiveDefinite {
+    let a0v: Vec6 = -spd6_solve(&data.aba_ia[0], &data.aba_pa[0]).ok_or(
+        DynamicsError::NotPositiveDefinite {
             what: "articulated inertia of the base I^A_0",
             body: 0,
-        })?;
-    let a0v: Vec6 = -chol.solve(&data.aba_pa[0]);
+        },
+    )?;
     let a0 = Motion::from_vector(&a0v);
     data.b_a[0] = a0;
     for i in 1..nb {
@@ -76,6 +76,52 @@ pub(crate) fn aba_base(
         data.b_a[i] = a + data.b_s[i] * qi;
     }
     Ok(a0)
+}
+
+/// `x = A⁻¹ b` for a symmetric positive definite 6×6 `A` (lower triangle read) by its Cholesky
+/// factor `A = L Lᵀ` and two triangular solves on fixed-size arrays. `None` when a pivot is not
+/// positive and finite. (nalgebra's `Cholesky` of the `Matrix6` and its solve took about 640
+/// instructions, this about 435; kept out of line, which callgrind counts favour.)
+#[inline(never)]
+fn spd6_solve(a: &Mat6, b: &Vec6) -> Option<Vec6> {
+    let a = a.as_slice();
+    // l[6j + i] = L[i, j] (column-major, as `a`)
+    let mut l = [0.0f64; 36];
+    l.copy_from_slice(a);
+    let mut inv = [0.0f64; 6];
+    for j in 0..6 {
+        for k in 0..j {
+            let f = l[6 * k + j];
+            for i in j..6 {
+                l[6 * j + i] -= l[6 * k + i] * f;
+            }
+        }
+        let d = l[6 * j + j];
+        if d.is_nan() || d <= 0.0 || !d.is_finite() {
+            return None;
+        }
+        let d = d.sqrt();
+        let r = 1.0 / d;
+        inv[j] = r;
+        for i in j..6 {
+            l[6 * j + i] *= r;
+        }
+    }
+    let mut y = [b[0], b[1], b[2], b[3], b[4], b[5]];
+    for j in 0..6 {
+        y[j] *= inv[j];
+        for i in j + 1..6 {
+            y[i] -= l[6 * j + i] * y[j];
+        }
+    }
+    for i in (0..6).rev() {
+        let mut s = y[i];
+        for k in i + 1..6 {
+            s -= l[6 * i + k] * y[k];
+        }
+        y[i] = s * inv[i];
+    }
+    Some(Vec6::from(y))
 }
 
 /// Converts a base spatial acceleration in base coordinates into the classical
