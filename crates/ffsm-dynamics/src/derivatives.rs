@@ -472,8 +472,8 @@ fn rnea_derivatives_unchecked(
 /// `daba_dtau = H⁻¹` (differentiating `rnea(q, v, aba(q, v, τ)) = τ`; the approach of
 /// Carpentier & Mansard 2018, §IV). `H⁻¹` comes by blocks through `H*` (paper eq. 5), and with it
 /// the accelerations: the same solution of paper eq. 1 as the ABA's (up to rounding), as
-/// `H⁻¹ ([F_b; τ] − [c_b; c_m])` with the bias of one RNEA pass at zero acceleration, in base
-/// coordinates.
+/// `x = H⁻¹ r`, `r = [F_b; τ] − [c_b; c_m]` with the bias of one RNEA pass at zero acceleration,
+/// refined once (`x += H⁻¹ (r − H x)`, `H` by the CRBA's blocks), in base coordinates.
 #[allow(clippy::too_many_arguments)]
 pub fn aba_derivatives(
     model: &Model,
@@ -506,34 +506,44 @@ pub fn aba_derivatives(
         base_pose.rot.tr_mul(&base_wrench.lin) - c0.lin,
         base_pose.rot.tr_mul(&base_wrench.ang) - c0.ang,
     ];
-    let rb = [rb[0][0], rb[0][1], rb[0][2], rb[1][0], rb[1][1], rb[1][2]];
+    let mut rb = [rb[0][0], rb[0][1], rb[0][2], rb[1][0], rb[1][1], rb[1][2]];
     let rm = &mut data.der.rm;
     for ((r, t), c) in rm.iter_mut().zip(tau).zip(qdd.iter()) {
         *r = t - c;
     }
-    let d = &data.der;
-    let (k6, hsinv) = (d.k6.as_slice(), d.hsinv.as_slice());
+    qdd.fill(0.0);
     let mut a0 = [0.0f64; 6];
-    for c in 0..6 {
-        for r in 0..6 {
-            a0[r] += tl[(r, c)] * rb[c];
+    let d = &mut data.der;
+    let (k6, hsinv) = (d.k6.as_slice(), d.hsinv.as_slice());
+    let blocks = (&tl, k6, hsinv);
+    block_solve_add(blocks, &rb, &d.rm, &mut a0, qdd.as_mut_slice());
+    // One step of iterative refinement, the residual r − H x by the CRBA's blocks (base
+    // coordinates): the explicit H⁻¹ alone loses an order of magnitude against the ABA on
+    // ill-conditioned systems (ffsm7 with its payload), the refined solution does not.
+    let (hbm, hm) = (data.b_hbm.as_slice(), data.ff.h_m.as_slice());
+    let ha = data.b_ic[0].mul(&Motion {
+        lin: Vec3::new(a0[0], a0[1], a0[2]),
+        ang: Vec3::new(a0[3], a0[4], a0[5]),
+    });
+    let mut hx = [
+        ha.lin[0], ha.lin[1], ha.lin[2], ha.ang[0], ha.ang[1], ha.ang[2],
+    ];
+    for ((r, hc), x) in d.rm.iter_mut().zip(hbm.chunks_exact(6)).zip(qdd.iter()) {
+        *r -= dot6(hc, &a0);
+        for k in 0..6 {
+            hx[k] += hc[k] * x;
         }
     }
-    for ((o, kc), (sc, x)) in qdd
-        .iter_mut()
-        .zip(k6.chunks_exact(6))
-        .zip(hsinv.chunks_exact(n).zip(d.rm.iter()))
-    {
-        // row j of H*⁻¹ is its column j (symmetric)
-        let mut v = dot6(kc, &rb);
-        for (s, r) in sc.iter().zip(d.rm.iter()) {
-            v += s * r;
-        }
-        *o = v;
-        for r in 0..6 {
-            a0[r] += kc[r] * x;
+    // H_m q̈ by columns (contiguous axpys)
+    for (mc, x) in hm.chunks_exact(n).zip(qdd.iter()) {
+        for (r, h) in d.rm.iter_mut().zip(mc) {
+            *r -= h * x;
         }
     }
+    for (r, h) in rb.iter_mut().zip(hx) {
+        *r -= h;
+    }
+    block_solve_add(blocks, &rb, &d.rm, &mut a0, qdd.as_mut_slice());
     let a0 = Motion {
         lin: Vec3::new(a0[0], a0[1], a0[2]),
         ang: Vec3::new(a0[3], a0[4], a0[5]),
@@ -555,6 +565,36 @@ pub fn aba_derivatives(
     neg_mul_into(&out.daba_dtau, &out.drnea_dq, &mut out.daba_dq, 3);
     neg_mul_into(&out.daba_dtau, &out.drnea_dv, &mut out.daba_dv, 3);
     Ok(())
+}
+
+/// `[a_0; q̈] += H⁻¹ [r_b; r_m]` by the blocks of [`mass_inverse`] (base coordinates):
+/// `q̈ += H*⁻¹ r_m + Kᵀ r_b`, `a_0 += T r_b + K r_m` with `K = J_bm H*⁻¹` and `T` the top-left block.
+fn block_solve_add(
+    (tl, k6, hsinv): (&nalgebra::Matrix6<f64>, &[f64], &[f64]),
+    rb: &[f64; 6],
+    rm: &[f64],
+    a0: &mut [f64; 6],
+    qdd: &mut [f64],
+) {
+    let n = rm.len();
+    for c in 0..6 {
+        for r in 0..6 {
+            a0[r] += tl[(r, c)] * rb[c];
+        }
+    }
+    let qdd = &mut qdd[..n];
+    for ((o, kc), x) in qdd.iter_mut().zip(k6.chunks_exact(6)).zip(rm) {
+        *o += dot6(kc, rb);
+        for r in 0..6 {
+            a0[r] += kc[r] * x;
+        }
+    }
+    // H*⁻¹ r_m by columns (contiguous axpys)
+    for (sc, x) in hsinv.chunks_exact(n).zip(rm) {
+        for (o, s) in qdd.iter_mut().zip(sc) {
+            *o += s * x;
+        }
+    }
 }
 
 /// `H⁻¹` into `deriv.daba_dtau` by the floating base's block structure, after `crba_base`: with
