@@ -302,7 +302,8 @@ fn a_run_that_diverges_stops_naming_time_and_quantity_and_keeps_the_previous_rep
     let before = snapshot(&out);
     assert!(before.iter().any(|(n, _)| n == "report.md"), "{before:?}");
     assert!(before.iter().any(|(n, _)| n == "trajectory.csv"));
-    // ω = 1e4 rad/s with dt = 5 ms: the explicit RK4 closed loop is unstable and blows up.
+    // ω = 1e4 rad/s with dt = 5 ms: the explicit RK4 closed loop is unstable and blows up; the
+    // divergence guard stops it steps before anything turns NaN.
     let bad = pd_scenario(&dir.0, 1e4);
     let e = expect_fail(
         &[
@@ -312,12 +313,10 @@ fn a_run_that_diverges_stops_naming_time_and_quantity_and_keeps_the_previous_rep
             out.to_str().unwrap(),
         ],
         4,
-        &["t = ", "state."],
+        &["diverged at step", "t = ", "state X = [q; q̇] = ["],
     );
-    assert!(
-        e.contains("not finite") || e.contains("non-finite"),
-        "no quantity named: {e}"
-    );
+    assert!(e.contains("rate error"), "no quantity named: {e}");
+    assert!(!e.contains("not finite"), "a NaN reached: {e}");
     assert_eq!(snapshot(&out), before, "the previous report changed");
 }
 

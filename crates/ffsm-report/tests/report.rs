@@ -249,6 +249,19 @@ fn every_documented_summary_key_is_present_and_typed() {
                 v["kind"].is_string() && v["feedforward"].is_boolean() && v.get("order").is_some()
             }
             "replan" => v.is_null() || v.is_object(),
+            "front" => v.as_array().is_some_and(|a| {
+                a.iter().all(|p| {
+                    p["objective"].is_string()
+                        && number(&p["tolerance_fraction"])
+                        && number(&p["torque_ratio"])
+                        && number(&p["energy_ratio"])
+                        && number(&p["max_ee_position_error"])
+                        && number(&p["max_ee_orientation_error_deg"])
+                        && number(&p["max_base_angular_rate_deg_s"])
+                        && p["feasible"].is_boolean()
+                })
+            }),
+            "front_wall_time_s" => v.is_null() || number(v),
             "aborted" => v.is_null() || v.is_string(),
             "not_built" => v.as_array().is_some_and(|a| a.iter().all(Value::is_string)),
             "dt"
