@@ -435,13 +435,7 @@ impl Controller for SdreController {
                     None,
                     tau,
                 )
-                .map_err(|source| PlannerError::SdreAtState {
-                    context: "updating the SDRE gain",
-                    step: k,
-                    time: t,
-                    state: self.x.as_slice().to_vec(),
-                    source: Box::new(source),
-                })?;
+                .map_err(gain_failure(k, t, &self.x))?;
             return Ok(());
         }
         let lam = match &self.sweep {
@@ -465,13 +459,22 @@ impl Controller for SdreController {
                 lam,
                 tau,
             )
-            .map_err(|source| PlannerError::SdreAtState {
-                context: "updating the SDRE gain",
-                step: k,
-                time: t,
-                state: self.x.as_slice().to_vec(),
-                source: Box::new(source),
-            })?;
+            .map_err(gain_failure(k, t, &self.x))?;
         Ok(())
+    }
+}
+
+/// The error of a failed gain update at step `k` (time `t`) and state `x`.
+fn gain_failure(
+    k: usize,
+    t: f64,
+    x: &DVector<f64>,
+) -> impl FnOnce(ffsm_sdre::SdreError) -> PlannerError + '_ {
+    move |source| PlannerError::SdreAtState {
+        context: "updating the SDRE gain",
+        step: k,
+        time: t,
+        state: x.as_slice().to_vec(),
+        source: Box::new(source),
     }
 }

@@ -523,6 +523,16 @@ fn tracking_reduces_to_regulator_at_zero_reference() {
 
 /// Integrates ẋ = A x + B u with the tracking law (RK4 with u held per step) and returns the cost
 /// ∫ eᵀQe + uᵀRu dt.
+/// One classical RK4 step of ẋ = A x + B u with the input `u` held over the step.
+fn rk4_held(a: &DMatrix<f64>, b: &DMatrix<f64>, u: &DVector<f64>, x: &mut DVector<f64>, dt: f64) {
+    let f = |x: &DVector<f64>| a * x + b * u;
+    let k1 = f(x);
+    let k2 = f(&(&*x + &k1 * (dt / 2.0)));
+    let k3 = f(&(&*x + &k2 * (dt / 2.0)));
+    let k4 = f(&(&*x + &k3 * dt));
+    *x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
+}
+
 fn lti_tracking_cost(use_ff: bool, pen: TorquePenalty) -> (f64, f64) {
     let a = dmatrix![0.0, 1.0; -1.0, -0.2];
     let b = dmatrix![0.0; 1.0];
@@ -567,12 +577,7 @@ fn lti_tracking_cost(use_ff: bool, pen: TorquePenalty) -> (f64, f64) {
         let e = &d.x - &x;
         cost += (q1 * e[0] * e[0] + q2 * e[1] * e[1] + u[0] * u[0]) * dt;
         umax = umax.max(u[0].abs());
-        let f = |x: &DVector<f64>| &a * x + &b * &u;
-        let k1 = f(&x);
-        let k2 = f(&(&x + &k1 * (dt / 2.0)));
-        let k3 = f(&(&x + &k2 * (dt / 2.0)));
-        let k4 = f(&(&x + &k3 * dt));
-        x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
+        rk4_held(&a, &b, &u, &mut x, dt);
     }
     (cost, umax)
 }
@@ -855,12 +860,7 @@ fn the_predicted_trajectory_is_what_the_law_does_on_the_frozen_model() {
         law.control(&mut gain, &mut sys, &x, &d.x, &d.u, Some(&lam), &mut u)
             .unwrap();
         worst_u = worst_u.max((u[0] - pred.u[k][0]).abs());
-        let f = |x: &DVector<f64>| &a * x + &b * &u;
-        let k1 = f(&x);
-        let k2 = f(&(&x + &k1 * (dt / 2.0)));
-        let k3 = f(&(&x + &k2 * (dt / 2.0)));
-        let k4 = f(&(&x + &k3 * dt));
-        x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
+        rk4_held(&a, &b, &u, &mut x, dt);
     }
     // the rate is the frozen model's at the predicted state
     let xd0 = &a * &pred.x[10] + &b * &pred.u[10];
