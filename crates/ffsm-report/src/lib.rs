@@ -352,8 +352,9 @@ pub fn trajectory_csv(plan: &PlanResult) -> String {
     o
 }
 
-/// The applied torques in the `torques.csv` layout ([`csv::TorquesLayout`], 13 significant
-/// digits): one row per applied step, each held from its t to the next.
+/// The applied torques in the `torques.csv` layout ([`csv::TorquesLayout`], the shortest form
+/// that reads back to the same `f64`, so a replay applies exactly the torques the closed loop
+/// applied): one row per applied step, each held from its t to the next.
 pub fn torques_csv(plan: &PlanResult) -> String {
     let rec = &plan.best_run;
     let layout = csv::TorquesLayout::new(rec.tau.first().map_or(0, |v| v.len()));
@@ -364,7 +365,7 @@ pub fn torques_csv(plan: &PlanResult) -> String {
             &mut o,
             rec.t[k],
             rec.tau[k].as_slice(),
-            csv::Precision::Digits(12),
+            csv::Precision::Shortest,
         );
     }
     o
