@@ -294,6 +294,7 @@ impl Controller for SdreController {
             DMatrix::from_diagonal(&DVector::from_column_slice(&weights.s)),
         )
         .map_err(PlannerError::sdre("setting the weights", None))?;
+        check_held_loop(&mut self.sys, &w, desired)?;
         let x0 = desired.state(0);
         let mut gain = match self.gain_spec {
             SdreGainSpec::Exact => Gain::Exact(Box::new(
@@ -476,5 +477,76 @@ fn gain_failure(
         time: t,
         state: x.as_slice().to_vec(),
         source: Box::new(source),
+    }
+}
+
+/// Points along the desired path where [`check_held_loop`] tests the sampled closed loop.
+pub const HELD_LOOP_CHECK_POINTS: usize = 40;
+
+/// Refuses weights whose SDRE closed loop the torque held over the grid step cannot hold: at
+/// [`HELD_LOOP_CHECK_POINTS`] states of the desired path, the exact pointwise gain F = R⁻¹BᵀK and
+/// the zero-order-hold discretization (A_d, B_d) of the frozen SDC pair over dt give the sampled
+/// loop x⁺ = (A_d − B_d F) x; its spectral radius must stay below 1. A continuous SDRE that is
+/// stable but faster than dt allows diverges in the closed loop (measured on the paper scenario at
+/// Q = 1e12, R = 1: the radius passes 1 at t ≈ 50 s, the run diverged at 48 s). The error names
+/// the time, the radius, the fastest closed-loop eigenvalue and the fixes (lower Q, raise R, or a
+/// grid step below 1.5 / |λ|max).
+fn check_held_loop(
+    sys: &mut FreeFloatingArm,
+    w: &Weights,
+    desired: &DesiredMotion,
+) -> Result<(), PlannerError> {
+    let len = desired.len();
+    if len < 2 {
+        return Ok(());
+    }
+    let h = desired.dt;
+    let n = sys.input_dim();
+    let nx = 2 * n;
+    let mut g = PointwiseSdre::new(&*sys, w.clone(), PointwiseOptions::default()).map_err(
+        PlannerError::sdre("building the pointwise SDRE for the sampling check", None),
+    )?;
+    let mut aug = DMatrix::zeros(nx + n, nx + n);
+    let mut lam_max = 0.0f64;
+    let mut worst: Option<(f64, f64)> = None;
+    let stride = (len / HELD_LOOP_CHECK_POINTS).max(1);
+    for k in (0..len).step_by(stride) {
+        let x = desired.state(k);
+        g.update(sys, &x).map_err(PlannerError::sdre(
+            "the SDRE gain along the desired path (sampling check)",
+            Some(desired.t[k]),
+        ))?;
+        let (a, b) = (&g.sdc().a, &g.sdc().b);
+        aug.fill(0.0);
+        aug.view_mut((0, 0), (nx, nx)).copy_from(&(a * h));
+        aug.view_mut((0, nx), (nx, n)).copy_from(&(b * h));
+        let e = aug.exp();
+        let m = e.view((0, 0), (nx, nx)) - e.view((0, nx), (nx, n)) * g.feedback();
+        let rho = m
+            .complex_eigenvalues()
+            .iter()
+            .map(|c| c.norm())
+            .fold(0.0f64, f64::max);
+        let acl = a - b * g.feedback();
+        let fastest = acl
+            .complex_eigenvalues()
+            .iter()
+            .map(|c| c.norm())
+            .fold(0.0f64, f64::max);
+        lam_max = lam_max.max(fastest);
+        if (rho.is_nan() || rho >= 1.0) && worst.is_none() {
+            worst = Some((desired.t[k], rho));
+        }
+    }
+    match worst {
+        None => Ok(()),
+        Some((t, rho)) => Err(PlannerError::InvalidArgument {
+            name: "weights",
+            reason: format!(
+                "the SDRE closed loop with the torque held over dt = {h} s is unstable at t = {t} s of the desired path (sampled-loop spectral radius {rho:.4} ≥ 1; the fastest continuous closed-loop eigenvalue along the path is {lam_max:.3e} 1/s, dt·|λ| = {:.2}): the gains are too fast for the control period. Lower Q or raise R, or use a grid step dt ≤ {:.2e} s",
+                h * lam_max,
+                1.5 / lam_max
+            ),
+        }),
     }
 }
