@@ -369,7 +369,9 @@ impl Controller for SdreController {
                 )
                 .map_err(PlannerError::sdre("building the tracking law", None))?;
                 self.planned = Some((pred.x, taus, track));
-                Some(sweep)
+                // λ_ff is in the planned trajectory; the law does not read it again
+                drop(sweep);
+                None
             } else {
                 Some(
                     CostateSweep::compute(

@@ -1,4 +1,4 @@
-//! Numerical faults during a run (issue 8 §3): a Riccati failure mid-run names the step, time and state; an overflow in the truth simulation stops the run naming time and quantity; rank loss of J_float in the IK is damped and reported.
+//! Numerical faults during a run (issue 8 §3): a Riccati failure mid-run names the step, time and state; an overflow in the truth simulation stops the run naming time and quantity; rank loss of J_float in the IK is damped and reported; a runaway loop is stopped by the divergence guard.
 
 use ffsm_dynamics::FloatingState;
 use ffsm_dynamics::{DynamicsError, Model};
@@ -14,6 +14,23 @@ use nalgebra::DVector;
 fn planar2() -> Problem {
     let p = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/planar2.ron");
     Problem::from_ron_file(p).expect("planar2.ron loads")
+}
+
+/// One closed-loop run of `controller` along `d` from the scenario's initial state and weights.
+fn run_from_initial(
+    sc: &Problem,
+    d: &DesiredMotion,
+    controller: &mut dyn Controller,
+) -> Result<ffsm_planner::RunRecord, PlannerError> {
+    run_closed_loop(
+        sc.model(),
+        sc.ee_frame(),
+        d,
+        controller,
+        &sc.weights().initial,
+        &initial_state(sc),
+        &mut |_, _| {},
+    )
 }
 
 fn initial_state(sc: &Problem) -> FloatingState {
@@ -79,16 +96,7 @@ fn riccati_failure_mid_run_names_step_time_and_state() {
         from: 20,
         seen: None,
     };
-    let err = run_closed_loop(
-        sc.model(),
-        sc.ee_frame(),
-        &d,
-        &mut c,
-        &sc.weights().initial,
-        &initial_state(&sc),
-        &mut |_, _| {},
-    )
-    .unwrap_err();
+    let err = run_from_initial(&sc, &d, &mut c).unwrap_err();
     let seen = c.seen.clone().expect("the glitch was applied");
     match &err {
         PlannerError::SdreAtState {
@@ -312,16 +320,7 @@ fn an_unstable_loop_is_stopped_and_reported_as_a_divergence() {
     let sc = planar2();
     let (d, _) = desired_motion(&sc).unwrap();
     let mut c = ffsm_planner::ComputedTorquePd::new(sc.model(), 5.0, -1.0);
-    let err = run_closed_loop(
-        sc.model(),
-        sc.ee_frame(),
-        &d,
-        &mut c,
-        &sc.weights().initial,
-        &initial_state(&sc),
-        &mut |_, _| {},
-    )
-    .unwrap_err();
+    let err = run_from_initial(&sc, &d, &mut c).unwrap_err();
     match &err {
         PlannerError::Diverged {
             step, time, state, ..

@@ -101,7 +101,7 @@ impl CostateSweep {
             // g = B F X_des + B R⁻¹Bᵀλ, ẋ = A_cl x + g, u = F (X_des − x) + R⁻¹Bᵀλ
             let lam = &sweep.lambda[k];
             let ff = &st.rinv_bt * lam;
-            let mut g = &st.bf * &desired[k].x;
+            let mut g = st.bfx.clone();
             g.gemv(1.0, &st.b, &ff, 1.0);
             let mut xd = g.clone();
             xd.gemv(1.0, &st.acl, &x[k], 1.0);
@@ -188,7 +188,7 @@ impl CostateSweep {
                 let rinv_bt = gain.weights().r_inv() * sdc.b.transpose();
                 st.push(FrozenStep {
                     acl: acl.clone(),
-                    bf: &sdc.b * fb,
+                    bfx: &sdc.b * (fb * &s.x),
                     b: sdc.b.clone(),
                     f: fb.clone(),
                     rinv_bt,
@@ -259,12 +259,12 @@ impl CostateSweep {
     }
 }
 
-/// One step's frozen matrices of a sweep, kept for the prediction: A_cl, B F, B, F = R⁻¹BᵀK
-/// and R⁻¹Bᵀ.
+/// One step's frozen matrices of a sweep, kept for the prediction: A_cl, B F X_des, B,
+/// F = R⁻¹BᵀK and R⁻¹Bᵀ.
 #[derive(Clone, Debug)]
 struct FrozenStep {
     acl: DMatrix<f64>,
-    bf: DMatrix<f64>,
+    bfx: DVector<f64>,
     b: DMatrix<f64>,
     f: DMatrix<f64>,
     rinv_bt: DMatrix<f64>,
