@@ -1,9 +1,13 @@
 //! `cargo xtask reproduce [--out DIR]`: the paper's 7-DOF case end to end — loads robots/scenarios/paper-7dof.ron, runs the planning loop of Fig. 2 (SDRE on the reduced model, truth = full free-floating simulator), a trade-off study (R scaled, and the computed-torque baseline), and writes the report (default target/reproduce/).
 
-use ffsm_planner::study::{FRONT_FRACTIONS, front, run_study, tradeoff_and_ablations};
+use ffsm_planner::study::{
+    FRONT_FRACTIONS, PAPER_METHOD_R_SCALES, RobustnessController, front, paper_method_alone,
+    robustness, run_study, standard_perturbations, tradeoff_and_ablations,
+};
 use ffsm_planner::{PlanResult, Problem, Progress, from_spec, plan_prepared, prepare_motions};
 use ffsm_report::{
-    Front, FrontPoint, PaperFigures, ReportInput, StudyTables, TradeoffPoint, write_report,
+    Front, FrontPoint, PaperFigures, PaperMethod, ReportInput, Robustness, StudyTables,
+    TradeoffPoint, write_report,
 };
 use std::path::PathBuf;
 use std::time::Instant;
@@ -13,7 +17,6 @@ use std::time::Instant;
 const NOT_BUILT: &[&str] = &[
     "payload capacity is not run here (about 2 min on ffsm7): `ffsm capacity robots/scenarios/paper-7dof.ron` (docs/getting-started.md)",
     "the paper's own desired path (Figs. 4-5) is not given numerically: the scenario's joint-space quintic (docs/reproduction.md, \"Reproduction scenario\") is used instead",
-    "time-varying R(t) within a run (eq. 30 on the previous iteration's torque profile) not built: the costate sweep takes constant weights per run",
 ];
 
 /// The paper's claims that `reproduce` guards: the peak torque and the energy of the returned
@@ -112,12 +115,17 @@ fn progress_printer(label: String, t0: Instant) -> impl FnMut(Progress) {
 
 /// Runs the task.
 pub fn run(args: &[String]) -> Result<(), String> {
+    // Paths in messages, the report and summary.json are relative to the workspace root (no
+    // machine's absolute path in the output): the task runs from there; a relative --out is
+    // taken from the directory it was started in.
     let root = workspace_root();
-    let mut out = root.join("target/reproduce");
+    let start = std::env::current_dir().map_err(|e| format!("current directory: {e}"))?;
+    std::env::set_current_dir(&root).map_err(|e| format!("{}: {e}", root.display()))?;
+    let mut out = PathBuf::from("target/reproduce");
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
-            "--out" => out = PathBuf::from(it.next().ok_or("--out needs a directory")?),
+            "--out" => out = start.join(it.next().ok_or("--out needs a directory")?),
             other => {
                 return Err(format!(
                     "unknown argument `{other}` (usage: reproduce [--out DIR])"
@@ -127,7 +135,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
     }
     let t0 = Instant::now();
     let cpu0 = cpu_seconds();
-    let path = root.join("robots/scenarios/paper-7dof.ron");
+    let path = PathBuf::from("robots/scenarios/paper-7dof.ron");
     let sc = Problem::from_ron_file(&path).map_err(|e| e.to_string())?;
     eprintln!(
         "[{:6.1} s] loaded {}",
@@ -183,6 +191,43 @@ pub fn run(args: &[String]) -> Result<(), String> {
     let mut failed = study.failed;
     failed.extend(front_failed);
 
+    // The paper's method alone (ffsm_planner::study::paper_method_alone): the Fig. 2 loop with
+    // eq. 29 and the time-varying R(t) of eq. 30 on the desired path, over an R sweep.
+    let pm_t0 = std::time::Instant::now();
+    let pm_runs = paper_method_alone(&sc, &no_replan, &PAPER_METHOD_R_SCALES, &|label, p| {
+        if let Progress::IterationDone(s) = p {
+            let _guard = lines.lock();
+            eprintln!("[{:6.1} s] {label}: {s}", t0.elapsed().as_secs_f64());
+        }
+    })
+    .map_err(|e| e.to_string())?;
+    let paper_method = PaperMethod::from_runs(&pm_runs, pm_t0.elapsed().as_secs_f64());
+
+    // Robustness to model error (ffsm_planner::study::robustness): every controller on the
+    // re-planned path under each perturbation of the truth.
+    let rob_t0 = std::time::Instant::now();
+    let perturbations = standard_perturbations(&sc, &motions.desired);
+    let rob_runs = robustness(
+        &sc,
+        &res,
+        &motions,
+        &perturbations,
+        &RobustnessController::ALL,
+        &|label, p| {
+            if let Progress::Stage(s) | Progress::IterationDone(s) = p {
+                let _guard = lines.lock();
+                eprintln!("[{:6.1} s] {label}: {s}", t0.elapsed().as_secs_f64());
+            }
+        },
+    )
+    .map_err(|e| e.to_string())?;
+    let lim = sc.limits();
+    let robustness = Robustness::from_runs(
+        &rob_runs,
+        (lim.ee_position_tol, lim.ee_orientation_tol.to_degrees()),
+        rob_t0.elapsed().as_secs_f64(),
+    );
+
     let wall = t0.elapsed().as_secs_f64();
     let cpu = cpu_seconds().map(|c| c - cpu0.unwrap_or(0.0));
     let paper = paper_figures();
@@ -198,6 +243,8 @@ pub fn run(args: &[String]) -> Result<(), String> {
             points: front_points.clone(),
             wall_time_s: front_wall,
         },
+        robustness: robustness.clone(),
+        paper_method: paper_method.clone(),
         notes: {
             let mut n = vec![format!(
                 "wall time of the planning loop (with the re-planning) {main_wall:.2} s; of the trade-off front ({} re-plannings and tracked runs) {front_wall:.2} s; of the whole reproduction (with the trade-off and ablation runs) {wall:.2} s; CPU time {}",
@@ -329,6 +376,48 @@ pub fn run(args: &[String]) -> Result<(), String> {
             rise(&|p| p.1)
         );
     }
+    println!(
+        "the paper's method alone ({:.2} s; R, ξ_R scale: peak τ ratio, E ratio, max EE m / deg, feasible, iterations):",
+        paper_method.wall_time_s
+    );
+    for r in &paper_method.rows {
+        match (r.ratios, r.ee_errors) {
+            (Some((t, e)), Some((p, d))) => println!(
+                "  × {:<8} {t:.4}  {e:.4}  {p:.4} / {d:.3}  {}  {} (returned {})",
+                r.r_scale, r.feasible, r.iterations.0, r.iterations.1
+            ),
+            _ => println!(
+                "  × {:<8} stopped: {}",
+                r.r_scale,
+                r.failure.as_deref().unwrap_or_default()
+            ),
+        }
+    }
+    println!(
+        "robustness to model error ({:.2} s; perturbation, controller: max EE m / deg, peak τ ratio, within tolerance):",
+        robustness.wall_time_s
+    );
+    for r in &robustness.rows {
+        match (
+            r.max_ee_position_error,
+            r.max_ee_orientation_error_deg,
+            r.torque_ratio,
+        ) {
+            (Some(e), Some(d), Some(t)) => println!(
+                "  {:<72} {:<20} {e:.4} / {d:.3}  {t:.4}  {}",
+                r.perturbation, r.controller, r.within_tolerance
+            ),
+            _ => println!(
+                "  {:<72} {:<20} stopped: {}",
+                r.perturbation,
+                r.controller,
+                r.failure
+                    .as_deref()
+                    .and_then(|m| m.split(": state X").next())
+                    .unwrap_or_default()
+            ),
+        }
+    }
     println!("not built / not run:");
     for s in NOT_BUILT {
         println!("  - {s}");
@@ -387,6 +476,8 @@ fn write_front_runs(
             tradeoff: Vec::new(),
             ablations: Vec::new(),
             front: Front::default(),
+            robustness: Default::default(),
+            paper_method: Default::default(),
             notes: Vec::new(),
         };
         ffsm_report::write_run_files(d, &input).map_err(|e| e.to_string())

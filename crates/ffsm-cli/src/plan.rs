@@ -146,6 +146,8 @@ pub fn run(a: &PlanArgs) -> Result<(), CliError> {
             points: front_points,
             wall_time_s: front_t0.elapsed().as_secs_f64(),
         },
+        robustness: Default::default(),
+        paper_method: Default::default(),
         notes,
     };
     let files = write_report(&a.out, &input)?;

@@ -1,4 +1,4 @@
-//! Controllers of the closed loop: the `Controller` trait, the SDRE tracking controller on the reduced model (paper eq. 8, 12-15, 24, via ffsm-sdre), and a computed-torque PD baseline (an ablation, not the paper's method).
+//! Controllers of the closed loop: the `Controller` trait, the SDRE tracking controller on the reduced model (paper eq. 8, 12-15, 24, via ffsm-sdre), a computed-torque PD baseline (an ablation, not the paper's method) and open-loop feed-forward (a reference for the robustness study).
 
 use crate::PlannerError;
 use crate::desired::DesiredMotion;
@@ -53,6 +53,13 @@ pub trait Controller {
         let _ = (model, desired, weights);
         Ok(())
     }
+    /// Shifts the reference the controller tracks by (Δq, Δq̇) from the next `control` on: the
+    /// closed loop's end-effector outer loop
+    /// ([`crate::closed_loop::LoopOptions::ee_feedback_gain`]). Default: ignored (a controller
+    /// without feedback has no reference to shift).
+    fn set_reference_offset(&mut self, dq: &[f64], dqd: &[f64]) {
+        let _ = (dq, dqd);
+    }
     /// Writes the torque for grid sample `k` (time `desired.t[k]`) at the actual `state`.
     fn control(
         &mut self,
@@ -90,7 +97,43 @@ pub fn from_spec(
             *penalty,
             *gain_update_period,
         )?),
+        ControllerSpec::OpenLoop => Box::new(OpenLoopFeedForward),
     })
+}
+
+/// Reference: the tracked path's reduced inverse-dynamics torque τ_des(t_k) =
+/// H*(q_des) q̈_des + c*(q_des, q̇_des) (paper eq. 5, [`DesiredMotion::tau`]) applied open loop.
+/// On the model it was computed with it reproduces the path up to the integration error; under
+/// model error nothing corrects the drift, which is what the robustness study measures against
+/// the feedback laws. It ignores the weights and the state.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct OpenLoopFeedForward;
+
+impl Controller for OpenLoopFeedForward {
+    fn info(&self) -> ControllerInfo {
+        ControllerInfo {
+            kind: "open-loop feed-forward (reference)".into(),
+            order: None,
+            feedforward: true,
+            description: "the path's inverse-dynamics torque applied open loop, no feedback".into(),
+        }
+    }
+
+    fn uses_weights(&self) -> bool {
+        false
+    }
+
+    fn control(
+        &mut self,
+        _model: &Model,
+        desired: &DesiredMotion,
+        k: usize,
+        _state: &FloatingState,
+        tau: &mut DVector<f64>,
+    ) -> Result<(), PlannerError> {
+        tau.copy_from(&desired.tau[k]);
+        Ok(())
+    }
 }
 
 /// Baseline: computed torque along the desired path with PD on the joint error,
@@ -102,6 +145,8 @@ pub struct ComputedTorquePd {
     kp: f64,
     kd: f64,
     acc: DVector<f64>,
+    /// Reference offset (Δq; Δq̇) of the end-effector outer loop.
+    offset: DVector<f64>,
 }
 
 impl ComputedTorquePd {
@@ -112,6 +157,7 @@ impl ComputedTorquePd {
             kp: natural_frequency * natural_frequency,
             kd: 2.0 * damping_ratio * natural_frequency,
             acc: DVector::zeros(model.nq()),
+            offset: DVector::zeros(2 * model.nq()),
         }
     }
 }
@@ -133,6 +179,24 @@ impl Controller for ComputedTorquePd {
         false
     }
 
+    fn prepare(
+        &mut self,
+        _model: &Model,
+        _desired: &DesiredMotion,
+        _weights: &PlanWeights,
+    ) -> Result<(), PlannerError> {
+        self.offset.fill(0.0);
+        Ok(())
+    }
+
+    fn set_reference_offset(&mut self, dq: &[f64], dqd: &[f64]) {
+        let n = dq.len().min(self.offset.len() / 2);
+        for i in 0..n {
+            self.offset[i] = dq[i];
+            self.offset[n + i] = dqd[i];
+        }
+    }
+
     fn control(
         &mut self,
         model: &Model,
@@ -151,10 +215,11 @@ impl Controller for ComputedTorquePd {
             0,
         )
         .map_err(PlannerError::dynamics("computed-torque control", Some(t)))?;
-        for i in 0..state.q.len() {
+        let n = state.q.len();
+        for i in 0..n {
             self.acc[i] = desired.qdd[k][i]
-                + self.kd * (desired.qd[k][i] - state.qd[i])
-                + self.kp * (desired.q[k][i] - state.q[i]);
+                + self.kd * (desired.qd[k][i] + self.offset[n + i] - state.qd[i])
+                + self.kp * (desired.q[k][i] + self.offset[i] - state.q[i]);
         }
         tau.gemv(1.0, &self.data.ff.h_star, &self.acc, 0.0);
         *tau += &self.data.ff.c_star;
@@ -206,6 +271,13 @@ pub struct SdreController {
     planned: Option<Planned>,
     /// τ* at the current step (interpolated), preallocated.
     tau_ref: DVector<f64>,
+    /// The run's time-varying diag R(t_k) (paper eq. 30 along the run), if any.
+    r_profile: Option<Vec<Vec<f64>>>,
+    /// The diag R last set in the gain, and the matrix buffer.
+    r_set: Vec<f64>,
+    r_mat: DMatrix<f64>,
+    /// Reference offset (Δq; Δq̇) of the end-effector outer loop.
+    offset: DVector<f64>,
     x: DVector<f64>,
     x_des: DVector<f64>,
     lam: DVector<f64>,
@@ -247,6 +319,10 @@ impl SdreController {
             sweep: None,
             planned: None,
             tau_ref: DVector::zeros(n),
+            r_profile: None,
+            r_set: vec![0.0; n],
+            r_mat: DMatrix::zeros(n, n),
+            offset: DVector::zeros(2 * n),
             law,
             x: DVector::zeros(2 * n),
             x_des: DVector::zeros(2 * n),
@@ -278,6 +354,14 @@ impl Controller for SdreController {
         }
     }
 
+    fn set_reference_offset(&mut self, dq: &[f64], dqd: &[f64]) {
+        let n = dq.len().min(self.offset.len() / 2);
+        for i in 0..n {
+            self.offset[i] = dq[i];
+            self.offset[n + i] = dqd[i];
+        }
+    }
+
     fn prepare(
         &mut self,
         _model: &Model,
@@ -285,16 +369,46 @@ impl Controller for SdreController {
         weights: &PlanWeights,
     ) -> Result<(), PlannerError> {
         let n = self.sys.input_dim();
-        let w = Weights::new(
-            2 * n,
-            n,
-            6,
-            DMatrix::from_diagonal(&DVector::from_column_slice(&weights.q)),
-            DMatrix::from_diagonal(&DVector::from_column_slice(&weights.r)),
-            DMatrix::from_diagonal(&DVector::from_column_slice(&weights.s)),
-        )
-        .map_err(PlannerError::sdre("setting the weights", None))?;
-        check_held_loop(&mut self.sys, &w, desired)?;
+        self.offset.fill(0.0);
+        let weights_with = |r: &[f64]| {
+            Weights::new(
+                2 * n,
+                n,
+                6,
+                DMatrix::from_diagonal(&DVector::from_column_slice(&weights.q)),
+                DMatrix::from_diagonal(&DVector::from_column_slice(r)),
+                DMatrix::from_diagonal(&DVector::from_column_slice(&weights.s)),
+            )
+            .map_err(PlannerError::sdre("setting the weights", None))
+        };
+        self.r_profile = weights.r_profile.clone().filter(|p| !p.is_empty());
+        if let Some(p) = &self.r_profile {
+            if self.gain_spec != SdreGainSpec::Exact {
+                return Err(PlannerError::InvalidArgument {
+                    name: "weights.adaptation.time_varying_r_window_s",
+                    reason: "a time-varying R(t) needs the exact pointwise SDRE (controller gain: Exact); the Taylor series expands about one weight set".into(),
+                });
+            }
+            if self.feedforward && self.law.penalty() != TorquePenalty::Total {
+                return Err(PlannerError::InvalidArgument {
+                    name: "weights.adaptation.time_varying_r_window_s",
+                    reason: "a time-varying R(t) with the costate feed-forward is built for the total-torque penalty (penalty: Total)".into(),
+                });
+            }
+            // the sampling check with the smallest R of the profile per joint: the fastest gains
+            let mut lo = p[0].clone();
+            for rk in p {
+                for (l, x) in lo.iter_mut().zip(rk) {
+                    *l = l.min(*x);
+                }
+            }
+            check_held_loop(&mut self.sys, &weights_with(&lo)?, desired)?;
+        }
+        let w = weights_with(weights.r_at(0))?;
+        self.r_set.copy_from_slice(weights.r_at(0));
+        if self.r_profile.is_none() {
+            check_held_loop(&mut self.sys, &w, desired)?;
+        }
         let x0 = desired.state(0);
         let mut gain = match self.gain_spec {
             SdreGainSpec::Exact => Gain::Exact(Box::new(
@@ -329,17 +443,32 @@ impl Controller for SdreController {
                 })
                 .collect();
             self.planned = None;
+            let schedule: Option<Vec<DMatrix<f64>>> = self.r_profile.as_ref().map(|_| {
+                (0..desired.len())
+                    .step_by(self.law.gain_update_period())
+                    .map(|k| DMatrix::from_diagonal(&DVector::from_column_slice(weights.r_at(k))))
+                    .collect()
+            });
             let sweep = if samples.len() < 2 {
                 None
             } else if self.law.penalty() == TorquePenalty::Total {
-                let (sweep, pred) = CostateSweep::compute_with_prediction(
+                let (sweep, pred) = CostateSweep::compute_with_prediction_scheduled(
                     &mut self.sys,
                     gain.as_dyn(),
                     &samples,
                     TorquePenalty::Total,
                     &desired.state(0),
+                    schedule.as_deref(),
                 )
                 .map_err(PlannerError::sdre("the costate sweep", None))?;
+                if schedule.is_some() {
+                    // the run starts from R(t_0) again
+                    gain.as_dyn()
+                        .set_input_weight(&DMatrix::from_diagonal(&DVector::from_column_slice(
+                            weights.r_at(0),
+                        )))
+                        .map_err(PlannerError::sdre("setting R(t_0)", None))?;
+                }
                 // τ* = H*(q*) q̈* + c*(q*, q̇*): the torque that makes the true reduced dynamics
                 // follow the planned trajectory (eq. 5)
                 let mut data = Data::new(self.sys.model());
@@ -368,6 +497,7 @@ impl Controller for SdreController {
                     self.law.gain_update_period(),
                 )
                 .map_err(PlannerError::sdre("building the tracking law", None))?;
+                check_planned(&pred.x, &samples, n)?;
                 self.planned = Some((pred.x, taus, track));
                 // λ_ff is in the planned trajectory; the law does not read it again
                 drop(sweep);
@@ -409,6 +539,25 @@ impl Controller for SdreController {
             reason: "control() called before prepare()".into(),
         })?;
         let g = gain.as_dyn();
+        if let Some(p) = &self.r_profile
+            && k.is_multiple_of(self.law.gain_update_period())
+        {
+            // R(t_k), set when it moved by more than 0.1 % since the last update
+            let rk = &p[k.min(p.len() - 1)];
+            if rk
+                .iter()
+                .zip(&self.r_set)
+                .any(|(a, b)| (a - b).abs() > 1e-3 * b.abs())
+            {
+                self.r_set.copy_from_slice(rk);
+                self.r_mat.fill(0.0);
+                for (i, x) in rk.iter().enumerate() {
+                    self.r_mat[(i, i)] = *x;
+                }
+                g.set_input_weight(&self.r_mat)
+                    .map_err(PlannerError::sdre("setting R(t)", Some(t)))?;
+            }
+        }
         for i in 0..n {
             self.x[i] = state.q[i];
             self.x[n + i] = state.qd[i];
@@ -424,6 +573,7 @@ impl Controller for SdreController {
             self.x_des.copy_from(&xs[j]);
             self.x_des *= 1.0 - w;
             self.x_des.axpy(w, &xs[j1], 1.0);
+            self.x_des += &self.offset;
             self.tau_ref.copy_from(&taus[j]);
             self.tau_ref *= 1.0 - w;
             self.tau_ref.axpy(w, &taus[j1], 1.0);
@@ -441,6 +591,7 @@ impl Controller for SdreController {
                 .map_err(gain_failure(k, t, &self.x))?;
             return Ok(());
         }
+        self.x_des += &self.offset;
         let lam = match &self.sweep {
             Some(s) => {
                 s.at(t, &mut self.lam).map_err(PlannerError::sdre(
@@ -465,6 +616,71 @@ impl Controller for SdreController {
             .map_err(gain_failure(k, t, &self.x))?;
         Ok(())
     }
+}
+
+/// The smallest joint excursion (rad or m) [`check_planned`] measures a planned trajectory's
+/// deviation against, for motions that barely move.
+pub const PLANNED_DEVIATION_FLOOR: f64 = 0.1;
+
+/// [`check_planned`] refuses a planned joint deviation above this factor times the desired
+/// motion's largest joint excursion. Measured: the paper case at Q/R = 1e3 plans 4.1 × its
+/// excursion and diverges, at Q/R = 1e4 0.81 × and runs; a planar arm sent past its reach plans
+/// 1.02 × (the deviation the singularity imposes, whatever Q) and runs.
+pub const PLANNED_DEVIATION_FACTOR: f64 = 2.0;
+
+/// Refuses a planned trajectory x* (the total-torque law's, on the frozen SDC models at X_des)
+/// that departs from the desired path by more than the whole move: a joint deviation
+/// |q*_i − q_des,i| above [`PLANNED_DEVIATION_FACTOR`] × the desired motion's largest joint
+/// excursion from its start (at least [`PLANNED_DEVIATION_FLOOR`]), or a joint-rate deviation above
+/// [`crate::closed_loop::DIVERGENCE_RATE_FACTOR`] × the largest desired joint rate (the
+/// divergence guard's bound). The frozen models are linearizations at X_des, and a plan that far
+/// from it is not one the true system follows: measured on the paper scenario without
+/// re-planning, Q/R = 1e3 plans a 4.3 rad deviation (the move's excursion is 1.05 rad) and the
+/// run diverged at t = 63 s; Q/R = 1e4 plans 0.85 rad and runs to the end. The error names the
+/// time, the joint and the fix (raise Q or lower R).
+fn check_planned(
+    xs: &[DVector<f64>],
+    samples: &[DesiredSample],
+    n: usize,
+) -> Result<(), PlannerError> {
+    use crate::closed_loop::{DIVERGENCE_RATE_FACTOR, DIVERGENCE_RATE_FLOOR};
+    let scale = samples
+        .iter()
+        .flat_map(|s| (0..n).map(move |i| s.x[n + i].abs()))
+        .fold(DIVERGENCE_RATE_FLOOR, f64::max);
+    let bound = DIVERGENCE_RATE_FACTOR * scale;
+    // the desired motion's own largest joint excursion from its start (at least
+    // PLANNED_DEVIATION_FLOOR)
+    let excursion = samples
+        .iter()
+        .flat_map(|s| (0..n).map(move |i| (s.x[i] - samples[0].x[i]).abs()))
+        .fold(PLANNED_DEVIATION_FLOOR, f64::max);
+    let allowed = PLANNED_DEVIATION_FACTOR * excursion;
+    for (x, s) in xs.iter().zip(samples) {
+        for i in 0..n {
+            let dq = (x[i] - s.x[i]).abs();
+            if dq.is_nan() || dq > allowed {
+                return Err(PlannerError::WeightsTooLoose {
+                    time: s.t,
+                    what: format!(
+                        "joint {} deviation |q* − q_des| = {dq:.3e} above {PLANNED_DEVIATION_FACTOR} × the desired motion's largest joint excursion ({excursion:.3e})",
+                        i + 1
+                    ),
+                });
+            }
+            let dev = (x[n + i] - s.x[n + i]).abs();
+            if dev.is_nan() || dev > bound {
+                return Err(PlannerError::WeightsTooLoose {
+                    time: s.t,
+                    what: format!(
+                        "joint {} rate deviation |q̇* − q̇_des| = {dev:.3e} above {DIVERGENCE_RATE_FACTOR} × the largest desired joint rate ({scale:.3e})",
+                        i + 1
+                    ),
+                });
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The error of a failed gain update at step `k` (time `t`) and state `x`.

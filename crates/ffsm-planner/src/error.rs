@@ -84,6 +84,17 @@ pub enum PlannerError {
         /// The actual state X = [q; q̇] (rad, rad/s).
         state: Vec<f64>,
     },
+    /// The trajectory the total-torque SDRE law plans on its frozen models departs so far from
+    /// the desired path that no run could realize it (checked before the run).
+    #[error(
+        "the SDRE weights are too loose for the planned trajectory: at t = {time} s of the plan, {what}. The total-torque law trades tracking for torque on models linearized at the desired path, and this far from it the plan is not one the true system follows: raise Q or lower R (the paper's weights have Q/R = 1e10)"
+    )]
+    WeightsTooLoose {
+        /// Time along the plan (s).
+        time: f64,
+        /// What exceeded its bound, with the values.
+        what: String,
+    },
     /// The SDRE gain (a CARE at the current state, or its Taylor series) failed during a
     /// closed-loop run: names the step, the time and the state at which it happened.
     #[error(
@@ -131,6 +142,18 @@ pub enum PlannerError {
         /// The solver's message.
         reason: String,
     },
+    /// A closed-loop run of the planning loop failed: names the scenario and the iteration
+    /// around the run's own error (which names the time, the state and the likely cause).
+    #[error("scenario `{}`, planning iteration {iteration}: {source}", file.display())]
+    InRun {
+        /// The scenario file (or label).
+        file: PathBuf,
+        /// 1-based iteration of the Fig. 2 loop.
+        iteration: usize,
+        /// The run's error.
+        #[source]
+        source: Box<PlannerError>,
+    },
     /// An argument given to a library function is invalid (dimensions, empty series, ...).
     #[error("invalid argument `{name}`: {reason}")]
     InvalidArgument {
@@ -153,6 +176,14 @@ fn time_suffix(t: Option<f64>) -> String {
 }
 
 impl PlannerError {
+    /// The error itself, or the run's error inside [`PlannerError::InRun`].
+    pub fn innermost(&self) -> &PlannerError {
+        match self {
+            PlannerError::InRun { source, .. } => source.innermost(),
+            e => e,
+        }
+    }
+
     /// Wraps a dynamics error with context and time.
     pub(crate) fn dynamics(
         context: &'static str,

@@ -222,6 +222,13 @@ pub struct AdaptationSpec {
     /// the previous iteration's torque exceeded a limit (0 < f < 0.5); default 0.05.
     #[serde(default = "d_margin")]
     pub min_margin_fraction: f64,
+    /// When set, eq. 30 gives a time-varying R(t) for the next run instead of one R per joint:
+    /// evaluated at every sample of the previous run's torque, its margin smoothed by a running
+    /// minimum then a running mean over this window (s, > 0) so that R neither chatters nor
+    /// drops just before a peak (`crate::adapt::r_profile_update`); needs the exact SDRE gain.
+    /// Default: none (whole-run R).
+    #[serde(default)]
+    pub time_varying_r_window_s: Option<f64>,
 }
 
 fn d_q_raise() -> f64 {
@@ -239,6 +246,7 @@ fn d_adapt() -> AdaptationSpec {
         q_raise_factor: d_q_raise(),
         r_max_step: d_r_step(),
         min_margin_fraction: d_margin(),
+        time_varying_r_window_s: None,
     }
 }
 
@@ -307,6 +315,10 @@ pub enum ControllerSpec {
         /// ζ of the error dynamics.
         damping_ratio: f64,
     },
+    /// Reference (not the paper's method): the tracked path's reduced inverse-dynamics torque
+    /// τ_des = H*(q_des) q̈_des + c*(q_des, q̇_des) (eq. 5) applied open loop, no feedback; exact
+    /// on a perfect model, it shows what feedback adds under model error.
+    OpenLoop,
 }
 
 fn d_period() -> usize {
@@ -334,6 +346,12 @@ pub struct PlanningSpec {
     /// Largest number of closed-loop runs (≥ 1).
     #[serde(default = "d_iters")]
     pub max_iterations: usize,
+    /// Gain K (1/s, > 0) of the closed loop's end-effector outer loop: the reference the
+    /// controller tracks is shifted by δ, δ̇ = J_float⁺ K e with e the pose error of the actual
+    /// end effector against the planned path's own (`crate::closed_loop::LoopOptions`); default
+    /// none (joint-space tracking only).
+    #[serde(default)]
+    pub ee_feedback_gain: Option<f64>,
 }
 
 fn d_iters() -> usize {
@@ -344,6 +362,7 @@ impl Default for PlanningSpec {
     fn default() -> Self {
         PlanningSpec {
             max_iterations: d_iters(),
+            ee_feedback_gain: None,
         }
     }
 }
@@ -385,6 +404,10 @@ pub struct ScenarioFile {
     /// only; [`ReplanSpec`]).
     #[serde(default)]
     pub replan: Option<ReplanSpec>,
+    /// Optional model error of the truth simulator against the controller's model ([`TruthSpec`];
+    /// default: the truth is the controller's model, noise-free).
+    #[serde(default)]
+    pub truth: Option<TruthSpec>,
     /// Confirms that the per-joint entries of a prismatic joint are in m, m/s and N (required
     /// when the robot has a prismatic joint, so that no file written for degrees is read
     /// silently in metres); default false.
@@ -427,6 +450,72 @@ pub enum ReplanObjective {
         /// Weight of the energy ratio (≥ 0).
         energy_weight: f64,
     },
+}
+
+/// How the truth simulator differs from the model the controller and the planner use (scenario
+/// field `truth`; docs/reproduction.md, "Model error of the truth"): the payload's mass, inertia
+/// and centre of mass, viscous joint friction, and seeded Gaussian noise on the applied torque
+/// and on the joint measurements the controller reads. Every field is optional; an empty
+/// section `truth: Some(())` is the nominal truth.
+///
+/// ```ron
+/// truth: Some((
+///     payload_mass_scale: 1.2,            // truth payload mass = 1.2 × the model's
+///     payload_inertia_scale: 1.2,         // default: payload_mass_scale (same shape)
+///     payload_com_offset_m: (0.1, 0.0, 0.0),  // added to the payload's com (attach frame, m)
+///     joint_viscous_friction: [50.0],     // τ_f = −b q̇ (N·m·s/rad or N·s/m), 1 or n entries
+///     torque_noise_std: [1.0],            // N·m or N, per step, 1 or n entries
+///     joint_position_noise_std_deg: [0.001],  // measurement noise (deg or m)
+///     joint_rate_noise_std_deg_s: [0.0001],   // measurement noise (deg/s or m/s)
+///     seed: 1,
+/// )),
+/// ```
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TruthSpec {
+    /// Truth payload mass over the model's (> 0; default 1).
+    #[serde(default = "d_one")]
+    pub payload_mass_scale: f64,
+    /// Truth payload rotational inertia over the model's (> 0; default: `payload_mass_scale`).
+    #[serde(default)]
+    pub payload_inertia_scale: Option<f64>,
+    /// Offset added to the payload's centre of mass, in its attach frame (m; default 0).
+    #[serde(default)]
+    pub payload_com_offset_m: (f64, f64, f64),
+    /// Viscous friction coefficients b ≥ 0 of τ_f = −b q̇ (1 or n entries; default none).
+    #[serde(default)]
+    pub joint_viscous_friction: Vec<f64>,
+    /// Standard deviations of the Gaussian noise added to the applied torque, drawn once per
+    /// grid step (N·m or N; 1 or n entries; default none).
+    #[serde(default)]
+    pub torque_noise_std: Vec<f64>,
+    /// Standard deviations of the joint position measurement noise (deg, or m for a prismatic
+    /// joint; 1 or n entries; default none).
+    #[serde(default)]
+    pub joint_position_noise_std_deg: Vec<f64>,
+    /// Standard deviations of the joint rate measurement noise (deg/s, or m/s; 1 or n entries;
+    /// default none).
+    #[serde(default)]
+    pub joint_rate_noise_std_deg_s: Vec<f64>,
+    /// Seed of the noise (the same seed gives the same run).
+    #[serde(default)]
+    pub seed: u64,
+}
+
+impl Default for TruthSpec {
+    /// The nominal truth: no model error, no friction, no noise (what `truth: Some(())` reads as).
+    fn default() -> TruthSpec {
+        TruthSpec {
+            payload_mass_scale: 1.0,
+            payload_inertia_scale: None,
+            payload_com_offset_m: (0.0, 0.0, 0.0),
+            joint_viscous_friction: Vec::new(),
+            torque_noise_std: Vec::new(),
+            joint_position_noise_std_deg: Vec::new(),
+            joint_rate_noise_std_deg_s: Vec::new(),
+            seed: 0,
+        }
+    }
 }
 
 /// Options of the re-planning (scenario field `replan`): the sequential convex programming

@@ -126,6 +126,18 @@ pub struct IkConditioning {
 
 /// The min(rows, cols)-th singular value of `j` (the smallest one that is not structurally
 /// zero), from the eigenvalues of the smaller Gram matrix.
+/// The damped least-squares factor of a 6×n task Jacobian J: the Cholesky factor of
+/// JJᵀ + λ²1, so that q̇ = Jᵀ(JJᵀ + λ²1)⁻¹ ẋ is the damped least-squares inverse of ẋ = J q̇
+/// (Nakamura & Hanafusa 1986; Wampler 1986). `None` when the factorization fails (non-finite J).
+/// Used by the IK and by the closed loop's end-effector outer loop.
+pub(crate) fn dls_factor(
+    j: &nalgebra::DMatrix<f64>,
+    damping: f64,
+) -> Option<nalgebra::Cholesky<f64, nalgebra::U6>> {
+    let m = j * j.transpose();
+    (Matrix6::from_fn(|r, c| m[(r, c)]) + Matrix6::identity() * damping.powi(2)).cholesky()
+}
+
 fn min_singular_value(j: &nalgebra::DMatrix<f64>) -> f64 {
     let g = if j.ncols() <= j.nrows() {
         j.transpose() * j
@@ -213,12 +225,8 @@ pub fn solve_ik(
                 j[(r, c)] *= l;
             }
         }
-        let jjt: Matrix6<f64> = {
-            let m = &j * j.transpose();
-            Matrix6::from_fn(|r, c| m[(r, c)]) + Matrix6::identity() * spec.damping.powi(2)
-        };
         let sigma_min = min_singular_value(&j);
-        let chol = jjt.cholesky().ok_or_else(|| PlannerError::Ik {
+        let chol = dls_factor(&j, spec.damping).ok_or_else(|| PlannerError::Ik {
             time: t,
             reason: "JJᵀ + λ²1 is not positive definite".into(),
         })?;

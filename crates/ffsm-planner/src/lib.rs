@@ -45,9 +45,14 @@ pub mod study;
 pub mod trajectory;
 pub mod weights;
 
-pub use closed_loop::{RunRecord, metrics as run_metrics, metrics_against, run_closed_loop};
+pub use closed_loop::{
+    LoopOptions, RunRecord, metrics as run_metrics, metrics_against, run_closed_loop,
+    run_closed_loop_with_truth,
+};
 pub use constraints::{ConstraintCheck, ConstraintKind, ConstraintReport};
-pub use controller::{ComputedTorquePd, Controller, ControllerInfo, SdreController, from_spec};
+pub use controller::{
+    ComputedTorquePd, Controller, ControllerInfo, OpenLoopFeedForward, SdreController, from_spec,
+};
 pub use desired::DesiredMotion;
 pub use error::PlannerError;
 pub use file::ScenarioFile;
@@ -56,6 +61,6 @@ pub use plan::{
     IkSummary, IterationSummary, Motions, PlanResult, Progress, desired_motion, plan,
     plan_prepared, plan_with, prepare_motions, replanned_motion,
 };
-pub use problem::{Grid, JointInfo, Limits, Motion, Problem, WeightSettings};
+pub use problem::{Grid, JointInfo, Limits, Motion, Problem, TruthModel, WeightSettings};
 pub use trajectory::{JointTrajectory, PolynomialMove, SampledTrajectory};
 pub use weights::PlanWeights;

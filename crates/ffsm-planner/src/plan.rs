@@ -2,7 +2,7 @@
 
 use crate::PlannerError;
 use crate::adapt::{AdaptationNote, adapt};
-use crate::closed_loop::{RunRecord, metrics_against, run_closed_loop};
+use crate::closed_loop::{LoopOptions, RunRecord, metrics_against, run_closed_loop_with_truth};
 use crate::constraints::{ConstraintReport, check};
 use crate::controller::{Controller, ControllerInfo, from_spec};
 use crate::desired::DesiredMotion;
@@ -293,9 +293,11 @@ pub fn plan_prepared(
         None => (None, None),
     };
     let target = tracked.as_ref().unwrap_or(&desired);
-    let mut data = Data::new(pb.model());
+    // the truth starts at rest with zero momentum of its own (model error included)
+    let truth_model = pb.truth().map_or(pb.model(), |t| t.model());
+    let mut data = Data::new(truth_model);
     let initial =
-        FloatingState::zero_momentum(pb.model(), &mut data, pb.base_pose0(), pb.q0(), pb.qd0())
+        FloatingState::zero_momentum(truth_model, &mut data, pb.base_pose0(), pb.q0(), pb.qd0())
             .map_err(PlannerError::dynamics("the initial state", Some(0.0)))?;
     let limits = pb.limits();
     let wspec = pb.weights();
@@ -309,10 +311,16 @@ pub fn plan_prepared(
     let mut best: Option<(usize, RunRecord, f64)> = None;
     let mut feasible = false;
     let mut aborted = None;
+    // the error of a failed first run the loop adapted past (reported if no run ever ends)
+    let mut first_failure: Option<PlannerError> = None;
     for it in 1..=budget {
         progress(Progress::Stage(format!("closed-loop run {it}/{budget}")));
-        let run = run_closed_loop(
+        let run = run_closed_loop_with_truth(
             pb.model(),
+            &LoopOptions {
+                truth: pb.truth(),
+                ee_feedback_gain: pb.ee_feedback_gain(),
+            },
             pb.ee_frame(),
             target,
             controller,
@@ -337,7 +345,10 @@ pub fn plan_prepared(
                 let bi = best.as_ref().map_or(0, |b| b.0);
                 let toward = back_off(&iterations[bi].weights, &weights);
                 if it == budget || toward == weights {
-                    let msg = format!("iteration {it} aborted: {e}");
+                    let msg = format!(
+                        "iteration {it} aborted (scenario `{}`): {e}",
+                        pb.file().display()
+                    );
                     progress(Progress::IterationDone(msg.clone()));
                     aborted = Some(msg);
                     break;
@@ -349,7 +360,35 @@ pub fn plan_prepared(
                 weights = toward;
                 continue;
             }
-            Err(e) => return Err(e),
+            // A first run that ran away or whose gain failed mid-run: no best run to back off
+            // towards, so the weights adapt the way a tracking failure does (Q raised: the loose
+            // feedback of a large R or a small Q is what let the run leave the path; gains too
+            // fast for dt were refused before the run) while the budget lasts.
+            Err(e)
+                if it < budget
+                    && matches!(
+                        e,
+                        PlannerError::Diverged { .. }
+                            | PlannerError::WeightsTooLoose { .. }
+                            | PlannerError::SdreAtState { .. }
+                            | PlannerError::NonFinite { .. }
+                    ) =>
+            {
+                let f = wspec.adaptation.q_raise_factor;
+                progress(Progress::IterationDone(format!(
+                    "iteration {it} failed ({e}); Q raised by ×{f} for the next run"
+                )));
+                first_failure = Some(e);
+                weights.q.iter_mut().for_each(|x| *x *= f);
+                continue;
+            }
+            Err(e) => {
+                return Err(PlannerError::InRun {
+                    file: pb.file().to_path_buf(),
+                    iteration: it,
+                    source: Box::new(e),
+                });
+            }
         };
         let m = metrics_against(&desired, target, &rec, &weights);
         let report = check(&rec, limits, desired.dt);
@@ -425,10 +464,19 @@ pub fn plan_prepared(
         }
         weights = next;
     }
-    let (best_index, best_run, _) = best.ok_or(PlannerError::InvalidArgument {
-        name: "planning.max_iterations",
-        reason: "no iteration was run".into(),
-    })?;
+    let Some((best_index, best_run, _)) = best else {
+        return Err(match first_failure {
+            Some(e) => PlannerError::InRun {
+                file: pb.file().to_path_buf(),
+                iteration: 1,
+                source: Box::new(e),
+            },
+            None => PlannerError::InvalidArgument {
+                name: "planning.max_iterations",
+                reason: "no iteration was run".into(),
+            },
+        });
+    };
     Ok(PlanResult {
         desired,
         tracked,
@@ -463,9 +511,25 @@ fn back_off(best: &PlanWeights, current: &PlanWeights) -> PlanWeights {
             })
             .collect()
     };
+    // a time-varying R backs off sample by sample (towards the best run's constant R where it
+    // had none)
+    let r_profile = match (&best.r_profile, &current.r_profile) {
+        (None, None) => None,
+        (b, Some(c)) => Some(
+            c.iter()
+                .enumerate()
+                .map(|(k, rc)| {
+                    let rb = b.as_ref().map_or(&best.r, |p| &p[k.min(p.len() - 1)]);
+                    mid(rb, rc)
+                })
+                .collect(),
+        ),
+        (Some(b), None) => Some(b.iter().map(|rb| mid(rb, &current.r)).collect()),
+    };
     PlanWeights {
         q: mid(&best.q, &current.q),
         r: mid(&best.r, &current.r),
         s: mid(&best.s, &current.s),
+        r_profile,
     }
 }

@@ -13,8 +13,8 @@
 
 use crate::PlannerError;
 use crate::file::{
-    AdaptationSpec, ControllerSpec, ErrorNorm, IkSpec, MAX_GRID_STEPS, MotionSpec, PositionLimits,
-    Profile, ReplanSpec, ScenarioFile, parse_ron,
+    AdaptationSpec, ControllerSpec, ErrorNorm, IkSpec, MAX_GRID_STEPS, MotionSpec, PenaltySpec,
+    PositionLimits, Profile, ReplanSpec, ScenarioFile, SdreGainSpec, TruthSpec, parse_ron,
 };
 use crate::ik::Waypoint;
 use crate::trajectory::PolynomialMove;
@@ -160,7 +160,137 @@ pub struct Problem {
     controller: ControllerSpec,
     grid: Grid,
     max_iterations: usize,
+    ee_feedback_gain: Option<f64>,
     replan: Option<ReplanSpec>,
+    truth: Option<TruthModel>,
+}
+
+/// The truth simulator of a problem with a `truth` section, in SI units: the model the truth
+/// integrates (the payload's mass, inertia and centre of mass changed by the section), the
+/// viscous joint friction τ_f = −b q̇ it adds to the applied torque, and the standard deviations
+/// of the seeded Gaussian noise on the applied torque and on the joint measurements the
+/// controller reads. The controller and the planner keep [`Problem::model`].
+#[derive(Debug, Clone)]
+pub struct TruthModel {
+    spec: TruthSpec,
+    model: Model,
+    friction: Vec<f64>,
+    torque_noise: Vec<f64>,
+    position_noise: Vec<f64>,
+    rate_noise: Vec<f64>,
+}
+
+impl TruthModel {
+    /// The section as written (for reports).
+    pub fn spec(&self) -> &TruthSpec {
+        &self.spec
+    }
+    /// The model the truth simulator integrates.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+    /// Viscous friction b per joint (N·m·s/rad or N·s/m).
+    pub fn friction(&self) -> &[f64] {
+        &self.friction
+    }
+    /// Torque noise standard deviation per joint (N·m or N).
+    pub fn torque_noise(&self) -> &[f64] {
+        &self.torque_noise
+    }
+    /// Joint position measurement noise standard deviation per joint (rad or m).
+    pub fn position_noise(&self) -> &[f64] {
+        &self.position_noise
+    }
+    /// Joint rate measurement noise standard deviation per joint (rad/s or m/s).
+    pub fn rate_noise(&self) -> &[f64] {
+        &self.rate_noise
+    }
+    /// The noise seed.
+    pub fn seed(&self) -> u64 {
+        self.spec.seed
+    }
+    /// True when any noise is set.
+    pub fn has_noise(&self) -> bool {
+        [&self.torque_noise, &self.position_noise, &self.rate_noise]
+            .iter()
+            .any(|v| v.iter().any(|&x| x > 0.0))
+    }
+}
+
+/// Validates a `truth` section against the robot and builds the truth model from the bare
+/// robot and the (model's) payload.
+fn build_truth(
+    f: &Path,
+    bare: &Model,
+    payload: Option<&Payload>,
+    joints: &[JointInfo],
+    spec: &TruthSpec,
+) -> Result<TruthModel, PlannerError> {
+    let n = joints.len();
+    positive(f, "truth.payload_mass_scale", spec.payload_mass_scale)?;
+    let inertia_scale = spec
+        .payload_inertia_scale
+        .unwrap_or(spec.payload_mass_scale);
+    positive(f, "truth.payload_inertia_scale", inertia_scale)?;
+    let off = [
+        spec.payload_com_offset_m.0,
+        spec.payload_com_offset_m.1,
+        spec.payload_com_offset_m.2,
+    ];
+    finite(f, "truth.payload_com_offset_m", &off)?;
+    let changes_payload =
+        spec.payload_mass_scale != 1.0 || inertia_scale != 1.0 || off.iter().any(|&x| x != 0.0);
+    let model = match payload {
+        Some(p0) => {
+            let mut p = p0.clone();
+            p.mass *= spec.payload_mass_scale;
+            for v in [
+                &mut p.inertia.ixx,
+                &mut p.inertia.iyy,
+                &mut p.inertia.izz,
+                &mut p.inertia.ixy,
+                &mut p.inertia.ixz,
+                &mut p.inertia.iyz,
+            ] {
+                *v *= inertia_scale;
+            }
+            for (c, d) in p.com.iter_mut().zip(off) {
+                *c += d;
+            }
+            bare.with_payload(&p).map_err(model_err(f))?
+        }
+        None if changes_payload => {
+            return Err(field_err(
+                f,
+                "truth",
+                "changes the payload, but the scenario has no `payload`",
+            ));
+        }
+        None => bare.clone(),
+    };
+    let si = |v: &[f64]| -> Vec<f64> { v.iter().zip(joints).map(|(x, j)| j.si(*x)).collect() };
+    let per = |field: &str, v: &[f64]| -> Result<Vec<f64>, PlannerError> {
+        if v.is_empty() {
+            return Ok(vec![0.0; n]);
+        }
+        let v = per_joint(f, field, v, n)?;
+        nonneg(f, field, &v)?;
+        Ok(v)
+    };
+    Ok(TruthModel {
+        spec: spec.clone(),
+        model,
+        friction: per("truth.joint_viscous_friction", &spec.joint_viscous_friction)?,
+        torque_noise: per("truth.torque_noise_std", &spec.torque_noise_std)?,
+        position_noise: si(&per(
+            "truth.joint_position_noise_std_deg",
+            &spec.joint_position_noise_std_deg,
+        )?),
+        rate_noise: si(&per(
+            "truth.joint_rate_noise_std_deg_s",
+            &spec.joint_rate_noise_std_deg_s,
+        )?),
+    })
 }
 
 /// A robot or payload failure of the scenario `file`.
@@ -610,6 +740,7 @@ impl Problem {
         };
 
         check_controller(f, &spec.controller)?;
+        check_time_varying_r(f, &w.adaptation, &spec.controller)?;
 
         // Grid.
         let g = &spec.integration;
@@ -648,12 +779,19 @@ impl Problem {
                 ),
             ));
         }
+        if let Some(k) = spec.planning.ee_feedback_gain {
+            positive(f, "planning.ee_feedback_gain", k)?;
+        }
         if spec.planning.max_iterations == 0 {
             return Err(field_err(f, "planning.max_iterations", "must be ≥ 1"));
         }
         if let Some(rp) = &spec.replan {
             check_replan(f, rp, g.horizon)?;
         }
+        let truth = match &spec.truth {
+            Some(t) => Some(build_truth(f, &bare, payload.as_ref(), &joints, t)?),
+            None => None,
+        };
         Ok(Problem {
             name: spec.name,
             description: spec.description,
@@ -680,7 +818,9 @@ impl Problem {
                 settle: g.settle,
             },
             max_iterations: spec.planning.max_iterations,
+            ee_feedback_gain: spec.planning.ee_feedback_gain,
             replan: spec.replan,
+            truth,
         })
     }
 
@@ -805,6 +945,22 @@ impl Problem {
         self.max_iterations
     }
 
+    /// Gain (1/s) of the closed loop's end-effector outer loop, if on (`planning.ee_feedback_gain`).
+    pub fn ee_feedback_gain(&self) -> Option<f64> {
+        self.ee_feedback_gain
+    }
+
+    /// The same problem with the end-effector outer loop at gain `gain` (1/s, > 0) or off.
+    pub fn with_ee_feedback(&self, gain: Option<f64>) -> Result<Problem, PlannerError> {
+        if let Some(k) = gain {
+            positive(&self.file, "planning.ee_feedback_gain", k)?;
+        }
+        Ok(Problem {
+            ee_feedback_gain: gain,
+            ..self.clone()
+        })
+    }
+
     /// The re-planning settings, if the scenario asks for re-planning.
     pub fn replan(&self) -> Option<&ReplanSpec> {
         self.replan.as_ref()
@@ -852,10 +1008,22 @@ impl Problem {
                 ),
             )
         })?;
+        // the truth's model error applies to the new payload
+        let truth = match &self.truth {
+            Some(t) => Some(build_truth(
+                &self.file,
+                &self.bare,
+                Some(&p),
+                &self.joints,
+                &t.spec,
+            )?),
+            None => None,
+        };
         Ok(Problem {
             model,
             ee_frame,
             payload: Some(p),
+            truth,
             ..self.clone()
         })
     }
@@ -927,6 +1095,27 @@ impl Problem {
         self.with_initial_weights(w)
     }
 
+    /// The same problem with ξ_R of eq. 30 set to `xi_r` (finite, ≥ 0).
+    pub fn with_xi_r(&self, xi_r: f64) -> Result<Problem, PlannerError> {
+        nonneg(&self.file, "weights.xi_r", &[xi_r])?;
+        let mut out = self.clone();
+        out.weights.xi_r = xi_r;
+        Ok(out)
+    }
+
+    /// The same problem with eq. 30 giving a time-varying R(t) smoothed over `window_s` seconds
+    /// (`Some`), or one R per joint and run (`None`); validated like the file's
+    /// `weights.adaptation.time_varying_r_window_s`.
+    pub fn with_time_varying_r(&self, window_s: Option<f64>) -> Result<Problem, PlannerError> {
+        let mut a = self.weights.adaptation.clone();
+        a.time_varying_r_window_s = window_s;
+        check_adaptation(&self.file, &a)?;
+        check_time_varying_r(&self.file, &a, &self.controller)?;
+        let mut out = self.clone();
+        out.weights.adaptation = a;
+        Ok(out)
+    }
+
     /// The same problem with the re-planning allowed to use `fraction` ∈ (0, 1] of the
     /// end-effector tolerances (an error when the scenario does not re-plan).
     pub fn with_tolerance_fraction(&self, fraction: f64) -> Result<Problem, PlannerError> {
@@ -947,6 +1136,31 @@ impl Problem {
         Ok(out)
     }
 
+    /// The truth simulator's model error, when the scenario has a `truth` section (`None`: the
+    /// truth integrates [`Problem::model`] without friction or noise).
+    pub fn truth(&self) -> Option<&TruthModel> {
+        self.truth.as_ref()
+    }
+
+    /// The same problem with another `truth` section (validated like the file's; `None`: the
+    /// nominal truth).
+    pub fn with_truth(&self, spec: Option<&TruthSpec>) -> Result<Problem, PlannerError> {
+        let truth = match spec {
+            Some(t) => Some(build_truth(
+                &self.file,
+                &self.bare,
+                self.payload.as_ref(),
+                &self.joints,
+                t,
+            )?),
+            None => None,
+        };
+        Ok(Problem {
+            truth,
+            ..self.clone()
+        })
+    }
+
     /// The same problem without re-planning (the desired path is tracked as it is).
     pub fn without_replan(&self) -> Problem {
         Problem {
@@ -958,6 +1172,7 @@ impl Problem {
     /// The same problem with another controller (validated like the file's).
     pub fn with_controller(&self, controller: ControllerSpec) -> Result<Problem, PlannerError> {
         check_controller(&self.file, &controller)?;
+        check_time_varying_r(&self.file, &self.weights.adaptation, &controller)?;
         let mut out = self.clone();
         out.controller = controller;
         Ok(out)
@@ -1023,7 +1238,47 @@ fn check_adaptation(f: &Path, a: &AdaptationSpec) -> Result<(), PlannerError> {
             format!("must lie in (0, 0.5), got {}", a.min_margin_fraction),
         ));
     }
+    if let Some(w) = a.time_varying_r_window_s
+        && !(w.is_finite() && w > 0.0)
+    {
+        return Err(field_err(
+            f,
+            "weights.adaptation.time_varying_r_window_s",
+            format!("must be finite and > 0 s, got {w}"),
+        ));
+    }
     Ok(())
+}
+
+/// A time-varying R(t) (eq. 30 along the run) needs the exact SDRE gain, and with the costate
+/// feed-forward the total-torque penalty (the Taylor series expands about one weight set; the
+/// deviation-penalty sweep takes constant weights).
+fn check_time_varying_r(
+    f: &Path,
+    a: &AdaptationSpec,
+    c: &ControllerSpec,
+) -> Result<(), PlannerError> {
+    if a.time_varying_r_window_s.is_none() {
+        return Ok(());
+    }
+    let field = "weights.adaptation.time_varying_r_window_s";
+    match c {
+        ControllerSpec::Sdre { gain, .. } if *gain != SdreGainSpec::Exact => Err(field_err(
+            f,
+            field,
+            "a time-varying R(t) needs the exact pointwise SDRE (controller gain: Exact); the Taylor series expands about one weight set",
+        )),
+        ControllerSpec::Sdre {
+            feedforward: true,
+            penalty: PenaltySpec::Deviation,
+            ..
+        } => Err(field_err(
+            f,
+            field,
+            "a time-varying R(t) with the costate feed-forward is built for the total-torque penalty (penalty: Total)",
+        )),
+        _ => Ok(()),
+    }
 }
 
 fn check_controller(f: &Path, c: &ControllerSpec) -> Result<(), PlannerError> {
@@ -1042,6 +1297,7 @@ fn check_controller(f: &Path, c: &ControllerSpec) -> Result<(), PlannerError> {
             positive(f, "controller.natural_frequency", *natural_frequency)?;
             positive(f, "controller.damping_ratio", *damping_ratio)?;
         }
+        ControllerSpec::OpenLoop => {}
     }
     Ok(())
 }

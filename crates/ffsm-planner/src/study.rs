@@ -1,4 +1,4 @@
-//! Studies over many planning runs, built from a problem's validated builders and run in parallel with rayon: the payload capacity (k-section of the payload mass), the trade-off and ablation runs of a plan, and the trade-off front of the optimal re-planning.
+//! Studies over many planning runs, built from a problem's validated builders and run in parallel with rayon: the payload capacity (k-section of the payload mass), the trade-off and ablation runs of a plan, the trade-off front of the optimal re-planning, and the robustness of the controllers to model error.
 //!
 //! Every run of a study is an independent [`plan_prepared`] on a variant of one [`Problem`];
 //! the runs go to rayon's global pool (its size follows `RAYON_NUM_THREADS`, default the
@@ -7,9 +7,10 @@
 
 use crate::PlannerError;
 use crate::adapt::s_update;
+use crate::constraints::ConstraintKind;
 use crate::controller::from_spec;
 use crate::desired::DesiredMotion;
-use crate::file::{ControllerSpec, PenaltySpec, ReplanObjective, SdreGainSpec};
+use crate::file::{ControllerSpec, PenaltySpec, ReplanObjective, SdreGainSpec, TruthSpec};
 use crate::plan::{
     Motions, PlanResult, Progress, plan, plan_prepared, prepare_motions, tracked_motion,
 };
@@ -544,4 +545,312 @@ pub fn front_label(o: ReplanObjective) -> &'static str {
         ReplanObjective::Energy => "energy",
         ReplanObjective::Mix { .. } => "mix",
     }
+}
+
+/// One model error of the robustness study ([`robustness`]): a label and the truth section.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Perturbation {
+    /// Report label, e.g. "payload mass +20 %".
+    pub label: String,
+    /// How the truth differs from the controller's model.
+    pub truth: TruthSpec,
+}
+
+/// The controllers the robustness study compares on the same path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RobustnessController {
+    /// The scenario's SDRE law with the exact pointwise gain (eq. 15).
+    SdreExact,
+    /// The same law with the Taylor-series gain of order 1 (eq. 24).
+    SdreTaylor1,
+    /// The computed-torque PD baseline, ω = 1 rad/s, ζ = 1.
+    ComputedTorquePd,
+    /// The path's inverse-dynamics torque open loop.
+    OpenLoop,
+    /// [`RobustnessController::SdreExact`] with the end-effector outer loop
+    /// (`crate::closed_loop::LoopOptions::ee_feedback_gain` = [`ROBUSTNESS_EE_FEEDBACK_GAIN`]).
+    SdreExactEeFeedback,
+    /// [`RobustnessController::ComputedTorquePd`] with the same outer loop.
+    ComputedTorquePdEeFeedback,
+}
+
+/// Gain (1/s) of the end-effector outer loop in the robustness study's "+ EE feedback" runs.
+/// Measured on the paper case (SDRE exact, re-planned path): K = 1 left 0.0209 / 0.0189 m at
+/// payload mass −20 / +20 %, K = 3 left 0.0197 / 0.0167 m.
+pub const ROBUSTNESS_EE_FEEDBACK_GAIN: f64 = 3.0;
+
+impl RobustnessController {
+    /// Every controller, in report order.
+    pub const ALL: [RobustnessController; 6] = [
+        RobustnessController::SdreExact,
+        RobustnessController::SdreTaylor1,
+        RobustnessController::ComputedTorquePd,
+        RobustnessController::OpenLoop,
+        RobustnessController::SdreExactEeFeedback,
+        RobustnessController::ComputedTorquePdEeFeedback,
+    ];
+
+    /// The end-effector outer loop's gain of this variant (`None`: joint-space tracking only).
+    pub fn ee_feedback_gain(self) -> Option<f64> {
+        match self {
+            RobustnessController::SdreExactEeFeedback
+            | RobustnessController::ComputedTorquePdEeFeedback => Some(ROBUSTNESS_EE_FEEDBACK_GAIN),
+            _ => None,
+        }
+    }
+
+    /// The name in tables and JSON.
+    pub fn label(self) -> &'static str {
+        match self {
+            RobustnessController::SdreExact => "sdre-exact",
+            RobustnessController::SdreTaylor1 => "sdre-taylor-1",
+            RobustnessController::ComputedTorquePd => "computed-torque-pd",
+            RobustnessController::OpenLoop => "open-loop",
+            RobustnessController::SdreExactEeFeedback => "sdre-exact+ee-feedback",
+            RobustnessController::ComputedTorquePdEeFeedback => "computed-torque-pd+ee-feedback",
+        }
+    }
+
+    /// The controller as a scenario would write it: the SDRE ones keep the scenario's SDRE
+    /// options (feed-forward, penalty, gain hold; the paper's — on, uᵀRu, 1 — when the scenario's
+    /// controller is not an SDRE).
+    pub fn spec(self, scenario: &ControllerSpec) -> ControllerSpec {
+        let (feedforward, penalty, gain_update_period) = match *scenario {
+            ControllerSpec::Sdre {
+                feedforward,
+                penalty,
+                gain_update_period,
+                ..
+            } => (feedforward, penalty, gain_update_period),
+            _ => (true, PenaltySpec::Total, 1),
+        };
+        let sdre = |gain| ControllerSpec::Sdre {
+            gain,
+            feedforward,
+            penalty,
+            gain_update_period,
+        };
+        match self {
+            RobustnessController::SdreExact | RobustnessController::SdreExactEeFeedback => {
+                sdre(SdreGainSpec::Exact)
+            }
+            RobustnessController::SdreTaylor1 => sdre(SdreGainSpec::Taylor(1)),
+            RobustnessController::ComputedTorquePd
+            | RobustnessController::ComputedTorquePdEeFeedback => {
+                ControllerSpec::ComputedTorquePd {
+                    natural_frequency: 1.0,
+                    damping_ratio: 1.0,
+                }
+            }
+            RobustnessController::OpenLoop => ControllerSpec::OpenLoop,
+        }
+    }
+}
+
+/// Relative payload mass errors of [`standard_perturbations`] (the inertia scales with the mass).
+pub const ROBUSTNESS_MASS_ERRORS: [f64; 6] = [-0.3, -0.2, -0.1, 0.1, 0.2, 0.3];
+/// Payload centre-of-mass offsets of [`standard_perturbations`] (m, along the attach frame's x).
+pub const ROBUSTNESS_COM_OFFSETS: [f64; 2] = [0.1, 0.3];
+
+/// The model errors the reproduction's robustness study runs, sized from the problem so that
+/// they mean the same on any robot:
+/// - nominal (the truth is the model);
+/// - payload mass errors [`ROBUSTNESS_MASS_ERRORS`], inertia scaled alike (same shape);
+/// - payload centre-of-mass offsets [`ROBUSTNESS_COM_OFFSETS`] along the attach frame's x axis;
+/// - viscous joint friction b_i = 0.1 · u_max,i / max_t |q̇_des,i(t)|: 10 % of the torque limit
+///   at the joint's peak desired rate;
+/// - seeded noise: torque σ = 1 % of the torque limit per step, joint position σ = 0.001° and
+///   rate σ = 0.001°/s (m and m/s for a prismatic joint).
+///
+/// The payload rows are left out when the scenario has no payload.
+pub fn standard_perturbations(pb: &Problem, desired: &DesiredMotion) -> Vec<Perturbation> {
+    let mut out = vec![Perturbation {
+        label: "nominal".into(),
+        truth: TruthSpec::default(),
+    }];
+    if pb.payload().is_some() {
+        for e in ROBUSTNESS_MASS_ERRORS {
+            out.push(Perturbation {
+                label: format!("payload mass {:+.0} %", 100.0 * e),
+                truth: TruthSpec {
+                    payload_mass_scale: 1.0 + e,
+                    ..TruthSpec::default()
+                },
+            });
+        }
+        for d in ROBUSTNESS_COM_OFFSETS {
+            out.push(Perturbation {
+                label: format!("payload CoM offset {d} m"),
+                truth: TruthSpec {
+                    payload_com_offset_m: (d, 0.0, 0.0),
+                    ..TruthSpec::default()
+                },
+            });
+        }
+    }
+    let lim = pb.limits();
+    let n = pb.model().nq();
+    let friction = (0..n)
+        .map(|i| {
+            let peak = desired
+                .qd
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v[i].abs()))
+                .max(1e-6);
+            0.1 * lim.u_max[i].abs().max(lim.u_min[i].abs()) / peak
+        })
+        .collect();
+    out.push(Perturbation {
+        label: "viscous joint friction (10 % of the torque limit at peak rate)".into(),
+        truth: TruthSpec {
+            joint_viscous_friction: friction,
+            ..TruthSpec::default()
+        },
+    });
+    out.push(Perturbation {
+        label: "torque noise 1 % of the limit, joint sensor noise 0.001° and 0.001°/s".into(),
+        truth: TruthSpec {
+            torque_noise_std: (0..n)
+                .map(|i| 0.01 * lim.u_max[i].abs().max(lim.u_min[i].abs()))
+                .collect(),
+            joint_position_noise_std_deg: vec![1e-3],
+            joint_rate_noise_std_deg_s: vec![1e-3],
+            seed: 1,
+            ..TruthSpec::default()
+        },
+    });
+    out
+}
+
+/// One run of the robustness study.
+#[derive(Debug)]
+pub struct RobustnessRun {
+    /// The perturbation's label.
+    pub perturbation: String,
+    /// The controller.
+    pub controller: RobustnessController,
+    /// The run (one iteration, the main plan's weights), or the error that stopped it.
+    pub result: Result<PlanResult, PlannerError>,
+}
+
+impl RobustnessRun {
+    /// True when the run ended and its end-effector errors stayed within the eq. 28 tolerances
+    /// at every sample.
+    pub fn within_tolerance(&self) -> bool {
+        self.result.as_ref().is_ok_and(|r| {
+            [ConstraintKind::EePosition, ConstraintKind::EeOrientation]
+                .iter()
+                .all(|&k| {
+                    r.best_iteration()
+                        .report
+                        .get(k, 0)
+                        .is_some_and(|c| c.satisfied())
+                })
+        })
+    }
+}
+
+/// Robustness to model error: every controller of `controllers` tracks the same path (the
+/// re-planned one of `motions` when present) with the main plan's weights (`main`'s returned
+/// iteration), once per perturbation, the truth simulator carrying the perturbation
+/// ([`Problem::with_truth`]); one iteration each, in parallel (rayon), results in the order
+/// perturbation then controller.
+pub fn robustness(
+    pb: &Problem,
+    main: &PlanResult,
+    motions: &Motions,
+    perturbations: &[Perturbation],
+    controllers: &[RobustnessController],
+    progress: &(dyn Fn(&str, Progress) + Sync),
+) -> Result<Vec<RobustnessRun>, PlannerError> {
+    let one = pb
+        .with_max_iterations(1)?
+        .with_initial_weights(main.best_iteration().weights.clone())?;
+    let mut runs = Vec::new();
+    let mut meta = Vec::new();
+    for p in perturbations {
+        let truth = one.with_truth(Some(&p.truth))?;
+        for &c in controllers {
+            runs.push(StudyRun {
+                label: format!("robustness: {}, {}", p.label, c.label()),
+                group: RunGroup::Ablation,
+                problem: truth
+                    .with_controller(c.spec(pb.controller()))?
+                    .with_ee_feedback(c.ee_feedback_gain())?,
+                motions: Some(motions),
+            });
+            meta.push((p.label.clone(), c));
+        }
+    }
+    Ok(run_study(&runs, progress)
+        .into_iter()
+        .zip(meta)
+        .map(|(r, (perturbation, controller))| RobustnessRun {
+            perturbation,
+            controller,
+            result: r.result,
+        })
+        .collect())
+}
+
+/// The R scale factors of the paper-method-alone sweep ([`paper_method_alone`]): the scenario's
+/// initial R and ξ_R times each.
+pub const PAPER_METHOD_R_SCALES: [f64; 5] = [1.0, 10.0, 100.0, 1e3, 1e4];
+
+/// The smoothing window of eq. 30's R(t) in the paper-method-alone runs, as a fraction of the
+/// motion's horizon (30 s of the paper's 120 s). Measured on the paper case at R, ξ_R × 1000:
+/// windows of 5 s and 12 s let the torque peak move to where the previous run's R was low, and
+/// the iterations' peak torque swung between 0.79 and 1.73 of the desired path's without a
+/// feasible run in six; with 30 s the peak rose steadily (0.76, 0.76, 0.86, 0.88, 0.94) and the
+/// fifth run was feasible.
+pub const PAPER_METHOD_WINDOW_FRACTION: f64 = 0.25;
+
+/// The Fig. 2 loop's iteration budget in the paper-method-alone runs (at least; the scenario's
+/// when larger).
+pub const PAPER_METHOD_MIN_ITERATIONS: usize = 6;
+
+/// One run of the paper's method alone: the initial R scale and the Fig. 2 loop's result.
+#[derive(Debug)]
+pub struct PaperMethodRun {
+    /// The factor on the scenario's initial R.
+    pub r_scale: f64,
+    /// The planning loop's result, or the error that stopped it.
+    pub result: Result<PlanResult, PlannerError>,
+}
+
+/// The paper's own method measured alone: the Fig. 2 loop with eq. 29 (S) and eq. 30 (R) on the
+/// desired path as it is (no re-planning; `no_replan` are its motions), eq. 30 giving a
+/// time-varying R(t) from the previous iteration's torque profile
+/// ([`crate::adapt::r_profile_update`], window [`PAPER_METHOD_WINDOW_FRACTION`] of the horizon),
+/// with the scenario's controller, at each initial R and ξ_R of `r_scales` × the scenario's
+/// (both scaled, so that eq. 30's R stays on the scale the run starts from), with at least [`PAPER_METHOD_MIN_ITERATIONS`] iterations. In parallel (rayon), results in list order.
+pub fn paper_method_alone(
+    pb: &Problem,
+    no_replan: &Motions,
+    r_scales: &[f64],
+    progress: &(dyn Fn(&str, Progress) + Sync),
+) -> Result<Vec<PaperMethodRun>, PlannerError> {
+    let base = pb
+        .without_replan()
+        .with_max_iterations(pb.max_iterations().max(PAPER_METHOD_MIN_ITERATIONS))?
+        .with_time_varying_r(Some(PAPER_METHOD_WINDOW_FRACTION * pb.grid().horizon))?;
+    let mut runs = Vec::new();
+    for &scale in r_scales {
+        runs.push(StudyRun {
+            label: format!("paper method alone, R × {scale}"),
+            group: RunGroup::Tradeoff,
+            problem: base
+                .with_r_scaled(scale)?
+                .with_xi_r(scale * pb.weights().xi_r)?,
+            motions: Some(no_replan),
+        });
+    }
+    Ok(run_study(&runs, progress)
+        .into_iter()
+        .zip(r_scales)
+        .map(|(r, &r_scale)| PaperMethodRun {
+            r_scale,
+            result: r.result,
+        })
+        .collect())
 }

@@ -25,6 +25,8 @@ fn main() {
                 tradeoff: Vec::new(),
                 ablations: Vec::new(),
                 front: Default::default(),
+                robustness: Default::default(),
+                paper_method: Default::default(),
                 notes: vec![format!(
                     "written by the ffsm-report example from {scenario}"
                 )],

@@ -20,6 +20,8 @@
 //!     tradeoff: Vec::new(),
 //!     ablations: Vec::new(),
 //!     front: Default::default(),
+//!     robustness: Default::default(),
+//!     paper_method: Default::default(),
 //!     notes: Vec::new(),
 //! };
 //! let files = write_report(&dir, &input)?;
@@ -33,7 +35,12 @@
 //! ```
 
 pub mod csv;
+pub mod paper_method;
+pub mod robustness;
 pub mod svg;
+
+pub use paper_method::{PaperMethod, PaperMethodRow};
+pub use robustness::{ROBUSTNESS_SVG, Robustness, RobustnessRow};
 
 use ffsm_planner::{ConstraintKind, PlanResult, Problem};
 use serde_json::json;
@@ -227,6 +234,10 @@ pub struct ReportInput<'a> {
     pub ablations: Vec<TradeoffPoint>,
     /// The trade-off front of the optimal re-planning (no points when not run).
     pub front: Front,
+    /// The robustness study under model error (no rows when not run).
+    pub robustness: Robustness,
+    /// The paper's method measured alone (no rows when not run).
+    pub paper_method: PaperMethod,
     /// Extra notes (one line each).
     pub notes: Vec<String>,
 }
@@ -449,6 +460,9 @@ pub fn summary_json(input: &ReportInput<'_>) -> serde_json::Value {
             "kept_previous": p.kept_previous,
             "replan_wall_time_s": p.replan_wall_time_s,
         })).collect::<Vec<_>>(),
+        "robustness": (!input.robustness.rows.is_empty()).then(|| input.robustness.json()),
+        "paper_method_alone": (!input.paper_method.rows.is_empty()).then(|| input.paper_method.json()),
+        "robustness_wall_time_s": (!input.robustness.rows.is_empty()).then_some(input.robustness.wall_time_s),
         "replan": plan.replan.as_ref().map(|r| json!({
             "method": "scp",
             "torque_ratio": r.result.torque_ratio,
@@ -775,6 +789,8 @@ pub fn report_md(input: &ReportInput<'_>) -> String {
         }
         let _ = writeln!(o);
     }
+    o.push_str(&input.paper_method.markdown());
+    o.push_str(&input.robustness.markdown());
     if !input.ablations.is_empty() {
         let _ = writeln!(o, "## Ablations (separate runs)\n");
         let _ = writeln!(
@@ -1096,6 +1112,9 @@ pub fn write_report(out_dir: &Path, input: &ReportInput<'_>) -> Result<Vec<PathB
             FRONT_SVG.into(),
             front_svg(&input.front.points, desired, input.tradeoff.first()),
         ));
+    }
+    if !input.robustness.rows.is_empty() {
+        files.push((ROBUSTNESS_SVG.into(), input.robustness.svg()));
     }
     write_staged(out_dir, &files)
 }

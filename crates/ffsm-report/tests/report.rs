@@ -15,6 +15,8 @@ fn input<'a>(sc: &'a Problem, res: &'a PlanResult, not_built: Vec<String>) -> Re
         tradeoff: vec![],
         ablations: vec![],
         front: Default::default(),
+        robustness: Default::default(),
+        paper_method: Default::default(),
         notes: vec![],
     }
 }
@@ -124,8 +126,16 @@ fn report_states_the_j_float_conditioning_of_a_task_space_run() {
         "motion: TaskSpace(waypoints: [(t: 3.0, position: ({x}, {y}, 0.0))], scaling: Quintic, \
          ik: (damping: 0.01, error_gain: 2.0, null_space: None, orientation_scale: 0.001)),"
     );
-    let sc =
-        Problem::from_ron_str(&text.replace(old, &motion), Path::new("stretch.ron"), &dir).unwrap();
+    // tracked by the computed-torque baseline: the SDRE's total-torque law plans a deviation of
+    // twice the move beyond the reach and is refused (crates/ffsm-planner/tests/divergence.rs);
+    // this test is about the IK's report
+    let sc = Problem::from_ron_str(&text.replace(old, &motion), Path::new("stretch.ron"), &dir)
+        .unwrap()
+        .with_controller(ffsm_planner::file::ControllerSpec::ComputedTorquePd {
+            natural_frequency: 2.0,
+            damping_ratio: 1.0,
+        })
+        .unwrap();
     let res = plan(&sc, &mut |_| {}).unwrap();
     let ik = res.ik.as_ref().expect("a task-space run has an IK summary");
     let c = &ik.conditioning;

@@ -38,6 +38,18 @@ pub trait SdreGain {
     /// The weights in use.
     fn weights(&self) -> &Weights;
 
+    /// Replaces the input weight R (m×m, symmetric positive definite; Q and S kept) before the
+    /// next update, for a time-varying R(t) (paper eq. 30 along a run). Default: refused — a
+    /// provider whose gain is built for constant weights (the Taylor series expands about one
+    /// weight set) says so; [`crate::PointwiseSdre`] takes it and keeps its warm start.
+    fn set_input_weight(&mut self, r: &DMatrix<f64>) -> Result<(), SdreError> {
+        let _ = r;
+        Err(SdreError::InvalidParameter {
+            name: "R(t)",
+            reason: "this gain provider keeps constant weights: a time-varying R needs the exact pointwise SDRE".into(),
+        })
+    }
+
     /// Evaluates the system and the gain at `x` and writes `kv = K(x) v` (length n), the only
     /// product of the gain the control laws need (eq. 12 with λ = K x, eq. 24). Default:
     /// [`SdreGain::update`] then K v. A provider may compute K(x)v without forming K(x)

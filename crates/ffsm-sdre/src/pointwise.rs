@@ -234,6 +234,22 @@ impl SdreGain for PointwiseSdre {
     fn state_weight(&self) -> &DMatrix<f64> {
         &self.qx
     }
+    /// The new R is validated with Q and S into new [`Weights`]; the previous solution stays the
+    /// warm start (guarded like every warm solve: a residual or stability failure falls back to
+    /// a cold solve).
+    fn set_input_weight(&mut self, r: &DMatrix<f64>) -> Result<(), SdreError> {
+        let w = Weights::new(
+            self.weights.state_dim(),
+            self.weights.input_dim(),
+            self.weights.output_dim(),
+            self.weights.q().clone(),
+            r.clone(),
+            self.weights.s().clone(),
+        )?;
+        self.weights = w;
+        Ok(())
+    }
+
     fn weights(&self) -> &Weights {
         &self.weights
     }

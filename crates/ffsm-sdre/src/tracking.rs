@@ -69,7 +69,7 @@ impl CostateSweep {
         desired: &[DesiredSample],
         penalty: TorquePenalty,
     ) -> Result<Self, SdreError> {
-        Self::sweep(sys, gain, desired, penalty, None)
+        Self::sweep(sys, gain, desired, penalty, None, None)
     }
 
     /// [`CostateSweep::compute`], and the trajectory the law plans from `x0` on the same frozen
@@ -84,10 +84,37 @@ impl CostateSweep {
         penalty: TorquePenalty,
         x0: &DVector<f64>,
     ) -> Result<(Self, PredictedTrajectory), SdreError> {
+        Self::compute_with_prediction_scheduled(sys, gain, desired, penalty, x0, None)
+    }
+
+    /// [`CostateSweep::compute_with_prediction`] with a time-varying input weight: when
+    /// `r_schedule` is given (one m×m R per sample of `desired`), R(t_k) is set in the gain
+    /// ([`SdreGain::set_input_weight`]) before its update at sample k, so the sweep and the
+    /// planned trajectory see the R of each step (paper eq. 30 along the run).
+    pub fn compute_with_prediction_scheduled(
+        sys: &mut dyn SdcSystem,
+        gain: &mut dyn SdreGain,
+        desired: &[DesiredSample],
+        penalty: TorquePenalty,
+        x0: &DVector<f64>,
+        r_schedule: Option<&[DMatrix<f64>]>,
+    ) -> Result<(Self, PredictedTrajectory), SdreError> {
         check_len("initial state", x0, sys.state_dim())?;
         check_finite_vec("initial state", x0)?;
+        if let Some(r) = r_schedule
+            && r.len() != desired.len()
+        {
+            return Err(SdreError::InvalidParameter {
+                name: "r_schedule",
+                reason: format!(
+                    "has {} entries for {} desired samples",
+                    r.len(),
+                    desired.len()
+                ),
+            });
+        }
         let mut steps = Vec::with_capacity(desired.len().saturating_sub(1));
-        let sweep = Self::sweep(sys, gain, desired, penalty, Some(&mut steps))?;
+        let sweep = Self::sweep(sys, gain, desired, penalty, Some(&mut steps), r_schedule)?;
         let n = sys.state_dim();
         let len = desired.len();
         let mut x = vec![DVector::zeros(n); len];
@@ -141,6 +168,7 @@ impl CostateSweep {
         desired: &[DesiredSample],
         penalty: TorquePenalty,
         mut steps: Option<&mut Vec<FrozenStep>>,
+        r_schedule: Option<&[DMatrix<f64>]>,
     ) -> Result<Self, SdreError> {
         let n = sys.state_dim();
         let m = sys.input_dim();
@@ -170,6 +198,9 @@ impl CostateSweep {
         let mut bu = DVector::zeros(n);
         for k in (0..len - 1).rev() {
             let s = &desired[k];
+            if let Some(r) = r_schedule {
+                gain.set_input_weight(&r[k])?;
+            }
             gain.update(sys, &s.x)?;
             let sdc = gain.sdc();
             let kk = gain.riccati();

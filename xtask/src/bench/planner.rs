@@ -43,9 +43,9 @@ pub fn controller_steps(root: &Path, runs: usize) -> Result<PlannerFigures, Benc
                     gain_update_period,
                 })
                 .map_err(err),
-            ControllerSpec::ComputedTorquePd { .. } => Err(BenchError::Model(
-                "the paper scenario's controller is not the SDRE".into(),
-            )),
+            ControllerSpec::ComputedTorquePd { .. } | ControllerSpec::OpenLoop => Err(
+                BenchError::Model("the paper scenario's controller is not the SDRE".into()),
+            ),
         }
     };
     let time = |pb: &Problem| -> Result<Stats, BenchError> {
