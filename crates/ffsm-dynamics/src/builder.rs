@@ -90,5 +90,6 @@ pub fn model_from_bodies(
         bodies,
         frames,
         payload: None,
+        visuals: Vec::new(),
     })
 }

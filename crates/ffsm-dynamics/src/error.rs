@@ -153,6 +153,19 @@ pub enum ModelError {
         value: f64,
     },
 
+    /// A `<visual>` has a size, scale or colour out of range, or an empty mesh file name.
+    #[error("`{source_label}`: {element}: `{field}` {message}")]
+    InvalidVisual {
+        /// File or label.
+        source_label: String,
+        /// The element, e.g. ``link `l1` <visual> 1``.
+        element: String,
+        /// The attribute, e.g. `box size`.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
+
     /// A mass is negative (links) or not positive (payloads).
     #[error("`{source_label}`: {element}: mass {mass} kg is not allowed ({reason})")]
     NonPositiveMass {

@@ -68,6 +68,7 @@ mod rnea;
 mod sensitivity;
 mod simulate;
 mod urdf;
+mod visual;
 
 pub use aba::aba;
 #[doc(hidden)]
@@ -95,3 +96,4 @@ pub use payload::{Payload, PayloadInertia};
 pub use rnea::{nonlinear_effects, rnea};
 pub use sensitivity::{PathSensitivity, StepJacobian};
 pub use simulate::{FloatingState, ReducedSimulator, ReducedState, Simulator};
+pub use visual::{Visual, VisualGeometry};

@@ -118,6 +118,8 @@ pub struct Model {
     pub(crate) bodies: Vec<Body>,
     pub(crate) frames: Vec<Frame>,
     pub(crate) payload: Option<AppliedPayload>,
+    /// Drawing only: no algorithm reads it.
+    pub(crate) visuals: Vec<crate::Visual>,
 }
 
 impl Model {
@@ -144,6 +146,11 @@ impl Model {
     /// Index of a frame by name.
     pub fn frame_index(&self, name: &str) -> Option<usize> {
         self.frames.iter().position(|f| f.name == name)
+    }
+    /// The URDF's `<visual>` elements, in link file order then visual order (empty for a model
+    /// built from bodies). For drawing only: no algorithm reads them.
+    pub fn visuals(&self) -> &[crate::Visual] {
+        &self.visuals
     }
     /// The payload merged onto the model, if any.
     pub fn payload(&self) -> Option<&AppliedPayload> {

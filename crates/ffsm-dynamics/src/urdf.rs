@@ -4,6 +4,7 @@ use crate::checks::{
     check_body_finite, check_finite, check_mass_inertia, inertia_matrix, pose_to_transform,
     unit_axis,
 };
+use crate::visual::link_visuals;
 use crate::{Body, Frame, Joint, JointKind, JointLimits, Model, ModelError};
 use ffsm_spatial::{SpatialInertia, Transform, Vec3};
 use std::collections::HashMap;
@@ -414,10 +415,19 @@ fn build(robot: &urdf_rs::Robot, label: &str) -> Result<Model, ModelError> {
         }
     }
 
+    let mut visuals = Vec::new();
+    for link in &robot.links {
+        // Every link was visited above, so every link has its frame.
+        if let Some(f) = frames.iter().position(|f| f.name == link.name) {
+            visuals.extend(link_visuals(link, f, &robot.materials, label)?);
+        }
+    }
+
     Ok(Model {
         name: robot.name.clone(),
         bodies,
         frames,
         payload: None,
+        visuals,
     })
 }
