@@ -122,6 +122,9 @@ impl CliError {
                 P::Io { .. } | P::Parse { .. } | P::Field { .. } | P::Model { .. },
             ) => EXIT_INPUT,
             CliError::Scenario(_) => EXIT_NUMERIC,
+            CliError::Report(ffsm_report::ReportError::Animation(
+                ffsm_report::animation::AnimationError::Mesh { .. },
+            )) => EXIT_INPUT,
             CliError::Report(_) => EXIT_OUTPUT,
             CliError::Infeasible(_) => EXIT_INFEASIBLE,
             CliError::BadNumber { .. }

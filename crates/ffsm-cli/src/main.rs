@@ -74,13 +74,16 @@ enum Command {
         "torques.csv: header t,tau1,...,taun; each row's torque is held from its t to the next row's\n",
         "(the first row at t = 0; the row in force at a step's start time is used for the whole step).\n",
         "traj.csv: t,px,py,pz,qw,qx,qy,qz,q1..qn,vx,vy,vz,wx,wy,wz,qd1..qdn,p_x,p_y,p_z,L_x,L_y,L_z\n",
+        "--animation run.html also writes the run as a 3-D page that opens offline in a browser\n",
+        "(robot, end-effector path, torque and base-rate panels; docs/getting-started.md).\n",
         "Exit codes: 0 success, 2 usage error, 3 input file error, 4 numerical failure, 5 output error."
     ))]
     Simulate(SimulateArgs),
     /// Plan a motion: the loop of paper Fig. 2 on a scenario file, with the full report.
     ///
-    /// Writes report.md, summary.json, trajectory.csv, torques.csv, desired.csv and the SVG
-    /// plots into --out (staged, then renamed: never half-written). Progress on stderr.
+    /// Writes report.md, summary.json, trajectory.csv, torques.csv, desired.csv,
+    /// end_effector.csv, the SVG plots and animation.html (the run in 3-D, opens offline in a
+    /// browser) into --out (staged, then renamed: never half-written). Progress on stderr.
     #[command(after_help = concat!(
         "Examples:\n  ffsm plan robots/scenarios/sat6-move.ron --out target/sat6-move\n",
         "  ffsm plan robots/scenarios/paper-7dof.ron --out target/paper --json\n",
@@ -248,6 +251,15 @@ pub struct SimulateArgs {
     /// Output trajectory CSV (written to a temporary file, then renamed).
     #[arg(long, value_name = "CSV")]
     pub out: PathBuf,
+    /// Also write the run as a self-contained 3-D animation page (one HTML file that opens
+    /// offline in a browser): the robot, its end-effector path, the applied torques and the base
+    /// angular rate over time (docs/getting-started.md).
+    #[arg(long, value_name = "HTML")]
+    pub animation: Option<PathBuf>,
+    /// The end-effector frame traced on the animation page (a link or frame name); only with
+    /// --animation.
+    #[arg(long, value_name = "FRAME")]
+    pub ee: Option<String>,
 }
 
 fn main() {

@@ -1,10 +1,11 @@
-//! `ffsm simulate`: open-loop full free-floating simulation under a piecewise-constant torque schedule, written as `traj.csv`.
+//! `ffsm simulate`: open-loop full free-floating simulation under a piecewise-constant torque schedule, written as `traj.csv` (and, with `--animation`, as ffsm-report's animation page).
 
 use crate::error::CliError;
 use crate::output::write_atomic;
 use crate::parse::{parse_base_pose, parse_list, read_torques};
 use crate::{SimulateArgs, model_io};
 use ffsm_dynamics::{Data, FloatingState, Model, Simulator};
+use ffsm_report::animation::{AnimationInput, Panel, animation_html};
 use ffsm_report::csv::{Precision, TrajLayout, TrajRow};
 use ffsm_spatial::Transform;
 
@@ -50,7 +51,23 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
     }
     // steps_f is a non-negative integer ≤ 1e9, so the cast is exact.
     let steps = steps_f as usize;
+    let ee = match (&a.animation, &a.ee) {
+        (None, Some(_)) => {
+            return Err(CliError::BadValue {
+                flag: "--ee".into(),
+                message: "only meaningful with --animation".into(),
+            });
+        }
+        (None, None) => None,
+        (Some(_), name) => Some(model_io::frame_index(
+            &model,
+            "--ee",
+            name.as_deref().unwrap_or("ee"),
+        )?),
+    };
     let schedule = read_torques(&a.torques, n)?;
+    // Kept for the animation page only.
+    let mut run = ee.map(|_| Run::default());
     let mut data = Data::new(&model);
     let mut state = FloatingState::zero_momentum(&model, &mut data, &base, &q0, &qd0)
         .map_err(|e| numeric(0.0, &e))?;
@@ -67,12 +84,93 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
             let t = k as f64 * dt;
             format_row(&mut line, &layout, &model, &mut sim, &state, t)?;
             w.write_all(line.as_bytes()).map_err(werr)?;
+            if let Some(r) = run.as_mut() {
+                r.push(t, &state, schedule.at(t));
+            }
             if k < steps {
                 sim.step(&model, &mut state, schedule.at(t), dt)
                     .map_err(|e| numeric(t, &e))?;
             }
         }
         Ok(())
+    })?;
+    if let (Some(path), Some(ee), Some(run)) = (&a.animation, ee, run) {
+        write_animation(path, a, &model, ee, &run)?;
+    }
+    Ok(())
+}
+
+/// The samples of a simulation the animation page shows.
+#[derive(Default)]
+struct Run {
+    t: Vec<f64>,
+    states: Vec<FloatingState>,
+    tau: Vec<Vec<f64>>,
+    base_rate_deg_s: Vec<Vec<f64>>,
+}
+
+impl Run {
+    fn push(&mut self, t: f64, s: &FloatingState, tau: &[f64]) {
+        self.t.push(t);
+        self.states.push(s.clone());
+        self.tau.push(tau.to_vec());
+        // The base angular velocity in base axes, as the plan report's panel.
+        let w = s
+            .base_orientation
+            .inverse_transform_vector(&s.base_twist.ang);
+        self.base_rate_deg_s
+            .push(w.iter().map(|x| x.to_degrees()).collect());
+    }
+}
+
+/// Writes the animation page of `run` to `path` (a temporary name, then renamed).
+fn write_animation(
+    path: &std::path::Path,
+    a: &SimulateArgs,
+    model: &Model,
+    ee: usize,
+    run: &Run,
+) -> Result<(), CliError> {
+    let n = model.nq();
+    let input = AnimationInput {
+        title: format!("ffsm simulate: {}", model.name()),
+        model,
+        mesh_dir: a.robot.robot.parent(),
+        ee_frame: ee,
+        t: &run.t,
+        states: &run.states,
+        desired_ee: None,
+        panels: vec![
+            Panel {
+                title: "Joint torques (applied)".into(),
+                unit: if model
+                    .joints()
+                    .any(|j| j.kind == ffsm_dynamics::JointKind::Prismatic)
+                {
+                    "N·m; N for prismatic joints".into()
+                } else {
+                    "N·m".into()
+                },
+                labels: (1..=n).map(|i| format!("τ{i}")).collect(),
+                values: run.tau.clone(),
+                keep_peaks: true,
+            },
+            Panel {
+                title: "Base angular rate (base axes)".into(),
+                unit: "deg/s".into(),
+                labels: ["ωx", "ωy", "ωz"].map(String::from).to_vec(),
+                values: run.base_rate_deg_s.clone(),
+                keep_peaks: false,
+            },
+        ],
+    };
+    let html = animation_html(&input).map_err(ffsm_report::ReportError::from)?;
+    write_atomic(path, |w| {
+        w.write_all(html.as_bytes())
+            .map_err(|source| CliError::Write {
+                path: path.to_path_buf(),
+                source,
+            })
     })
 }
 

@@ -453,6 +453,49 @@ fn simulate_writes_trajectory_with_conserved_zero_momentum() {
 }
 
 #[test]
+fn simulate_writes_the_animation_page_when_asked() {
+    let dir = TempDir::new("simanim");
+    let tau = dir.0.join("torques.csv");
+    std::fs::write(&tau, "t,tau1,tau2\n0,2.0,-1.0\n0.5,-2.0,1.5\n").expect("write");
+    let (out, page) = (dir.0.join("traj.csv"), dir.0.join("run.html"));
+    let robot = arm2();
+    let args = |extra: &[&str]| {
+        let mut a: Vec<String> = ["simulate", "--robot", &robot, "--q0=-0.3,0.5", "--torques"]
+            .map(String::from)
+            .to_vec();
+        a.push(tau.display().to_string());
+        a.extend(["--dt", "0.01", "--duration", "1", "--out"].map(String::from));
+        a.push(out.display().to_string());
+        a.extend(extra.iter().map(|s| s.to_string()));
+        a
+    };
+    let run = |a: Vec<String>| Command::new(BIN).args(&a).output().expect("run ffsm");
+    let r = run(args(&["--animation", &page.display().to_string()]));
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let html = std::fs::read_to_string(&page).expect("page written");
+    assert!(html.contains("window.ffsmViewer"));
+    assert!(
+        html.contains(r#""source_samples":101"#),
+        "101 samples embedded"
+    );
+    assert!(html.contains(r#""ee_frame":"ee""#));
+    // --ee names a frame of the model, and needs --animation.
+    let r = run(args(&[
+        "--animation",
+        &page.display().to_string(),
+        "--ee",
+        "nope",
+    ]));
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("--ee"));
+    let r = run(args(&["--ee", "ee"]));
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("only meaningful with --animation"));
+    let s = String::from_utf8_lossy(&ffsm(&["simulate", "--help"]).stdout).to_string();
+    assert!(s.contains("--animation <HTML>"), "{s}");
+}
+
+#[test]
 fn simulate_errors_leave_no_output() {
     let dir = TempDir::new("simerr");
     let out = dir.0.join("traj.csv");

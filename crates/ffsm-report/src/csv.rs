@@ -4,6 +4,8 @@
 //! (base position, base quaternion `[w, x, y, z]`, joints, base twist linear first, joint
 //! rates, momentum `[p; L]` about the Σ_I origin; Σ_I axes). `torques.csv`: `t,tau1..taun`, each
 //! row's torque held from its `t` to the next row's, the first row at `t = 0`.
+//! `end_effector.csv`: `t,ee_px,ee_py,ee_pz,ee_qw,ee_qx,ee_qy,ee_qz` (the actual end-effector
+//! frame's origin in Σ_I and its orientation `[w, x, y, z]`, one row per trajectory sample).
 
 use ffsm_spatial::{Force, Motion};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -169,7 +171,7 @@ impl TrajLayout {
 
     /// Parses a whole `traj.csv`: the header must be this layout's; returns the rows.
     pub fn parse(&self, text: &str) -> Result<Vec<Vec<f64>>, CsvError> {
-        parse_table(text, &self.columns(), self.n, |_, _| Ok(()))
+        parse_table(text, &self.columns(), Some(self.n), |_, _| Ok(()))
     }
 }
 
@@ -233,7 +235,7 @@ impl TorquesLayout {
     /// the first row at `t = 0` and the times strictly increasing.
     pub fn parse(&self, text: &str) -> Result<TorqueSchedule, CsvError> {
         let mut times: Vec<f64> = Vec::new();
-        let rows = parse_table(text, &self.columns(), self.n, |line, r| {
+        let rows = parse_table(text, &self.columns(), Some(self.n), |line, r| {
             let t = r[0];
             let message = match times.last() {
                 Some(&prev) if t <= prev => {
@@ -256,13 +258,64 @@ impl TorquesLayout {
     }
 }
 
+/// The `end_effector.csv` layout: the actual end-effector pose per trajectory sample, the
+/// frame's origin in Σ_I and its orientation as a unit quaternion `[w, x, y, z]` (`w ≥ 0`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct EeLayout;
+
+impl EeLayout {
+    /// The column names `t, ee_px, ee_py, ee_pz, ee_qw, ee_qx, ee_qy, ee_qz`.
+    pub fn columns(&self) -> Vec<String> {
+        [
+            "t", "ee_px", "ee_py", "ee_pz", "ee_qw", "ee_qx", "ee_qy", "ee_qz",
+        ]
+        .map(String::from)
+        .to_vec()
+    }
+
+    /// The header line (without its newline).
+    pub fn header(&self) -> String {
+        self.columns().join(",")
+    }
+
+    /// Columns of the end-effector position `ee_px, ee_py, ee_pz`.
+    pub fn position(&self) -> Range<usize> {
+        1..4
+    }
+
+    /// Appends the row of the pose `ᴵM_ee` at `t` (with its newline) in `precision`.
+    pub fn push_row(
+        &self,
+        out: &mut String,
+        t: f64,
+        pose: &ffsm_spatial::Transform,
+        precision: Precision,
+    ) {
+        let q = pose.quat();
+        let q = q.quaternion();
+        push_line(
+            out,
+            [t].into_iter()
+                .chain(pose.trans.iter().copied())
+                .chain([q.w, q.i, q.j, q.k]),
+            precision,
+        );
+    }
+
+    /// Parses a whole `end_effector.csv`: this layout's header, every value finite; returns the
+    /// rows.
+    pub fn parse(&self, text: &str) -> Result<Vec<Vec<f64>>, CsvError> {
+        parse_table(text, &self.columns(), None, |_, _| Ok(()))
+    }
+}
+
 /// Parses a CSV of finite numbers under the header `columns` (blank lines skipped, cells
 /// trimmed), passing each row with its 1-based line to `check` as it is read; returns the rows.
-/// `n` (the joint count) only words the header error.
+/// `n` (the joint count, `None` for a layout without joint columns) only words the header error.
 fn parse_table(
     text: &str,
     columns: &[String],
-    n: usize,
+    n: Option<usize>,
     mut check: impl FnMut(usize, &[f64]) -> Result<(), CsvError>,
 ) -> Result<Vec<Vec<f64>>, CsvError> {
     let err = |line: usize, field: &str, message: String| CsvError {
@@ -284,8 +337,9 @@ fn parse_table(
             hline,
             "header",
             format!(
-                "expected `{}` for a robot with {n} joints, found `{header}`",
-                columns.join(",")
+                "expected `{}`{}, found `{header}`",
+                columns.join(","),
+                n.map_or(String::new(), |n| format!(" for a robot with {n} joints"))
             ),
         ));
     }
@@ -419,6 +473,24 @@ mod tests {
             e("t,tau1,tau2\n0,1,2\n\n0,1,2\n"),
             msg(4, "t", "times must increase strictly (0 after 0)")
         );
+    }
+
+    #[test]
+    fn ee_rows_round_trip() {
+        let pose = ffsm_spatial::Transform::from_xyz_rpy(
+            &Vector3::new(1.0, -2.5, 0.125),
+            &Vector3::new(0.1, 0.2, 0.3),
+        );
+        let l = EeLayout;
+        let mut s = l.header() + "\n";
+        l.push_row(&mut s, 0.5, &pose, Precision::Shortest);
+        assert!(
+            s.starts_with("t,ee_px,ee_py,ee_pz,ee_qw,ee_qx,ee_qy,ee_qz\n5e-1,1e0,-2.5e0,1.25e-1,")
+        );
+        let rows = l.parse(&s).unwrap();
+        let q = pose.quat();
+        assert_eq!(rows[0][l.position()], [1.0, -2.5, 0.125]);
+        assert_eq!(rows[0][4..], [q.w, q.i, q.j, q.k]);
     }
 
     #[test]

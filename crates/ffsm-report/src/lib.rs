@@ -32,6 +32,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod animation;
 pub mod csv;
 pub mod svg;
 
@@ -52,6 +53,9 @@ pub enum ReportError {
         /// The OS error.
         error: std::io::Error,
     },
+    /// The animation page could not be made from the run.
+    #[error(transparent)]
+    Animation(#[from] animation::AnimationError),
 }
 
 /// A published result to put beside this run's (the reproduction's "Paper vs this run" table);
@@ -237,6 +241,8 @@ pub const TRAJECTORY_CSV: &str = "trajectory.csv";
 pub const TORQUES_CSV: &str = "torques.csv";
 /// Desired motion.
 pub const DESIRED_CSV: &str = "desired.csv";
+/// The actual end-effector pose per sample ([`csv::EeLayout`]).
+pub const END_EFFECTOR_CSV: &str = "end_effector.csv";
 /// Trade-off plot (written when the trade-off has at least two points).
 pub const TRADEOFF_SVG: &str = "tradeoff.svg";
 /// Trade-off front plot (written when the front has points).
@@ -371,6 +377,80 @@ pub fn torques_csv(plan: &PlanResult) -> String {
     o
 }
 
+/// The actual end-effector pose per sample in the [`csv::EeLayout`] layout (13 significant
+/// digits), the poses the closed loop recorded.
+pub fn end_effector_csv(plan: &PlanResult) -> String {
+    let rec = &plan.best_run;
+    let layout = csv::EeLayout;
+    let mut o = layout.header() + "\n";
+    for (t, pose) in rec.t.iter().zip(&rec.ee_pose) {
+        layout.push_row(&mut o, *t, pose, csv::Precision::Digits(12));
+    }
+    o
+}
+
+/// What [`ANIMATION_HTML`](animation::ANIMATION_HTML) shows for a plan: the actual run, the
+/// desired end-effector path, and the panels applied torques (peaks kept), end-effector position
+/// error p_des − p (peaks kept) and base angular rate (base axes, deg/s).
+pub fn plan_animation<'a>(
+    problem: &'a Problem,
+    plan: &'a PlanResult,
+) -> animation::AnimationInput<'a> {
+    let rec = &plan.best_run;
+    let n = problem.model().nq();
+    let joints = problem.joints();
+    let prismatic = joints.iter().any(|j| j.is_prismatic());
+    let torque_unit = if prismatic {
+        "N·m; N for prismatic joints"
+    } else {
+        "N·m"
+    };
+    animation::AnimationInput {
+        title: format!("ffsm plan: {}", problem.name()),
+        model: problem.model(),
+        mesh_dir: problem.robot_path().parent(),
+        ee_frame: problem.ee_frame(),
+        t: &rec.t,
+        states: &rec.states,
+        desired_ee: Some(plan.desired.ee_pose.iter().map(|p| p.trans).collect()),
+        panels: vec![
+            animation::Panel {
+                title: "Joint torques (applied)".into(),
+                unit: torque_unit.into(),
+                labels: (1..=n).map(|i| format!("τ{i}")).collect(),
+                values: rec
+                    .tau
+                    .iter()
+                    .map(|v| v.iter().copied().collect())
+                    .collect(),
+                keep_peaks: true,
+            },
+            animation::Panel {
+                title: "End-effector position error p_des − p".into(),
+                unit: "m".into(),
+                labels: ["x", "y", "z"].map(String::from).to_vec(),
+                values: rec
+                    .ee_position_error
+                    .iter()
+                    .map(|e| e.iter().copied().collect())
+                    .collect(),
+                keep_peaks: true,
+            },
+            animation::Panel {
+                title: "Base angular rate (base axes)".into(),
+                unit: "deg/s".into(),
+                labels: ["ωx", "ωy", "ωz"].map(String::from).to_vec(),
+                values: rec
+                    .base_rate
+                    .iter()
+                    .map(|w| w.iter().map(|x| x.to_degrees()).collect())
+                    .collect(),
+                keep_peaks: false,
+            },
+        ],
+    }
+}
+
 /// The desired motion: `t, q1..qn, qd1..qdn, qdd1..qddn, ee_px, ee_py, ee_pz, tau1..taun`.
 pub fn desired_csv(plan: &PlanResult) -> String {
     let d = &plan.desired;
@@ -465,6 +545,8 @@ pub fn summary_json(input: &ReportInput<'_>) -> serde_json::Value {
         "trajectory_csv": TRAJECTORY_CSV,
         "torques_csv": TORQUES_CSV,
         "desired_csv": DESIRED_CSV,
+        "end_effector_csv": END_EFFECTOR_CSV,
+        "animation_html": animation::ANIMATION_HTML,
         "aborted": plan.aborted,
         "not_built": input.not_built,
     })
@@ -867,7 +949,12 @@ pub fn report_md(input: &ReportInput<'_>) -> String {
     let _ = writeln!(o, "\n## Files\n");
     let _ = writeln!(
         o,
-        "- `{TRAJECTORY_CSV}`: actual trajectory (`ffsm simulate` traj.csv layout); `{TORQUES_CSV}`: applied torques (torques.csv layout, replayable open loop); `{DESIRED_CSV}`: desired motion; `summary.json`."
+        "- `{TRAJECTORY_CSV}`: actual trajectory (`ffsm simulate` traj.csv layout); `{TORQUES_CSV}`: applied torques (torques.csv layout, replayable open loop); `{DESIRED_CSV}`: desired motion; `{END_EFFECTOR_CSV}`: actual end-effector pose; `summary.json`."
+    );
+    let _ = writeln!(
+        o,
+        "- `{}`: the run in 3-D with its torque, error and base-rate panels; opens offline in a browser.",
+        animation::ANIMATION_HTML
     );
     let _ = writeln!(
         o,
@@ -1080,6 +1167,11 @@ pub fn write_report(out_dir: &Path, input: &ReportInput<'_>) -> Result<Vec<PathB
         (TRAJECTORY_CSV.into(), trajectory_csv(input.plan)),
         (TORQUES_CSV.into(), torques_csv(input.plan)),
         (DESIRED_CSV.into(), desired_csv(input.plan)),
+        (END_EFFECTOR_CSV.into(), end_effector_csv(input.plan)),
+        (
+            animation::ANIMATION_HTML.into(),
+            animation::animation_html(&plan_animation(input.problem, input.plan))?,
+        ),
     ];
     for (name, text) in figures(input.problem, input.plan) {
         files.push((name.into(), text));

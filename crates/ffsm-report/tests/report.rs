@@ -29,7 +29,7 @@ fn report_of_an_infeasible_run() {
     let _ = std::fs::remove_dir_all(&out);
     let input = input(&sc, &res, vec!["thing X".into()]);
     let files = write_report(&out, &input).unwrap();
-    assert_eq!(files.len(), 12);
+    assert_eq!(files.len(), 14);
     for f in &files {
         assert!(f.exists(), "{}", f.display());
     }
