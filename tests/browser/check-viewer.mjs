@@ -5,12 +5,13 @@
 // Per page: no console error and no uncaught exception; the 3-D canvas is not blank (pixel
 // variance); at several embedded frame times `window.ffsmViewer.eePosition()` and
 // `basePosition()` equal the run's samples (end_effector.csv, trajectory.csv) to 1e-6 m, and
-// half-way between two frames the linear interpolation of the two samples; the slider, the
+// half-way between two frames the linear interpolation of the two samples (the eePosition()
+// checks are skipped for a directory without end_effector.csv, an `ffsm simulate` page); the slider, the
 // play button and a click on a panel move the time and change the picture. `--screenshot`
 // saves the 3-D view and panels of the first page. Exit code 0 when every check passes.
 
 import { chromium } from 'playwright-core';
-import { readFileSync, writeFileSync } from 'node:fs';
+import { existsSync, readFileSync, writeFileSync } from 'node:fs';
 import { join, resolve } from 'node:path';
 import { pathToFileURL } from 'node:url';
 
@@ -91,9 +92,10 @@ try {
   for (const [n, dir] of dirs.entries()) {
     const page_ = join(resolve(dir), 'animation.html');
     console.log(`${page_}`);
-    const ee = readCsv(join(dir, 'end_effector.csv'));
+    // An `ffsm simulate --animation` page comes with trajectory.csv only.
+    const ee = existsSync(join(dir, 'end_effector.csv')) ? readCsv(join(dir, 'end_effector.csv')) : null;
     const traj = readCsv(join(dir, 'trajectory.csv'));
-    const eeCols = ['ee_px', 'ee_py', 'ee_pz'].map(ee.col);
+    const eeCols = ee ? ['ee_px', 'ee_py', 'ee_pz'].map(ee.col) : [];
     const baseCols = ['px', 'py', 'pz'].map(traj.col);
 
     const context = await browser.newContext({ viewport: { width: 1280, height: 720 } });
@@ -141,15 +143,19 @@ try {
         v.setTime(t);
         return { t, ee: v.eePosition(), base: v.basePosition() };
       }, i);
-      worstEe = Math.max(worstEe, maxDiff(got.ee, eeCols.map((c) => rowAt(ee, got.t)[c])));
+      if (ee) worstEe = Math.max(worstEe, maxDiff(got.ee, eeCols.map((c) => rowAt(ee, got.t)[c])));
       worstBase = Math.max(worstBase, maxDiff(got.base, baseCols.map((c) => rowAt(traj, got.t)[c])));
     }
-    check(worstEe <= TOL, `eePosition() at ${picks.length} frame times vs end_effector.csv: max |Δ| ${worstEe.toExponential(2)} m <= ${TOL}`);
+    if (ee) {
+      check(worstEe <= TOL, `eePosition() at ${picks.length} frame times vs end_effector.csv: max |Δ| ${worstEe.toExponential(2)} m <= ${TOL}`);
+    } else {
+      console.log('  skip eePosition() checks: no end_effector.csv (an ffsm simulate page)');
+    }
     check(worstBase <= TOL, `basePosition() at ${picks.length} frame times vs trajectory.csv: max |Δ| ${worstBase.toExponential(2)} m <= ${TOL}`);
 
     // Half-way between two frames: the linear interpolation of the two samples.
     let worstMid = 0;
-    for (const i of [0, Math.floor(F / 2), F - 2]) {
+    for (const i of ee ? [0, Math.floor(F / 2), F - 2] : []) {
       const got = await page.evaluate((i) => {
         const v = window.ffsmViewer;
         const a = v.frameTime(i);
@@ -161,7 +167,7 @@ try {
       const rb = rowAt(ee, got.b);
       worstMid = Math.max(worstMid, maxDiff(got.ee, eeCols.map((c) => (ra[c] + rb[c]) / 2)));
     }
-    check(worstMid <= TOL, `eePosition() half-way between frames = the samples' mean: max |Δ| ${worstMid.toExponential(2)} m`);
+    if (ee) check(worstMid <= TOL, `eePosition() half-way between frames = the samples' mean: max |Δ| ${worstMid.toExponential(2)} m`);
 
     // The slider, play and a panel click change the time and the picture.
     const view = page.locator('#scene');

@@ -241,6 +241,8 @@ fn every_documented_summary_key_is_present_and_typed() {
             .unwrap_or_else(|| panic!("summary.json lacks documented key `{k}`"));
         let ok = match k.as_str() {
             "scenario" | "trajectory_csv" | "torques_csv" | "desired_csv" => v.is_string(),
+            "end_effector_csv" => v == ffsm_report::END_EFFECTOR_CSV,
+            "animation_html" => v == ffsm_report::animation::ANIMATION_HTML,
             "constraints_satisfied" => v.is_boolean(),
             "iterations" | "best_iteration" => v.as_u64().is_some_and(|n| n >= 1),
             "final_ee_error" => numbers(v, 6),

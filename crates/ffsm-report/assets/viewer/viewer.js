@@ -252,6 +252,11 @@ if (D.panels.length > 0) {
   scene.add(m);
 }
 
+// The legend lists only what is drawn.
+document.getElementById('legend-desired').hidden = !D.desired_ee;
+document.getElementById('legend-payload').hidden = !D.payload;
+document.getElementById('legend-peak').hidden = peakFrame < 0;
+
 const controls = new OrbitControls(camera, canvas);
 const center = box.getCenter(new THREE.Vector3());
 function resetView() {
