@@ -2,8 +2,8 @@
 //
 // Usage: node check-viewer.mjs [--screenshot OUT.png] REPORT_DIR [REPORT_DIR ...]
 //
-// Per page: no console error and no uncaught exception; the 3-D canvas is not blank (pixel
-// variance); at several embedded frame times `window.ffsmViewer.eePosition()` and
+// Per page: smaller than 5 MB; no console error and no uncaught exception; the 3-D canvas is
+// not blank (pixel variance); at several embedded frame times `window.ffsmViewer.eePosition()` and
 // `basePosition()` equal the run's samples (end_effector.csv, trajectory.csv) to 1e-6 m, and
 // half-way between two frames the linear interpolation of the two samples (the eePosition()
 // checks are skipped for a directory without end_effector.csv, an `ffsm simulate` page); the slider, the
@@ -11,12 +11,13 @@
 // saves the 3-D view and panels of the first page. Exit code 0 when every check passes.
 
 import { chromium } from 'playwright-core';
-import { existsSync, readFileSync, writeFileSync } from 'node:fs';
+import { existsSync, readFileSync, statSync, writeFileSync } from 'node:fs';
 import { join, resolve } from 'node:path';
 import { pathToFileURL } from 'node:url';
 
 const TOL = 1e-6; // m
 const MIN_VARIANCE = 50; // grey levels², a blank (uniform) canvas has 0
+const MAX_BYTES = 5e6; // the issue's bound for the paper case's page
 
 const args = process.argv.slice(2);
 let screenshot = null;
@@ -91,7 +92,9 @@ const browser = await chromium.launch({
 try {
   for (const [n, dir] of dirs.entries()) {
     const page_ = join(resolve(dir), 'animation.html');
-    console.log(`${page_}`);
+    const bytes = statSync(page_).size;
+    console.log(`${page_} (${(bytes / 1e6).toFixed(2)} MB)`);
+    check(bytes < MAX_BYTES, `page size ${bytes} bytes < ${MAX_BYTES}`);
     // An `ffsm simulate --animation` page comes with trajectory.csv only.
     const ee = existsSync(join(dir, 'end_effector.csv')) ? readCsv(join(dir, 'end_effector.csv')) : null;
     const traj = readCsv(join(dir, 'trajectory.csv'));

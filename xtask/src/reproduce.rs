@@ -340,6 +340,15 @@ pub fn run(args: &[String]) -> Result<(), String> {
         front_dirs,
         out.display()
     );
+    let page = out.join(ffsm_report::animation::ANIMATION_HTML);
+    let page_bytes = std::fs::metadata(&page)
+        .map_err(|e| format!("cannot stat {}: {e}", page.display()))?
+        .len();
+    println!(
+        "{}: {:.2} MB ({page_bytes} bytes; open it offline in a browser)",
+        ffsm_report::animation::ANIMATION_HTML,
+        page_bytes as f64 / 1e6
+    );
     let claims = claim_failures(&res);
     if !claims.is_empty() {
         return Err(format!(
