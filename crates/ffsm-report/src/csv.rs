@@ -1,4 +1,4 @@
-//! The `traj.csv` and `torques.csv` layouts of docs/conventions.md: the one place that knows their columns, writes their rows and reads them back (`ffsm simulate`, `ffsm plan`'s report, `cargo xtask replay` and `crosscheck`).
+//! The `traj.csv`, `torques.csv` and `end_effector.csv` layouts of docs/conventions.md: the one place that knows their columns, writes their rows and reads them back (`ffsm simulate`, `ffsm plan`'s report, `cargo xtask replay` and `crosscheck`).
 //!
 //! `traj.csv`: `t,px,py,pz,qw,qx,qy,qz,q1..qn,vx,vy,vz,wx,wy,wz,qd1..qdn,p_x,p_y,p_z,L_x,L_y,L_z`
 //! (base position, base quaternion `[w, x, y, z]`, joints, base twist linear first, joint
