@@ -12,7 +12,7 @@
 
 import { chromium } from 'playwright-core';
 import { existsSync, readFileSync, statSync, writeFileSync } from 'node:fs';
-import { join, resolve } from 'node:path';
+import { join, relative, resolve } from 'node:path';
 import { pathToFileURL } from 'node:url';
 
 const TOL = 1e-6; // m
@@ -93,7 +93,7 @@ try {
   for (const [n, dir] of dirs.entries()) {
     const page_ = join(resolve(dir), 'animation.html');
     const bytes = statSync(page_).size;
-    console.log(`${page_} (${(bytes / 1e6).toFixed(2)} MB)`);
+    console.log(`${relative(process.cwd(), page_)} (${(bytes / 1e6).toFixed(2)} MB)`);
     check(bytes < MAX_BYTES, `page size ${bytes} bytes < ${MAX_BYTES}`);
     // An `ffsm simulate --animation` page comes with trajectory.csv only.
     const ee = existsSync(join(dir, 'end_effector.csv')) ? readCsv(join(dir, 'end_effector.csv')) : null;

@@ -89,6 +89,11 @@ enum Command {
         "  ffsm plan robots/scenarios/paper-7dof.ron --out target/paper --json\n",
         "  ffsm plan robots/scenarios/sat6-move.ron --out /tmp/heavy --payload-mass 400 --torque-limit 120\n\n",
         "Scenario format: docs/reproduction.md and docs/conventions.md; summary.json keys: docs/conventions.md.\n",
+        "Optional sections: `truth: Some((payload_mass_scale, payload_inertia_scale, payload_com_offset_m,\n",
+        "joint_viscous_friction, torque_noise_std, joint_position_noise_std_deg, joint_rate_noise_std_deg_s,\n",
+        "seed))` makes the truth simulator differ from the controller's model (docs/reproduction.md,\n",
+        "\"Model error of the truth\"); `planning: (ee_feedback_gain: K)` adds the end-effector outer loop;\n",
+        "`weights.adaptation.time_varying_r_window_s` makes eq. 30 a time-varying R(t).\n",
         "Exit codes: 0 feasible plan, 2 usage error, 3 scenario/robot/payload file error (file and\n",
         "line:column or field named), 4 numerical failure, 5 output error, 6 no feasible plan (best one written)."
     ))]
