@@ -216,12 +216,13 @@ pub fn run(a: &PlanArgs) -> Result<(), CliError> {
         Ok(())
     } else {
         Err(CliError::Infeasible(format!(
-            "{}: no feasible plan within {} iteration(s){}; the best one is written to {}",
+            "{}: no feasible plan within the budget of {} iteration(s) ({} ran to the end{}); the best one is written to {}",
             a.scenario.display(),
+            sc.max_iterations(),
             res.iterations.len(),
             res.aborted
                 .as_ref()
-                .map_or(String::new(), |s| format!(" ({s})")),
+                .map_or(String::new(), |s| format!("; {s}")),
             a.out.display()
         )))
     }

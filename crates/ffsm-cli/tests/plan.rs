@@ -317,3 +317,19 @@ fn help_has_examples_and_exit_codes() {
         assert!(h.contains(&format!("ffsm {cmd} robots/scenarios/sat6-move.ron")));
     }
 }
+
+/// An infeasible plan's message states the iteration budget and how many runs ended (issue 17:
+/// it said "within 2 iteration(s)" when the budget was 4), and exits 6.
+#[test]
+fn an_infeasible_plan_names_the_budget() {
+    let out = tmp("infeasible");
+    let sc = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../ffsm-planner/tests/data/planar2-infeasible.ron")
+        .display()
+        .to_string();
+    let o = ffsm(&["plan", sc.as_str(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(6), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("within the budget of 6 iteration(s) ("), "{e}");
+    assert!(e.contains("ran to the end"), "{e}");
+}
