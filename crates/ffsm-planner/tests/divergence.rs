@@ -203,28 +203,15 @@ fn a_light_arm_with_sat6_weights_is_refused_with_the_fix_and_runs_with_it() {
     assert!(m.max_torque_actual < 2.0 * m.max_torque_desired, "{m:?}");
 }
 
-/// The planar arm sent 0.2 m past its reach (as crates/ffsm-report/tests/report.rs): the
+/// The planar arm sent 0.2 m past its reach (tests/data/planar2-stretch.ron): the
 /// total-torque law plans a joint deviation of twice the move on models linearized at an
 /// unreachable path (before the check this ran to end-effector errors of 4.9 m and 4394 N·m
 /// torques); the run is refused before it starts with the fix named, and the Fig. 2 loop's
 /// Q raises do not make it plannable.
 #[test]
 fn a_plan_far_off_the_desired_path_is_refused_as_too_loose() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
-    let text = std::fs::read_to_string(dir.join("planar2.ron")).unwrap();
-    let old =
-        "motion: JointPolynomialDelta(profile: Quintic, dq_deg: [60.0, 45.0], duration: 4.0),";
-    assert!(text.contains(old));
-    let (r0, a) = (2.0 * 15f64.to_radians().cos(), 25f64.to_radians());
-    let (x, y) = (
-        0.5 + 10f64.to_radians().cos() + 40f64.to_radians().cos() + (2.2 - r0) * a.cos(),
-        10f64.to_radians().sin() + 40f64.to_radians().sin() + (2.2 - r0) * a.sin(),
-    );
-    let motion = format!(
-        "motion: TaskSpace(waypoints: [(t: 3.0, position: ({x}, {y}, 0.0))], scaling: Quintic, \
-         ik: (damping: 0.01, error_gain: 2.0, null_space: None, orientation_scale: 0.001)),"
-    );
-    let sc = Problem::from_ron_str(&text.replace(old, &motion), Path::new("stretch.ron"), &dir)
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/planar2-stretch.ron");
+    let sc = Problem::from_ron_file(&file)
         .unwrap()
         .with_max_iterations(1)
         .unwrap();
@@ -233,7 +220,11 @@ fn a_plan_far_off_the_desired_path_is_refused_as_too_loose() {
         matches!(err.innermost(), PlannerError::WeightsTooLoose { .. }),
         "{err}"
     );
-    for needle in ["stretch.ron", "planning iteration 1", "raise Q or lower R"] {
+    for needle in [
+        "planar2-stretch.ron",
+        "planning iteration 1",
+        "raise Q or lower R",
+    ] {
         assert!(err.to_string().contains(needle), "lacks {needle:?}: {err}");
     }
 }

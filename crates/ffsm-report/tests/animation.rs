@@ -59,6 +59,8 @@ fn a_plan_page_embeds_the_run() {
         tradeoff: vec![],
         ablations: vec![],
         front: Default::default(),
+        robustness: Default::default(),
+        paper_method: Default::default(),
         notes: vec![],
     };
     write_report(&out, &input).unwrap();

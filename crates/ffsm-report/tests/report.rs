@@ -110,26 +110,13 @@ fn ticks_are_one_two_five() {
 /// J_float loses rank on the way and the damped samples are reported.
 #[test]
 fn report_states_the_j_float_conditioning_of_a_task_space_run() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../ffsm-planner/tests/data");
-    let text = std::fs::read_to_string(dir.join("planar2.ron")).unwrap();
-    let old =
-        "motion: JointPolynomialDelta(profile: Quintic, dq_deg: [60.0, 45.0], duration: 4.0),";
-    assert!(text.contains(old));
-    // the end effector at q = 10°, 30° with the base at the origin, moved 0.2 m past the reach
-    // along the arm's direction at 25° (as crates/ffsm-planner/tests/faults.rs)
-    let (r0, a) = (2.0 * 15f64.to_radians().cos(), 25f64.to_radians());
-    let (x, y) = (
-        0.5 + 10f64.to_radians().cos() + 40f64.to_radians().cos() + (2.2 - r0) * a.cos(),
-        10f64.to_radians().sin() + 40f64.to_radians().sin() + (2.2 - r0) * a.sin(),
-    );
-    let motion = format!(
-        "motion: TaskSpace(waypoints: [(t: 3.0, position: ({x}, {y}, 0.0))], scaling: Quintic, \
-         ik: (damping: 0.01, error_gain: 2.0, null_space: None, orientation_scale: 0.001)),"
-    );
-    // tracked by the computed-torque baseline: the SDRE's total-torque law plans a deviation of
-    // twice the move beyond the reach and is refused (crates/ffsm-planner/tests/divergence.rs);
+    // tests/data/planar2-stretch.ron: the end effector sent 0.2 m past the reach of the planar
+    // arm. Tracked by the computed-torque baseline: the SDRE's total-torque law plans a deviation
+    // of twice the move beyond the reach and is refused (crates/ffsm-planner/tests/divergence.rs);
     // this test is about the IK's report
-    let sc = Problem::from_ron_str(&text.replace(old, &motion), Path::new("stretch.ron"), &dir)
+    let file = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../ffsm-planner/tests/data/planar2-stretch.ron");
+    let sc = Problem::from_ron_file(&file)
         .unwrap()
         .with_controller(ffsm_planner::file::ControllerSpec::ComputedTorquePd {
             natural_frequency: 2.0,
@@ -273,7 +260,12 @@ fn every_documented_summary_key_is_present_and_typed() {
                         && p["feasible"].is_boolean()
                 })
             }),
-            "front_wall_time_s" => v.is_null() || number(v),
+            "front_wall_time_s" | "robustness_wall_time_s" => v.is_null() || number(v),
+            // null without the studies of `cargo xtask reproduce` (their rows: tests/sections.rs)
+            "robustness" => v.is_null() || v.is_array(),
+            "paper_method_alone" => {
+                v.is_null() || (v["sweep"].is_array() && v.get("best").is_some())
+            }
             "aborted" => v.is_null() || v.is_string(),
             "not_built" => v.as_array().is_some_and(|a| a.iter().all(Value::is_string)),
             "dt"
