@@ -8,11 +8,11 @@ use crate::output::{
 use crate::parse::{parse_base_pose, parse_list};
 use crate::{InspectArgs, model_io};
 use ffsm_dynamics::{
-    Data, DynamicsError, FreeFloatingTerms, JointKind, Model, aba_derivatives, free_floating_terms,
-    reduced_forward_derivatives, reduced_inverse_derivatives, rnea_derivatives,
+    Data, DynamicsError, FreeFloatingTerms, JointKind, Model, StateDerivatives,
+    free_floating_terms, state_derivatives,
 };
-use ffsm_spatial::{Force, Motion, Transform, Vec3};
-use nalgebra::{DMatrix, DVector, Rotation3, UnitQuaternion, Vector6};
+use ffsm_spatial::Transform;
+use nalgebra::{DMatrix, Rotation3, UnitQuaternion};
 use serde_json::{Value, json};
 use std::fmt::Write as _;
 
@@ -43,8 +43,15 @@ pub fn run(a: &InspectArgs) -> Result<(), CliError> {
     let ff = &data.ff;
     check_finite(ff)?;
     let deriv = if a.derivatives {
-        let d = derivative_terms(&model, &base, &q, &qd, &qdd, &tau, ff)?;
-        d.check_finite()?;
+        // In a `Data` of its own, so the printed free-floating terms stay those at --ee.
+        let d = state_derivatives(&model, &mut Data::new(&model), &base, &q, &qd, &qdd, &tau)
+            .map_err(numeric)?;
+        if let Some(name) = d.first_non_finite() {
+            return Err(CliError::Numeric {
+                context: String::new(),
+                message: format!("{name} is not finite"),
+            });
+        }
         Some(d)
     } else {
         None
@@ -52,14 +59,14 @@ pub fn run(a: &InspectArgs) -> Result<(), CliError> {
     if a.json {
         let mut v = to_json(&model, &base, ff);
         if let (Some(d), Value::Object(map)) = (&deriv, &mut v) {
-            map.extend(d.to_json());
+            map.extend(derivatives_json(d));
         }
         // serde_json cannot fail on a Value with string keys.
         outln!("{}", serde_json::to_string_pretty(&v).unwrap_or_default())
     } else {
         let mut s = to_text(&model, &a.ee, &q, &qd, &base, ff);
         if let Some(d) = &deriv {
-            s.push_str(&d.to_text(&model, &qdd, &tau));
+            s.push_str(&derivatives_text(d, &model, &qdd, &tau));
         }
         print_stdout(&s)
     }
@@ -70,98 +77,6 @@ fn numeric(e: DynamicsError) -> CliError {
         context: String::new(),
         message: e.to_string(),
     }
-}
-
-/// The derivatives `inspect --derivatives` prints, each computed at the state it is documented
-/// for (docs/conventions.md, "Derivatives"): rows are output components, columns input
-/// components; the floating-base matrices are `(6+n)×(6+n)` in `ffsm_dynamics::Derivatives`'s
-/// layout.
-pub struct DerivativeTerms {
-    /// `∂τ*/∂q` of the reduced inverse dynamics `τ* = H* q̈ + c*` (paper eq. 5) at `q̈ = --qdd`.
-    pub dtau_star_dq: DMatrix<f64>,
-    /// `∂τ*/∂q̇` at `q̈ = --qdd`.
-    pub dtau_star_dqd: DMatrix<f64>,
-    /// `∂q̈*/∂q` of the reduced forward dynamics `q̈* = H*⁻¹(τ − c*)` (paper eq. 5-6) at
-    /// `τ = --tau`.
-    pub dqdd_star_dq: DMatrix<f64>,
-    /// `∂q̈*/∂q̇` at `τ = --tau`.
-    pub dqdd_star_dqd: DMatrix<f64>,
-    /// `∂q̈*/∂τ = H*⁻¹`.
-    pub dqdd_star_dtau: DMatrix<f64>,
-    /// `∂(J_bm q̇)/∂q` (6×n, paper eq. 4) at fixed `q̇` and base attitude.
-    pub dbase_twist_dq: DMatrix<f64>,
-    /// `∂[F_b; τ]/∂[δp; δθ; q]` of the floating-base RNEA (paper eq. 1) at the free-floating
-    /// motion `ẋ_b = J_bm q̇`, `q̈ = --qdd`, `ẍ_b = rnea_base_acc`.
-    pub drnea_dq: DMatrix<f64>,
-    /// `∂[F_b; τ]/∂[ẋ_b; q̇]` at the same motion.
-    pub drnea_dv: DMatrix<f64>,
-    /// The base acceleration of zero base wrench at `q̈ = --qdd`,
-    /// `ẍ_b = −H_b⁻¹(H_bm q̈ + c_b)` (paper eq. 1 with `F_b = 0`), `[a_o; ω̇]` in Σ_I.
-    pub rnea_base_acc: Vector6<f64>,
-    /// `∂[ẍ_b; q̈]/∂[δp; δθ; q]` of the floating-base ABA (paper eq. 1 solved for the
-    /// accelerations) at `τ = --tau`, `F_b = 0`.
-    pub daba_dq: DMatrix<f64>,
-    /// `∂[ẍ_b; q̈]/∂[ẋ_b; q̇]` at `τ = --tau`, `F_b = 0`.
-    pub daba_dv: DMatrix<f64>,
-    /// `∂[ẍ_b; q̈]/∂[F_b; τ] = H⁻¹`.
-    pub daba_dtau: DMatrix<f64>,
-}
-
-/// Runs the four derivative algorithms of `ffsm_dynamics` at the inspect state (base pose, `q`,
-/// `q̇`, the zero-momentum base twist `ff.base_twist = J_bm q̇`), in a `Data` of their own so the
-/// printed free-floating terms stay those of `free_floating_terms`.
-fn derivative_terms(
-    model: &Model,
-    base: &Transform,
-    q: &[f64],
-    qd: &[f64],
-    qdd: &[f64],
-    tau: &[f64],
-    ff: &FreeFloatingTerms,
-) -> Result<DerivativeTerms, CliError> {
-    let mut data = Data::new(model);
-    reduced_forward_derivatives(model, &mut data, base, q, qd, tau).map_err(numeric)?;
-    let dqdd_star_dq = data.deriv.dqdd_star_dq.clone();
-    let dqdd_star_dqd = data.deriv.dqdd_star_dqd.clone();
-    let dqdd_star_dtau = data.deriv.dqdd_star_dtau.clone();
-    reduced_inverse_derivatives(model, &mut data, base, q, qd, qdd).map_err(numeric)?;
-    let dtau_star_dq = data.deriv.dtau_star_dq.clone();
-    let dtau_star_dqd = data.deriv.dtau_star_dqd.clone();
-    let dbase_twist_dq = data.deriv.dbase_twist_dq.clone();
-    // ẍ_b of zero base wrench: H_b ẍ_b + H_bm q̈ + c_b = 0 (paper eq. 1, first block row).
-    let rhs = &ff.h_bm * DVector::from_column_slice(qdd);
-    let rhs = Vector6::from_fn(|i, _| -(rhs[i] + ff.c_b[i]));
-    let rnea_base_acc =
-        ff.h_b
-            .cholesky()
-            .map(|c| c.solve(&rhs))
-            .ok_or_else(|| CliError::Numeric {
-                context: String::new(),
-                message: "H_b (the system's composite inertia) is not positive definite".into(),
-            })?;
-    let base_acc = Motion {
-        lin: Vec3::new(rnea_base_acc[0], rnea_base_acc[1], rnea_base_acc[2]),
-        ang: Vec3::new(rnea_base_acc[3], rnea_base_acc[4], rnea_base_acc[5]),
-    };
-    let twist = ff.base_twist;
-    rnea_derivatives(model, &mut data, base, q, &twist, qd, &base_acc, qdd).map_err(numeric)?;
-    let drnea_dq = data.deriv.drnea_dq.clone();
-    let drnea_dv = data.deriv.drnea_dv.clone();
-    aba_derivatives(model, &mut data, base, q, &twist, qd, tau, &Force::zero()).map_err(numeric)?;
-    Ok(DerivativeTerms {
-        dtau_star_dq,
-        dtau_star_dqd,
-        dqdd_star_dq,
-        dqdd_star_dqd,
-        dqdd_star_dtau,
-        dbase_twist_dq,
-        drnea_dq,
-        drnea_dv,
-        rnea_base_acc,
-        daba_dq: data.deriv.daba_dq.clone(),
-        daba_dv: data.deriv.daba_dv.clone(),
-        daba_dtau: data.deriv.daba_dtau.clone(),
-    })
 }
 
 /// What a row or column of a printed derivative stands for.
@@ -208,171 +123,149 @@ struct Printed<'a> {
     cols: Axis,
 }
 
-impl DerivativeTerms {
-    /// The matrices in print order (reduced, then floating base), with their keys and axes.
-    fn matrices(&self) -> [Printed<'_>; 11] {
-        let p = |key, what, m, rows, cols| Printed {
-            key,
-            what,
-            m,
-            rows,
-            cols,
-        };
-        use Axis::*;
-        [
-            p(
-                "dtau_star_dq",
-                "∂τ*/∂q at q̈ = --qdd",
-                &self.dtau_star_dq,
-                Joints,
-                Joints,
-            ),
-            p(
-                "dtau_star_dqd",
-                "∂τ*/∂q̇ at q̈ = --qdd",
-                &self.dtau_star_dqd,
-                Joints,
-                Joints,
-            ),
-            p(
-                "dqdd_star_dq",
-                "∂q̈*/∂q at τ = --tau",
-                &self.dqdd_star_dq,
-                Joints,
-                Joints,
-            ),
-            p(
-                "dqdd_star_dqd",
-                "∂q̈*/∂q̇ at τ = --tau",
-                &self.dqdd_star_dqd,
-                Joints,
-                Joints,
-            ),
-            p(
-                "dqdd_star_dtau",
-                "∂q̈*/∂τ = H*⁻¹",
-                &self.dqdd_star_dtau,
-                Joints,
-                Joints,
-            ),
-            p(
-                "dbase_twist_dq",
-                "∂(J_bm q̇)/∂q",
-                &self.dbase_twist_dq,
-                BaseTwist,
-                Joints,
-            ),
-            p(
-                "drnea_dq",
-                "∂[F_b; τ]/∂[δp; δθ; q] at q̈ = --qdd, ẍ_b = rnea_base_acc",
-                &self.drnea_dq,
-                Wrench,
-                Tangent,
-            ),
-            p(
-                "drnea_dv",
-                "∂[F_b; τ]/∂[ẋ_b; q̇] at q̈ = --qdd, ẍ_b = rnea_base_acc",
-                &self.drnea_dv,
-                Wrench,
-                Velocity,
-            ),
-            p(
-                "daba_dq",
-                "∂[ẍ_b; q̈]/∂[δp; δθ; q] at τ = --tau, F_b = 0",
-                &self.daba_dq,
-                Acc,
-                Tangent,
-            ),
-            p(
-                "daba_dv",
-                "∂[ẍ_b; q̈]/∂[ẋ_b; q̇] at τ = --tau, F_b = 0",
-                &self.daba_dv,
-                Acc,
-                Velocity,
-            ),
-            p(
-                "daba_dtau",
-                "∂[ẍ_b; q̈]/∂[F_b; τ] = H⁻¹",
-                &self.daba_dtau,
-                Acc,
-                Wrench,
-            ),
-        ]
-    }
+/// The matrices in print order (reduced, then floating base), with their keys and axes.
+fn printed(d: &StateDerivatives) -> [Printed<'_>; 11] {
+    let p = |key, what, m, rows, cols| Printed {
+        key,
+        what,
+        m,
+        rows,
+        cols,
+    };
+    use Axis::*;
+    [
+        p(
+            "dtau_star_dq",
+            "∂τ*/∂q at q̈ = --qdd",
+            &d.dtau_star_dq,
+            Joints,
+            Joints,
+        ),
+        p(
+            "dtau_star_dqd",
+            "∂τ*/∂q̇ at q̈ = --qdd",
+            &d.dtau_star_dqd,
+            Joints,
+            Joints,
+        ),
+        p(
+            "dqdd_star_dq",
+            "∂q̈*/∂q at τ = --tau",
+            &d.dqdd_star_dq,
+            Joints,
+            Joints,
+        ),
+        p(
+            "dqdd_star_dqd",
+            "∂q̈*/∂q̇ at τ = --tau",
+            &d.dqdd_star_dqd,
+            Joints,
+            Joints,
+        ),
+        p(
+            "dqdd_star_dtau",
+            "∂q̈*/∂τ = H*⁻¹",
+            &d.dqdd_star_dtau,
+            Joints,
+            Joints,
+        ),
+        p(
+            "dbase_twist_dq",
+            "∂(J_bm q̇)/∂q",
+            &d.dbase_twist_dq,
+            BaseTwist,
+            Joints,
+        ),
+        p(
+            "drnea_dq",
+            "∂[F_b; τ]/∂[δp; δθ; q] at q̈ = --qdd, ẍ_b = rnea_base_acc",
+            &d.drnea_dq,
+            Wrench,
+            Tangent,
+        ),
+        p(
+            "drnea_dv",
+            "∂[F_b; τ]/∂[ẋ_b; q̇] at q̈ = --qdd, ẍ_b = rnea_base_acc",
+            &d.drnea_dv,
+            Wrench,
+            Velocity,
+        ),
+        p(
+            "daba_dq",
+            "∂[ẍ_b; q̈]/∂[δp; δθ; q] at τ = --tau, F_b = 0",
+            &d.daba_dq,
+            Acc,
+            Tangent,
+        ),
+        p(
+            "daba_dv",
+            "∂[ẍ_b; q̈]/∂[ẋ_b; q̇] at τ = --tau, F_b = 0",
+            &d.daba_dv,
+            Acc,
+            Velocity,
+        ),
+        p(
+            "daba_dtau",
+            "∂[ẍ_b; q̈]/∂[F_b; τ] = H⁻¹",
+            &d.daba_dtau,
+            Acc,
+            Wrench,
+        ),
+    ]
+}
 
-    /// A non-finite derivative is a numerical failure (exit code 4), like the other terms.
-    fn check_finite(&self) -> Result<(), CliError> {
-        let bad = self
-            .matrices()
-            .iter()
-            .find(|p| !p.m.iter().all(|x| x.is_finite()))
-            .map(|p| p.key)
-            .or_else(|| {
-                (!self.rnea_base_acc.iter().all(|x| x.is_finite())).then_some("rnea_base_acc")
-            });
-        match bad {
-            Some(name) => Err(CliError::Numeric {
-                context: String::new(),
-                message: format!("{name} is not finite"),
-            }),
-            None => Ok(()),
-        }
-    }
+/// The JSON keys of docs/conventions.md, "Derivatives": the matrices row-major and
+/// `rnea_base_acc`.
+fn derivatives_json(d: &StateDerivatives) -> serde_json::Map<String, Value> {
+    let mut map: serde_json::Map<String, Value> = printed(d)
+        .iter()
+        .map(|p| (p.key.to_string(), json_matrix(p.m)))
+        .collect();
+    map.insert("rnea_base_acc".into(), json_vector(&d.rnea_base_acc));
+    map
+}
 
-    /// The JSON keys of docs/conventions.md, "Derivatives": the matrices row-major and
-    /// `rnea_base_acc`.
-    fn to_json(&self) -> serde_json::Map<String, Value> {
-        let mut map: serde_json::Map<String, Value> = self
-            .matrices()
-            .iter()
-            .map(|p| (p.key.to_string(), json_matrix(p.m)))
-            .collect();
-        map.insert("rnea_base_acc".into(), json_vector(&self.rnea_base_acc));
-        map
-    }
-
-    /// The table section: the accelerations and forces the derivatives are taken at, then each
-    /// matrix with its row and column labels.
-    fn to_text(&self, model: &Model, qdd: &[f64], tau: &[f64]) -> String {
-        let names: Vec<String> = model.joints().map(|j| j.name.clone()).collect();
-        let n = names.len();
-        let mut s = String::from(
-            "\nderivatives (rows = outputs, columns = inputs; base components in Σ_I, \
+/// The table section: the accelerations and forces the derivatives are taken at, then each
+/// matrix with its row and column labels.
+fn derivatives_text(d: &StateDerivatives, model: &Model, qdd: &[f64], tau: &[f64]) -> String {
+    let names: Vec<String> = model.joints().map(|j| j.name.clone()).collect();
+    let n = names.len();
+    let mut s = String::from(
+        "\nderivatives (rows = outputs, columns = inputs; base components in Σ_I, \
              the base pose perturbed on the left: p + δp, exp([δθ]×) R)\n",
-        );
-        let row = |s: &mut String, label: &str, v: &[f64]| {
-            let _ = writeln!(s, "{label:<34}{}", text_vector(v));
+    );
+    let row = |s: &mut String, label: &str, v: &[f64]| {
+        let _ = writeln!(s, "{label:<34}{}", text_vector(v));
+    };
+    row(&mut s, "--qdd [rad|m/s^2]", qdd);
+    row(&mut s, "--tau [N m|N]", tau);
+    row(
+        &mut s,
+        "rnea_base_acc a_o [m/s^2]",
+        &d.rnea_base_acc.as_slice()[..3],
+    );
+    row(
+        &mut s,
+        "rnea_base_acc w_dot [rad/s^2]",
+        &d.rnea_base_acc.as_slice()[3..],
+    );
+    for p in printed(d) {
+        let shape = |a: Axis| match a {
+            Axis::Joints => "n".to_string(),
+            Axis::BaseTwist => "6".to_string(),
+            _ => "(6+n)".to_string(),
         };
-        row(&mut s, "--qdd [rad|m/s^2]", qdd);
-        row(&mut s, "--tau [N m|N]", tau);
-        row(
-            &mut s,
-            "rnea_base_acc a_o [m/s^2]",
-            &self.rnea_base_acc.as_slice()[..3],
+        let _ = write!(
+            s,
+            "\n{} ({}x{}, n = {n}): {}\n{}",
+            p.key,
+            shape(p.rows),
+            shape(p.cols),
+            p.what,
+            text_matrix_labelled(p.m, &p.rows.labels(&names), &p.cols.labels(&names), "  ")
         );
-        row(
-            &mut s,
-            "rnea_base_acc w_dot [rad/s^2]",
-            &self.rnea_base_acc.as_slice()[3..],
-        );
-        for p in self.matrices() {
-            let shape = |a: Axis| match a {
-                Axis::Joints => "n".to_string(),
-                Axis::BaseTwist => "6".to_string(),
-                _ => "(6+n)".to_string(),
-            };
-            let _ = write!(
-                s,
-                "\n{} ({}x{}, n = {n}): {}\n{}",
-                p.key,
-                shape(p.rows),
-                shape(p.cols),
-                p.what,
-                text_matrix_labelled(p.m, &p.rows.labels(&names), &p.cols.labels(&names), "  ")
-            );
-        }
-        s
     }
+    s
 }
 
 /// Position and `[w, x, y, z]` quaternion (sign chosen with w ≥ 0) of a placement.

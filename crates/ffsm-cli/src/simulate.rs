@@ -4,7 +4,7 @@ use crate::error::CliError;
 use crate::output::write_atomic;
 use crate::parse::{parse_base_pose, parse_list, read_torques};
 use crate::{SimulateArgs, model_io};
-use ffsm_dynamics::{Data, FloatingState, Model, Simulator};
+use ffsm_dynamics::{Data, DynamicsError, FloatingState, Simulator};
 use ffsm_report::csv::{Precision, TrajLayout, TrajRow};
 use ffsm_spatial::Transform;
 
@@ -26,30 +26,17 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
         None => Transform::identity(),
     };
     let dt = parse_scalar("--dt", &a.dt)?;
-    if dt <= 0.0 {
-        return Err(CliError::BadValue {
+    let duration = parse_scalar("--duration", &a.duration)?;
+    let steps = Simulator::step_count(dt, duration).map_err(|e| match e {
+        DynamicsError::BadTimeStep { dt } => CliError::BadValue {
             flag: "--dt".into(),
             message: format!("must be > 0, got {dt}"),
-        });
-    }
-    let duration = parse_scalar("--duration", &a.duration)?;
-    if duration < 0.0 {
-        return Err(CliError::BadValue {
+        },
+        e => CliError::BadValue {
             flag: "--duration".into(),
-            message: format!("must be >= 0, got {duration}"),
-        });
-    }
-    let steps_f = (duration / dt).round();
-    if (steps_f * dt - duration).abs() > 1e-9 * duration.max(dt) || steps_f > 1e9 {
-        return Err(CliError::BadValue {
-            flag: "--duration".into(),
-            message: format!(
-                "must be a whole number of steps of --dt {dt} (at most 1e9), got {duration}"
-            ),
-        });
-    }
-    // steps_f is a non-negative integer ≤ 1e9, so the cast is exact.
-    let steps = steps_f as usize;
+            message: e.to_string(),
+        },
+    })?;
     let schedule = read_torques(&a.torques, n)?;
     let mut data = Data::new(&model);
     let mut state = FloatingState::zero_momentum(&model, &mut data, &base, &q0, &qd0)
@@ -63,16 +50,28 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
         };
         writeln!(w, "{}", layout.header()).map_err(werr)?;
         let mut line = String::new();
-        for k in 0..=steps {
-            let t = k as f64 * dt;
-            format_row(&mut line, &layout, &model, &mut sim, &state, t)?;
-            w.write_all(line.as_bytes()).map_err(werr)?;
-            if k < steps {
-                sim.step(&model, &mut state, schedule.at(t), dt)
-                    .map_err(|e| numeric(t, &e))?;
-            }
-        }
-        Ok(())
+        sim.run_open_loop(
+            &model,
+            &mut state,
+            dt,
+            steps,
+            |t| schedule.at(t),
+            |t, s, h| {
+                let row = TrajRow {
+                    t,
+                    base_position: &s.base_position,
+                    base_orientation: &s.base_orientation,
+                    q: s.q.as_slice(),
+                    base_twist: &s.base_twist,
+                    qd: s.qd.as_slice(),
+                    momentum: h,
+                };
+                line.clear();
+                layout.push_row(&mut line, &row, Precision::Shortest);
+                w.write_all(line.as_bytes()).map_err(werr)
+            },
+            |t, e| numeric(t, &e),
+        )
     })
 }
 
@@ -81,35 +80,4 @@ fn numeric(t: f64, e: &dyn std::fmt::Display) -> CliError {
         context: format!(" at t = {t} s"),
         message: e.to_string(),
     }
-}
-
-/// Formats one `traj.csv` row (with its newline, numbers in their shortest round-trip form)
-/// into `line`; fails if the state or its momentum is not finite.
-fn format_row(
-    line: &mut String,
-    layout: &TrajLayout,
-    model: &Model,
-    sim: &mut Simulator,
-    s: &FloatingState,
-    t: f64,
-) -> Result<(), CliError> {
-    let h = sim.momentum(model, s).map_err(|e| numeric(t, &e))?;
-    let row = TrajRow {
-        t,
-        base_position: &s.base_position,
-        base_orientation: &s.base_orientation,
-        q: s.q.as_slice(),
-        base_twist: &s.base_twist,
-        qd: s.qd.as_slice(),
-        momentum: &h,
-    };
-    if !row.values().all(f64::is_finite) {
-        return Err(CliError::Numeric {
-            context: format!(" at t = {t} s"),
-            message: "the state or its momentum became non-finite".into(),
-        });
-    }
-    line.clear();
-    layout.push_row(line, &row, Precision::Shortest);
-    Ok(())
 }

@@ -73,4 +73,14 @@ pub enum DynamicsError {
         /// The step given.
         dt: f64,
     },
+    /// A simulated duration that is negative, not finite, or not a whole number of steps.
+    #[error(
+        "duration {duration} s must be >= 0 and a whole number of steps of {dt} s (at most 1e9)"
+    )]
+    BadDuration {
+        /// The duration given (s).
+        duration: f64,
+        /// The step (s).
+        dt: f64,
+    },
 }

@@ -67,6 +67,7 @@ mod placements;
 mod rnea;
 mod sensitivity;
 mod simulate;
+mod state_derivatives;
 mod urdf;
 
 pub use aba::aba;
@@ -95,3 +96,4 @@ pub use payload::{Payload, PayloadInertia};
 pub use rnea::{nonlinear_effects, rnea};
 pub use sensitivity::{PathSensitivity, StepJacobian};
 pub use simulate::{FloatingState, ReducedSimulator, ReducedState, Simulator};
+pub use state_derivatives::{StateDerivatives, state_derivatives};

@@ -95,6 +95,27 @@ impl Payload {
         Ok(p)
     }
 
+    /// The same payload with mass `mass` (kg) and its rotational inertia scaled by
+    /// `mass / self.mass` (the family "inertia ∝ mass at fixed geometry": same centre of mass,
+    /// same axes, uniform density), validated like a file's.
+    pub fn with_mass(&self, mass: f64) -> Result<Payload, ModelError> {
+        let s = mass / self.mass;
+        let mut p = self.clone();
+        p.mass = mass;
+        for v in [
+            &mut p.inertia.ixx,
+            &mut p.inertia.iyy,
+            &mut p.inertia.izz,
+            &mut p.inertia.ixy,
+            &mut p.inertia.ixz,
+            &mut p.inertia.iyz,
+        ] {
+            *v *= s;
+        }
+        p.validate()?;
+        Ok(p)
+    }
+
     /// Checks the numbers: all finite, mass > 0, rotational inertia positive
     /// definite and obeying the triangle inequality.
     pub fn validate(&self) -> Result<(), ModelError> {

@@ -434,6 +434,76 @@ impl Simulator {
     pub fn data_mut(&mut self) -> &mut Data {
         &mut self.rk.data
     }
+
+    /// The number of steps of `dt` in `duration` (s): `dt` positive and finite, `duration` ≥ 0
+    /// and a whole number of steps (relative tolerance 1e-9), at most 1e9 of them.
+    pub fn step_count(dt: f64, duration: f64) -> Result<usize, DynamicsError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(DynamicsError::BadTimeStep { dt });
+        }
+        let steps = (duration / dt).round();
+        if !(duration.is_finite() && duration >= 0.0)
+            || (steps * dt - duration).abs() > 1e-9 * duration.max(dt)
+            || steps > 1e9
+        {
+            return Err(DynamicsError::BadDuration { duration, dt });
+        }
+        // `steps` is a non-negative integer ≤ 1e9, so the cast is exact.
+        Ok(steps as usize)
+    }
+
+    /// The open-loop run `ffsm simulate` makes: `steps` steps of `dt` from `state` (its time
+    /// [`Simulator::time`] reset to 0), the torque `torque_at(t)` held over the step that starts
+    /// at `t`. `visit(t, state, momentum)` sees the initial state and the state after every step
+    /// with its momentum `[p; L]` about the Σ_I origin, each checked finite
+    /// ([`DynamicsError::NonFinite`] `"state"` / `"momentum"` otherwise); its error, or a
+    /// dynamics error mapped by `error(t, e)` with the time it occurred at, ends the run.
+    #[allow(clippy::too_many_arguments)]
+    pub fn run_open_loop<'a, E>(
+        &mut self,
+        model: &Model,
+        state: &mut FloatingState,
+        dt: f64,
+        steps: usize,
+        torque_at: impl Fn(f64) -> &'a [f64],
+        mut visit: impl FnMut(f64, &FloatingState, &Force) -> Result<(), E>,
+        error: impl Fn(f64, DynamicsError) -> E,
+    ) -> Result<(), E> {
+        self.set_time(0.0);
+        for k in 0..=steps {
+            let t = k as f64 * dt;
+            let h = self.momentum(model, state).map_err(|e| error(t, e))?;
+            let non_finite = |what, index: Option<usize>| {
+                index.map(|index| DynamicsError::NonFinite {
+                    what,
+                    index,
+                    time: Some(t),
+                })
+            };
+            let o = state.base_orientation.quaternion();
+            let bad_state = state
+                .base_position
+                .iter()
+                .copied()
+                .chain([o.w, o.i, o.j, o.k])
+                .chain(state.q.iter().copied())
+                .chain(state.base_twist.to_vector().iter().copied())
+                .chain(state.qd.iter().copied())
+                .position(|x| !x.is_finite());
+            let bad_momentum = h.to_vector().iter().position(|x| !x.is_finite());
+            if let Some(e) =
+                non_finite("state", bad_state).or_else(|| non_finite("momentum", bad_momentum))
+            {
+                return Err(error(t, e));
+            }
+            visit(t, state, &h)?;
+            if k < steps {
+                self.step(model, state, torque_at(t), dt)
+                    .map_err(|e| error(t, e))?;
+            }
+        }
+        Ok(())
+    }
 }
 
 /// The state of the reduced (zero-momentum) model: the base pose follows from

@@ -135,3 +135,58 @@ fn an_overflow_inside_a_step_is_named_with_the_stage_time() {
         other => panic!("expected a non-finite stage value, got {other:?}"),
     }
 }
+
+#[test]
+fn step_count_refuses_bad_steps_and_durations() {
+    assert_eq!(Simulator::step_count(0.01, 1.0), Ok(100));
+    assert_eq!(Simulator::step_count(0.01, 0.0), Ok(0));
+    assert_eq!(
+        Simulator::step_count(-0.01, 1.0),
+        Err(DynamicsError::BadTimeStep { dt: -0.01 })
+    );
+    for duration in [0.995, -1.0, f64::NAN, f64::INFINITY] {
+        assert!(matches!(
+            Simulator::step_count(0.01, duration),
+            Err(DynamicsError::BadDuration { .. })
+        ));
+    }
+}
+
+#[test]
+fn open_loop_run_visits_every_step_and_payload_mass_scales_inertia() {
+    let m = common::ffsm7();
+    let mut d = Data::new(&m);
+    let id = Transform::identity();
+    let q = [0.1; 7];
+    let mut s = FloatingState::zero_momentum(&m, &mut d, &id, &q, &[0.0; 7]).unwrap();
+    let mut sim = Simulator::new(&m);
+    let tau = [1.0; 7];
+    let mut times = Vec::new();
+    sim.run_open_loop(
+        &m,
+        &mut s,
+        0.01,
+        3,
+        |_| &tau[..],
+        |t, _, h| {
+            times.push(t);
+            // Zero momentum is kept by internal torques.
+            approx::assert_abs_diff_eq!(h.lin.norm(), 0.0, epsilon = 1e-6);
+            Ok::<(), DynamicsError>(())
+        },
+        |_, e| e,
+    )
+    .unwrap();
+    assert_eq!(times, vec![0.0, 0.01, 0.02, 0.03]);
+    let p = Payload::from_ron_str(
+        "(attach_to: \"ee\", mass: 10.0, inertia: (ixx: 2.0, iyy: 3.0, izz: 4.0, ixy: 0.5))",
+        "test",
+    )
+    .unwrap();
+    let h = p.with_mass(30.0).unwrap();
+    assert_eq!(h.mass, 30.0);
+    approx::assert_relative_eq!(h.inertia.ixx, 6.0);
+    approx::assert_relative_eq!(h.inertia.ixy, 1.5);
+    assert!(p.with_mass(-1.0).is_err());
+    assert!(p.with_mass(f64::NAN).is_err());
+}

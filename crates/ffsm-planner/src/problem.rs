@@ -827,19 +827,7 @@ impl Problem {
                 reason: format!("must be a finite number > 0 kg, got {mass}"),
             });
         }
-        let s = mass / p0.mass;
-        let mut p = p0.clone();
-        p.mass = mass;
-        for v in [
-            &mut p.inertia.ixx,
-            &mut p.inertia.iyy,
-            &mut p.inertia.izz,
-            &mut p.inertia.ixy,
-            &mut p.inertia.ixz,
-            &mut p.inertia.iyz,
-        ] {
-            *v *= s;
-        }
+        let p = p0.with_mass(mass).map_err(model_err(&self.file))?;
         let model = self.bare.with_payload(&p).map_err(model_err(&self.file))?;
         // Frames are those of the URDF plus the payload's; look the end effector up again.
         let ee_frame = model.frame_index(&self.ee_frame_name).ok_or_else(|| {

@@ -202,6 +202,46 @@ impl TorqueSchedule {
     }
 }
 
+/// What is wrong with a schedule row at time `t` after a row at `prev` (`None`: the first row).
+fn schedule_time_error(prev: Option<f64>, t: f64) -> Option<String> {
+    match prev {
+        Some(prev) if t <= prev => Some(format!("times must increase strictly ({t} after {prev})")),
+        None if t != 0.0 => Some(format!("the first row must be at t = 0 (found {t})")),
+        _ => None,
+    }
+}
+
+impl TorqueSchedule {
+    /// A schedule from rows `t, tau1..taun` in the `torques.csv` layout (e.g. an array of the
+    /// Python bindings), checked like [`TorquesLayout::parse`]: at least one row, each of
+    /// `1 + n` finite values, the first at `t = 0`, the times strictly increasing. The error is
+    /// `(0-based row, what is wrong)`.
+    pub fn from_rows(rows: &[Vec<f64>], n: usize) -> Result<TorqueSchedule, (usize, String)> {
+        if rows.is_empty() {
+            return Err((0, "the schedule has no row".into()));
+        }
+        let mut times: Vec<f64> = Vec::with_capacity(rows.len());
+        let mut taus = Vec::with_capacity(rows.len());
+        for (k, r) in rows.iter().enumerate() {
+            if r.len() != 1 + n {
+                return Err((
+                    k,
+                    format!("has {} values, expected 1 + n = {}", r.len(), 1 + n),
+                ));
+            }
+            if let Some(i) = r.iter().position(|x| !x.is_finite()) {
+                return Err((k, format!("value {i} ({}) is not finite", r[i])));
+            }
+            if let Some(m) = schedule_time_error(times.last().copied(), r[0]) {
+                return Err((k, m));
+            }
+            times.push(r[0]);
+            taus.push(r[1..].to_vec());
+        }
+        Ok(TorqueSchedule { times, taus })
+    }
+}
+
 impl TorquesLayout {
     /// The layout for `n` joints.
     pub fn new(n: usize) -> TorquesLayout {
@@ -235,21 +275,17 @@ impl TorquesLayout {
         let mut times: Vec<f64> = Vec::new();
         let rows = parse_table(text, &self.columns(), self.n, |line, r| {
             let t = r[0];
-            let message = match times.last() {
-                Some(&prev) if t <= prev => {
-                    format!("times must increase strictly ({t} after {prev})")
-                }
-                None if t != 0.0 => format!("the first row must be at t = 0 (found {t})"),
-                _ => {
+            match schedule_time_error(times.last().copied(), t) {
+                None => {
                     times.push(t);
-                    return Ok(());
+                    Ok(())
                 }
-            };
-            Err(CsvError {
-                line,
-                field: "t".into(),
-                message,
-            })
+                Some(message) => Err(CsvError {
+                    line,
+                    field: "t".into(),
+                    message,
+                }),
+            }
         })?;
         let taus = rows.into_iter().map(|mut r| r.split_off(1)).collect();
         Ok(TorqueSchedule { times, taus })
@@ -419,6 +455,24 @@ mod tests {
             e("t,tau1,tau2\n0,1,2\n\n0,1,2\n"),
             msg(4, "t", "times must increase strictly (0 after 0)")
         );
+    }
+
+    #[test]
+    fn schedule_from_rows_checks_like_the_parser() {
+        let ok = TorqueSchedule::from_rows(&[vec![0.0, 1.0], vec![0.5, 2.0]], 1).unwrap();
+        assert_eq!(ok.at(0.7), &[2.0]);
+        let e = |rows: &[Vec<f64>]| TorqueSchedule::from_rows(rows, 1).unwrap_err();
+        assert_eq!(e(&[]).0, 0);
+        assert_eq!(e(&[vec![0.0, 1.0, 2.0]]).0, 0);
+        assert_eq!(
+            e(&[vec![0.1, 1.0]]).1,
+            "the first row must be at t = 0 (found 0.1)"
+        );
+        assert_eq!(
+            e(&[vec![0.0, 1.0], vec![0.0, 1.0]]),
+            (1, "times must increase strictly (0 after 0)".to_string())
+        );
+        assert_eq!(e(&[vec![0.0, f64::NAN]]).0, 0);
     }
 
     #[test]

@@ -332,43 +332,64 @@ fn join(v: &[f64], prec: usize) -> String {
         .join(", ")
 }
 
+/// Row `k` of the actual trajectory of `plan`'s returned run.
+fn trajectory_row(rec: &ffsm_planner::RunRecord, k: usize) -> csv::TrajRow<'_> {
+    let s = &rec.states[k];
+    csv::TrajRow {
+        t: rec.t[k],
+        base_position: &s.base_position,
+        base_orientation: &s.base_orientation,
+        q: s.q.as_slice(),
+        base_twist: &s.base_twist,
+        qd: s.qd.as_slice(),
+        momentum: &rec.momentum[k],
+    }
+}
+
+/// The torques applied by `plan`'s returned run, `(t, τ)` per step, each held from its `t` to
+/// the next (the record's last torque, at the final time, is never applied).
+fn applied_torques(plan: &PlanResult) -> impl Iterator<Item = (f64, &[f64])> {
+    let rec = &plan.best_run;
+    let applied = rec.tau.len().saturating_sub(1);
+    (0..applied).map(move |k| (rec.t[k], rec.tau[k].as_slice()))
+}
+
 /// The actual trajectory in the `traj.csv` layout ([`csv::TrajLayout`], 13 significant digits).
 pub fn trajectory_csv(plan: &PlanResult) -> String {
     let rec = &plan.best_run;
     let layout = csv::TrajLayout::new(rec.states.first().map_or(0, |s| s.q.len()));
     let mut o = layout.header() + "\n";
-    for (k, s) in rec.states.iter().enumerate() {
-        let row = csv::TrajRow {
-            t: rec.t[k],
-            base_position: &s.base_position,
-            base_orientation: &s.base_orientation,
-            q: s.q.as_slice(),
-            base_twist: &s.base_twist,
-            qd: s.qd.as_slice(),
-            momentum: &rec.momentum[k],
-        };
-        layout.push_row(&mut o, &row, csv::Precision::Digits(12));
+    for k in 0..rec.states.len() {
+        layout.push_row(&mut o, &trajectory_row(rec, k), csv::Precision::Digits(12));
     }
     o
+}
+
+/// The rows of [`trajectory_csv`] as numbers at full precision (the `traj.csv` columns).
+pub fn trajectory_rows(plan: &PlanResult) -> Vec<Vec<f64>> {
+    let rec = &plan.best_run;
+    (0..rec.states.len())
+        .map(|k| trajectory_row(rec, k).values().collect())
+        .collect()
 }
 
 /// The applied torques in the `torques.csv` layout ([`csv::TorquesLayout`], the shortest form
 /// that reads back to the same `f64`, so a replay applies exactly the torques the closed loop
 /// applied): one row per applied step, each held from its t to the next.
 pub fn torques_csv(plan: &PlanResult) -> String {
-    let rec = &plan.best_run;
-    let layout = csv::TorquesLayout::new(rec.tau.first().map_or(0, |v| v.len()));
+    let layout = csv::TorquesLayout::new(plan.best_run.tau.first().map_or(0, |v| v.len()));
     let mut o = layout.header() + "\n";
-    let applied = rec.tau.len().saturating_sub(1);
-    for k in 0..applied {
-        layout.push_row(
-            &mut o,
-            rec.t[k],
-            rec.tau[k].as_slice(),
-            csv::Precision::Shortest,
-        );
+    for (t, tau) in applied_torques(plan) {
+        layout.push_row(&mut o, t, tau, csv::Precision::Shortest);
     }
     o
+}
+
+/// The rows of [`torques_csv`] as numbers (`t, tau1..taun`).
+pub fn torques_rows(plan: &PlanResult) -> Vec<Vec<f64>> {
+    applied_torques(plan)
+        .map(|(t, tau)| std::iter::once(t).chain(tau.iter().copied()).collect())
+        .collect()
 }
 
 /// The desired motion: `t, q1..qn, qd1..qdn, qdd1..qddn, ee_px, ee_py, ee_pz, tau1..taun`.
