@@ -62,15 +62,18 @@ pub enum BenchError {
     },
 }
 
-const USAGE: &str = "cargo xtask bench [--json] [--peers] [--quick] [--docs]
+const USAGE: &str = "cargo xtask bench [--json] [--peers] [--python] [--quick] [--docs]
   --json   print target/bench/bench.json instead of the table
   --peers  also time Pinocchio C++ and SciPy in this run (venv target/pyenv, built on first use)
+  --python also time the Python bindings' overhead (crates/ffsm-py/bench/overhead.py in the venv
+           target/py-venv that .ci/run creates, with the ffsm package installed)
   --quick  reduced set for a smoke test (1 ms batches x 15, fewer sizes)
   --docs   also write docs/performance.md and docs/img/bench_*.svg from this run";
 
 struct Opts {
     json: bool,
     peers: bool,
+    python: bool,
     quick: bool,
     docs: bool,
 }
@@ -79,6 +82,7 @@ fn parse(args: &[String]) -> Result<Opts, BenchError> {
     let mut o = Opts {
         json: false,
         peers: false,
+        python: false,
         quick: false,
         docs: false,
     };
@@ -86,6 +90,7 @@ fn parse(args: &[String]) -> Result<Opts, BenchError> {
         match a.as_str() {
             "--json" => o.json = true,
             "--peers" => o.peers = true,
+            "--python" => o.python = true,
             "--quick" => o.quick = true,
             "--docs" => o.docs = true,
             "-h" | "--help" => return Err(BenchError::Usage("help".into())),
@@ -98,6 +103,36 @@ fn parse(args: &[String]) -> Result<Opts, BenchError> {
 fn workspace_root() -> PathBuf {
     let manifest = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     manifest.parent().map(Path::to_path_buf).unwrap_or(manifest)
+}
+
+/// The Python bindings' overhead (`crates/ffsm-py/bench/overhead.py --json` in `target/py-venv`):
+/// `free_floating_terms` at n = 7 from Python against the same Rust call, seconds per call.
+fn python_overhead(root: &Path) -> Result<Value, BenchError> {
+    let python = root.join("target/py-venv/bin/python");
+    if !python.is_file() {
+        return Err(BenchError::Usage(format!(
+            "--python needs {} with the ffsm package: python3 -m venv target/py-venv && \
+             target/py-venv/bin/python -m pip install -r crates/ffsm-py/requirements-test.txt \
+             ./crates/ffsm-py (as .ci/run does)",
+            python.display()
+        )));
+    }
+    let what = "python crates/ffsm-py/bench/overhead.py";
+    let out = crate::proc::run_cmd(
+        Command::new(&python)
+            .arg(root.join("crates/ffsm-py/bench/overhead.py"))
+            .arg("--json")
+            .stdin(Stdio::null()),
+        what,
+    )
+    .map_err(|e| BenchError::Process {
+        what: e.what,
+        detail: e.detail,
+    })?;
+    serde_json::from_str(out.trim()).map_err(|e| BenchError::Output {
+        what: what.into(),
+        detail: format!("{e}: {}", out.trim()),
+    })
 }
 
 /// The machine and revision the run was made on.
@@ -481,6 +516,12 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
     say("reproduce (subprocess)");
     let (repro_wall, repro_interim) = reproduce_wall()?;
     let (replan_wall, front_wall) = replan_and_front_wall(&root);
+    let python_bindings = if o.python {
+        say("Python bindings' overhead (subprocess)");
+        python_overhead(&root)?
+    } else {
+        Value::Null
+    };
     let capacity_wall_s = if o.quick {
         None
     } else {
@@ -645,6 +686,7 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
     j.insert("replan_wall_s".into(), json!(replan_wall));
     j.insert("front_wall_s".into(), json!(front_wall));
     j.insert("capacity_wall_s".into(), json!(capacity_wall_s));
+    j.insert("python_bindings".into(), python_bindings);
     j.insert(
         "reproduce_note".into(),
         json!(if repro_interim {

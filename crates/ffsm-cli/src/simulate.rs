@@ -57,15 +57,7 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
             steps,
             |t| schedule.at(t),
             |t, s, h| {
-                let row = TrajRow {
-                    t,
-                    base_position: &s.base_position,
-                    base_orientation: &s.base_orientation,
-                    q: s.q.as_slice(),
-                    base_twist: &s.base_twist,
-                    qd: s.qd.as_slice(),
-                    momentum: h,
-                };
+                let row = TrajRow::of_state(t, s, h);
                 line.clear();
                 layout.push_row(&mut line, &row, Precision::Shortest);
                 w.write_all(line.as_bytes()).map_err(werr)

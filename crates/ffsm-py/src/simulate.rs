@@ -55,15 +55,7 @@ pub fn simulate<'py>(
             steps,
             |t| schedule.at(t),
             |t, s, h| {
-                let row = TrajRow {
-                    t,
-                    base_position: &s.base_position,
-                    base_orientation: &s.base_orientation,
-                    q: s.q.as_slice(),
-                    base_twist: &s.base_twist,
-                    qd: s.qd.as_slice(),
-                    momentum: h,
-                };
+                let row = TrajRow::of_state(t, s, h);
                 out.push(row.values().collect());
                 Ok::<(), String>(())
             },

@@ -5,6 +5,7 @@
 //! rates, momentum `[p; L]` about the Σ_I origin; Σ_I axes). `torques.csv`: `t,tau1..taun`, each
 //! row's torque held from its `t` to the next row's, the first row at `t = 0`.
 
+use ffsm_dynamics::FloatingState;
 use ffsm_spatial::{Force, Motion};
 use nalgebra::{UnitQuaternion, Vector3};
 use std::fmt::Write as _;
@@ -63,7 +64,20 @@ pub struct TrajRow<'a> {
     pub momentum: &'a Force,
 }
 
-impl TrajRow<'_> {
+impl<'a> TrajRow<'a> {
+    /// The row of the full simulator's state `s` at time `t` with its momentum.
+    pub fn of_state(t: f64, s: &'a FloatingState, momentum: &'a Force) -> TrajRow<'a> {
+        TrajRow {
+            t,
+            base_position: &s.base_position,
+            base_orientation: &s.base_orientation,
+            q: s.q.as_slice(),
+            base_twist: &s.base_twist,
+            qd: s.qd.as_slice(),
+            momentum,
+        }
+    }
+
     /// The row's values in column order.
     pub fn values(&self) -> impl Iterator<Item = f64> + '_ {
         let o = self.base_orientation.quaternion();

@@ -334,16 +334,7 @@ fn join(v: &[f64], prec: usize) -> String {
 
 /// Row `k` of the actual trajectory of `plan`'s returned run.
 fn trajectory_row(rec: &ffsm_planner::RunRecord, k: usize) -> csv::TrajRow<'_> {
-    let s = &rec.states[k];
-    csv::TrajRow {
-        t: rec.t[k],
-        base_position: &s.base_position,
-        base_orientation: &s.base_orientation,
-        q: s.q.as_slice(),
-        base_twist: &s.base_twist,
-        qd: s.qd.as_slice(),
-        momentum: &rec.momentum[k],
-    }
+    csv::TrajRow::of_state(rec.t[k], &rec.states[k], &rec.momentum[k])
 }
 
 /// The torques applied by `plan`'s returned run, `(t, τ)` per step, each held from its `t` to

@@ -502,6 +502,19 @@ pub fn table(
         j["reproduce_wall_s"].as_f64().unwrap_or(f64::NAN),
         j["reproduce_note"].as_str().unwrap_or("")
     );
+    if let Some(py) = j["python_bindings"].as_object() {
+        let us = |k: &str| py.get(k).and_then(Value::as_f64).unwrap_or(f64::NAN) * 1e6;
+        let over = us("overhead_s");
+        let _ = writeln!(
+            s,
+            "python free_floating_terms n = 7: Python call {:.3} us, Rust call {:.3} us, \
+             overhead {over:.3} us (goal <= 2 us) {}; with the .H_star array {:.3} us",
+            us("python_call_s"),
+            us("rust_call_s"),
+            if over <= 2.0 { "PASS" } else { "MISS" },
+            us("overhead_with_H_star_s")
+        );
+    }
     let _ = writeln!(
         s,
         "wall-time goals of the re-planning (this machine; not ratios):"
@@ -844,7 +857,10 @@ pub fn markdown(j: &Value, table: &str) -> String {
          - `reproduce_wall_s`: wall time of `xtask reproduce` run as a subprocess; `replan_wall_s` and \
          `front_wall_s`: the scenario's re-planning and the whole trade-off front inside that run (its \
          summary.json); `capacity_wall_s`: `ffsm capacity robots/scenarios/paper-7dof.ron` (default search) \
-         as a subprocess, not measured with `--quick`.\n\n",
+         as a subprocess, not measured with `--quick`.\n\
+         - `python_bindings` (with `--python`): `crates/ffsm-py/bench/overhead.py` in `target/py-venv`, \
+         `ffsm.Model.free_floating_terms` at n = 7 from Python against the same Rust call looped in Rust \
+         (best of 15 batches of 20 000 calls each), and the overhead per call (goal ≤ 2 µs).\n\n",
     );
     s.push_str("## Output of the run\n\n```text\n");
     s.push_str(table);
