@@ -67,6 +67,7 @@ mod placements;
 mod rnea;
 mod sensitivity;
 mod simulate;
+mod state_derivatives;
 mod urdf;
 mod visual;
 
@@ -97,3 +98,4 @@ pub use rnea::{nonlinear_effects, rnea};
 pub use sensitivity::{PathSensitivity, StepJacobian};
 pub use simulate::{FloatingState, ReducedSimulator, ReducedState, Simulator};
 pub use visual::{Visual, VisualGeometry};
+pub use state_derivatives::{StateDerivatives, state_derivatives};

@@ -95,6 +95,47 @@ impl Payload {
         Ok(p)
     }
 
+    /// The same payload with mass `mass` (kg) and its rotational inertia scaled by
+    /// `mass / self.mass` (the family "inertia ∝ mass at fixed geometry": same centre of mass,
+    /// same axes, uniform density), validated like a file's.
+    pub fn with_mass(&self, mass: f64) -> Result<Payload, ModelError> {
+        let s = mass / self.mass;
+        let mut p = self.perturbed(s, s, [0.0; 3])?;
+        // exactly the mass asked for (m₀ · (m / m₀) may differ from m in the last bit)
+        p.mass = mass;
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// The same payload with its mass scaled by `mass_scale`, its rotational inertia (about the
+    /// centre of mass, payload axes) by `inertia_scale`, and `com_offset` (m, attach frame) added
+    /// to its centre of mass; validated like a file's. A truth model's payload error
+    /// (ffsm-planner's `truth` section) and [`Payload::with_mass`] are made this way.
+    pub fn perturbed(
+        &self,
+        mass_scale: f64,
+        inertia_scale: f64,
+        com_offset: [f64; 3],
+    ) -> Result<Payload, ModelError> {
+        let mut p = self.clone();
+        p.mass *= mass_scale;
+        for v in [
+            &mut p.inertia.ixx,
+            &mut p.inertia.iyy,
+            &mut p.inertia.izz,
+            &mut p.inertia.ixy,
+            &mut p.inertia.ixz,
+            &mut p.inertia.iyz,
+        ] {
+            *v *= inertia_scale;
+        }
+        for (c, d) in p.com.iter_mut().zip(com_offset) {
+            *c += d;
+        }
+        p.validate()?;
+        Ok(p)
+    }
+
     /// Checks the numbers: all finite, mass > 0, rotational inertia positive
     /// definite and obeying the triangle inequality.
     pub fn validate(&self) -> Result<(), ModelError> {

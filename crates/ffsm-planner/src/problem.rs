@@ -242,21 +242,9 @@ fn build_truth(
         spec.payload_mass_scale != 1.0 || inertia_scale != 1.0 || off.iter().any(|&x| x != 0.0);
     let model = match payload {
         Some(p0) => {
-            let mut p = p0.clone();
-            p.mass *= spec.payload_mass_scale;
-            for v in [
-                &mut p.inertia.ixx,
-                &mut p.inertia.iyy,
-                &mut p.inertia.izz,
-                &mut p.inertia.ixy,
-                &mut p.inertia.ixz,
-                &mut p.inertia.iyz,
-            ] {
-                *v *= inertia_scale;
-            }
-            for (c, d) in p.com.iter_mut().zip(off) {
-                *c += d;
-            }
+            let p = p0
+                .perturbed(spec.payload_mass_scale, inertia_scale, off)
+                .map_err(model_err(f))?;
             bare.with_payload(&p).map_err(model_err(f))?
         }
         None if changes_payload => {
@@ -983,19 +971,7 @@ impl Problem {
                 reason: format!("must be a finite number > 0 kg, got {mass}"),
             });
         }
-        let s = mass / p0.mass;
-        let mut p = p0.clone();
-        p.mass = mass;
-        for v in [
-            &mut p.inertia.ixx,
-            &mut p.inertia.iyy,
-            &mut p.inertia.izz,
-            &mut p.inertia.ixy,
-            &mut p.inertia.ixz,
-            &mut p.inertia.iyz,
-        ] {
-            *v *= s;
-        }
+        let p = p0.with_mass(mass).map_err(model_err(&self.file))?;
         let model = self.bare.with_payload(&p).map_err(model_err(&self.file))?;
         // Frames are those of the URDF plus the payload's; look the end effector up again.
         let ee_frame = model.frame_index(&self.ee_frame_name).ok_or_else(|| {
