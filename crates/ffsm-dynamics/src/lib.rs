@@ -97,5 +97,5 @@ pub use payload::{Payload, PayloadInertia};
 pub use rnea::{nonlinear_effects, rnea};
 pub use sensitivity::{PathSensitivity, StepJacobian};
 pub use simulate::{FloatingState, ReducedSimulator, ReducedState, Simulator};
-pub use visual::{Visual, VisualGeometry};
 pub use state_derivatives::{StateDerivatives, state_derivatives};
+pub use visual::{Visual, VisualGeometry};

@@ -48,17 +48,9 @@ pub struct RunRecord {
     pub controller_seconds: f64,
 }
 
-/// The divergence guard of [`run_closed_loop`]: a run stops with
-/// [`PlannerError::Diverged`] when a joint's rate error |q̇_i − q̇_des,i| exceeds this factor times
-/// the largest desired joint rate of the run (at least [`DIVERGENCE_RATE_FLOOR`]). A tracking
-/// controller, however loose, does not move a joint 50 times faster than the whole desired
-/// motion; the runaways measured before the fix of the total-torque law reached 1e3 to 1e8 rad/s
-/// from desired rates of 0.016 rad/s, and the guard stops them long before a solver fails.
-pub const DIVERGENCE_RATE_FACTOR: f64 = 50.0;
-
-/// The smallest desired-rate scale of the divergence guard (rad/s or m/s), for motions that
-/// barely move.
-pub const DIVERGENCE_RATE_FLOOR: f64 = 1e-3;
+/// The divergence guard's bounds (defined beside the controller's plan check, which uses them
+/// too).
+pub use crate::controller::{DIVERGENCE_RATE_FACTOR, DIVERGENCE_RATE_FLOOR};
 
 /// Runs the closed loop from `initial` along `desired` with `controller` and `weights`;
 /// `progress(k, K)` is called every few hundred steps. Stops with [`PlannerError::NonFinite`]

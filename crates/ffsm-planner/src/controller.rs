@@ -55,7 +55,7 @@ pub trait Controller {
     }
     /// Shifts the reference the controller tracks by (Δq, Δq̇) from the next `control` on: the
     /// closed loop's end-effector outer loop
-    /// ([`crate::closed_loop::LoopOptions::ee_feedback_gain`]). Default: ignored (a controller
+    /// (`closed_loop::LoopOptions::ee_feedback_gain`). Default: ignored (a controller
     /// without feedback has no reference to shift).
     fn set_reference_offset(&mut self, dq: &[f64], dqd: &[f64]) {
         let _ = (dq, dqd);
@@ -618,6 +618,18 @@ impl Controller for SdreController {
     }
 }
 
+/// The divergence guard of `closed_loop::run_closed_loop`: a run stops with
+/// [`PlannerError::Diverged`] when a joint's rate error |q̇_i − q̇_des,i| exceeds this factor times
+/// the largest desired joint rate of the run (at least [`DIVERGENCE_RATE_FLOOR`]). A tracking
+/// controller, however loose, does not move a joint 50 times faster than the whole desired
+/// motion; the runaways measured before the fix of the total-torque law reached 1e3 to 1e8 rad/s
+/// from desired rates of 0.016 rad/s, and the guard stops them long before a solver fails.
+pub const DIVERGENCE_RATE_FACTOR: f64 = 50.0;
+
+/// The smallest desired-rate scale of the divergence guard (rad/s or m/s), for motions that
+/// barely move.
+pub const DIVERGENCE_RATE_FLOOR: f64 = 1e-3;
+
 /// The smallest joint excursion (rad or m) [`check_planned`] measures a planned trajectory's
 /// deviation against, for motions that barely move.
 pub const PLANNED_DEVIATION_FLOOR: f64 = 0.1;
@@ -632,7 +644,7 @@ pub const PLANNED_DEVIATION_FACTOR: f64 = 2.0;
 /// that departs from the desired path by more than the whole move: a joint deviation
 /// |q*_i − q_des,i| above [`PLANNED_DEVIATION_FACTOR`] × the desired motion's largest joint
 /// excursion from its start (at least [`PLANNED_DEVIATION_FLOOR`]), or a joint-rate deviation above
-/// [`crate::closed_loop::DIVERGENCE_RATE_FACTOR`] × the largest desired joint rate (the
+/// [`DIVERGENCE_RATE_FACTOR`] × the largest desired joint rate (the
 /// divergence guard's bound). The frozen models are linearizations at X_des, and a plan that far
 /// from it is not one the true system follows: measured on the paper scenario without
 /// re-planning, Q/R = 1e3 plans a 4.3 rad deviation (the move's excursion is 1.05 rad) and the
@@ -643,7 +655,6 @@ fn check_planned(
     samples: &[DesiredSample],
     n: usize,
 ) -> Result<(), PlannerError> {
-    use crate::closed_loop::{DIVERGENCE_RATE_FACTOR, DIVERGENCE_RATE_FLOOR};
     let scale = samples
         .iter()
         .flat_map(|s| (0..n).map(move |i| s.x[n + i].abs()))

@@ -348,7 +348,7 @@ pub struct PlanningSpec {
     pub max_iterations: usize,
     /// Gain K (1/s, > 0) of the closed loop's end-effector outer loop: the reference the
     /// controller tracks is shifted by δ, δ̇ = J_float⁺ K e with e the pose error of the actual
-    /// end effector against the planned path's own (`crate::closed_loop::LoopOptions`); default
+    /// end effector against the planned path's own (`closed_loop::LoopOptions`); default
     /// none (joint-space tracking only).
     #[serde(default)]
     pub ee_feedback_gain: Option<f64>,
