@@ -311,8 +311,6 @@ pub fn plan_prepared(
     let mut best: Option<(usize, RunRecord, f64)> = None;
     let mut feasible = false;
     let mut aborted = None;
-    // the error of a failed first run the loop adapted past (reported if no run ever ends)
-    let mut first_failure: Option<PlannerError> = None;
     for it in 1..=budget {
         progress(Progress::Stage(format!("closed-loop run {it}/{budget}")));
         let run = run_closed_loop_with_truth(
@@ -378,7 +376,6 @@ pub fn plan_prepared(
                 progress(Progress::IterationDone(format!(
                     "iteration {it} failed ({e}); Q raised by ×{f} for the next run"
                 )));
-                first_failure = Some(e);
                 weights.q.iter_mut().for_each(|x| *x *= f);
                 continue;
             }
@@ -465,16 +462,10 @@ pub fn plan_prepared(
         weights = next;
     }
     let Some((best_index, best_run, _)) = best else {
-        return Err(match first_failure {
-            Some(e) => PlannerError::InRun {
-                file: pb.file().to_path_buf(),
-                iteration: 1,
-                source: Box::new(e),
-            },
-            None => PlannerError::InvalidArgument {
-                name: "planning.max_iterations",
-                reason: "no iteration was run".into(),
-            },
+        // a failed run at the end of the budget returned its error above
+        return Err(PlannerError::InvalidArgument {
+            name: "planning.max_iterations",
+            reason: "no iteration was run".into(),
         });
     };
     Ok(PlanResult {

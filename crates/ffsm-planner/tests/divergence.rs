@@ -228,3 +228,33 @@ fn a_plan_far_off_the_desired_path_is_refused_as_too_loose() {
         assert!(err.to_string().contains(needle), "lacks {needle:?}: {err}");
     }
 }
+
+/// A failed first run is adapted past, not aborted on: the Fig. 2 loop raises Q and runs again
+/// while the budget lasts, and the error of the last attempt names its iteration.
+#[test]
+fn a_failed_first_run_raises_q_and_tries_again() {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/planar2-stretch.ron");
+    let sc = Problem::from_ron_file(&file)
+        .unwrap()
+        .with_max_iterations(3)
+        .unwrap();
+    let mut lines = Vec::new();
+    let err = plan(&sc, &mut |p| {
+        if let ffsm_planner::Progress::IterationDone(s) = p {
+            lines.push(s)
+        }
+    })
+    .expect_err("the stretch stays too loose for three Q raises");
+    assert_eq!(
+        lines
+            .iter()
+            .filter(|l| l.contains("Q raised by ×4"))
+            .count(),
+        2,
+        "{lines:#?}"
+    );
+    assert!(
+        matches!(err, PlannerError::InRun { iteration: 3, .. }),
+        "{err}"
+    );
+}
