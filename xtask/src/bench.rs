@@ -62,7 +62,9 @@ pub enum BenchError {
     },
 }
 
-const USAGE: &str = "cargo xtask bench [--json] [--peers] [--python] [--quick] [--docs]
+pub(crate) const USAGE: &str = "cargo xtask bench [--json] [--peers] [--python] [--quick] [--docs]
+Times ffsm's kernels, the planner and `ffsm capacity`, and runs its own `cargo xtask reproduce`
+into target/bench/reproduce (target/reproduce is left alone); writes target/bench/.
   --json   print target/bench/bench.json instead of the table
   --peers  also time Pinocchio C++ and SciPy in this run (venv target/pyenv, built on first use)
   --python also time the Python bindings' overhead (crates/ffsm-py/bench/overhead.py in the venv
@@ -93,7 +95,7 @@ fn parse(args: &[String]) -> Result<Opts, BenchError> {
             "--python" => o.python = true,
             "--quick" => o.quick = true,
             "--docs" => o.docs = true,
-            "-h" | "--help" => return Err(BenchError::Usage("help".into())),
+
             other => return Err(BenchError::Usage(format!("unknown flag {other}"))),
         }
     }
@@ -216,9 +218,13 @@ fn utc_now() -> String {
     )
 }
 
-/// Wall time of `xtask reproduce` (this binary, as a subprocess) and whether it says it is
-/// still an interim reproduction.
-fn reproduce_wall() -> Result<(f64, bool), BenchError> {
+/// Where the bench's own reproduction writes its report ([`reproduce_wall`]): not
+/// target/reproduce, which stays the user's.
+pub const BENCH_REPRODUCE_DIR: &str = "target/bench/reproduce";
+
+/// Wall time of `xtask reproduce --out target/bench/reproduce` (this binary, as a subprocess)
+/// and whether it says it is still an interim reproduction.
+fn reproduce_wall(root: &Path) -> Result<(f64, bool), BenchError> {
     let exe = std::env::current_exe().map_err(|e| BenchError::Process {
         what: "current_exe".into(),
         detail: e.to_string(),
@@ -226,6 +232,8 @@ fn reproduce_wall() -> Result<(f64, bool), BenchError> {
     let t0 = Instant::now();
     let out = Command::new(exe)
         .arg("reproduce")
+        .arg("--out")
+        .arg(root.join(BENCH_REPRODUCE_DIR))
         .stdin(Stdio::null())
         .output()
         .map_err(|e| BenchError::Process {
@@ -249,7 +257,7 @@ fn reproduce_wall() -> Result<(f64, bool), BenchError> {
 /// The re-planning's and the trade-off front's wall times of the reproduction just run, read
 /// from its summary.json (`replan.wall_time_s`, `front_wall_time_s`; NaN when absent).
 fn replan_and_front_wall(root: &Path) -> (f64, f64) {
-    let v: Value = std::fs::read_to_string(root.join("target/reproduce/summary.json"))
+    let v: Value = std::fs::read_to_string(root.join(BENCH_REPRODUCE_DIR).join("summary.json"))
         .ok()
         .and_then(|t| serde_json::from_str(&t).ok())
         .unwrap_or(Value::Null);
@@ -514,7 +522,7 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
     say("planner controller in closed loop (paper scenario, exact and Taylor)");
     let planner_steps = planner::controller_steps(&root, if o.quick { 1 } else { 3 })?;
     say("reproduce (subprocess)");
-    let (repro_wall, repro_interim) = reproduce_wall()?;
+    let (repro_wall, repro_interim) = reproduce_wall(&root)?;
     let (replan_wall, front_wall) = replan_and_front_wall(&root);
     let python_bindings = if o.python {
         say("Python bindings' overhead (subprocess)");

@@ -64,7 +64,7 @@ pub enum CrosscheckError {
     Exceeded(usize),
 }
 
-const USAGE: &str =
+pub(crate) const USAGE: &str =
     "cargo xtask crosscheck [--robot URDF] [--payload RON | --no-payload] [--ee FRAME]
                         [--part inspect|simulate|derivatives|all] [--states N] [--seed S]
                         [--tol TOL] [--glue-tol TOL]
@@ -254,7 +254,6 @@ fn parse_opts(root: &Path, args: &[String]) -> Result<Opts, CrosscheckError> {
                     return Err(bad(a, &v));
                 }
             }
-            "-h" | "--help" => return Err(CrosscheckError::Usage("help".into())),
             other => return Err(CrosscheckError::Usage(format!("unknown flag {other}"))),
         }
     }

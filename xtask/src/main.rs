@@ -10,8 +10,10 @@ mod reproduce;
 
 use std::process::ExitCode;
 
-/// A task: its name, a one-line description, and its entry point (receives the remaining arguments).
+/// A task: its name, a one-line description, its `--help` text, and its entry point (receives
+/// the remaining arguments).
 type Task = (
+    &'static str,
     &'static str,
     &'static str,
     fn(&[String]) -> Result<(), String>,
@@ -20,29 +22,33 @@ type Task = (
 const TASKS: &[Task] = &[
     (
         "reproduce",
-        "the paper's 7-DOF case end to end (what is built so far)",
+        "the paper's 7-DOF case end to end, report in target/reproduce/",
+        reproduce::USAGE,
         reproduce::run,
     ),
     (
         "replay",
         "replays target/reproduce's torques in ffsm simulate and Pinocchio, vs its trajectory",
+        replay::USAGE,
         replay::task,
     ),
     (
         "crosscheck",
         "ffsm inspect and ffsm simulate against Pinocchio at seeded random states",
+        crosscheck::USAGE,
         crosscheck::task,
     ),
     (
         "bench",
-        "timings of ffsm beside Pinocchio C++ and SciPy (--peers), target/bench/",
+        "timings of ffsm beside Pinocchio C++ and SciPy (--peers), target/bench/ (runs its own reproduction)",
+        bench::USAGE,
         bench::task,
     ),
 ];
 
 fn usage() -> String {
     let mut s = String::from("usage: cargo xtask <task> [args]\nknown tasks:\n");
-    for (name, about, _) in TASKS {
+    for (name, about, _, _) in TASKS {
         s.push_str(&format!("  {name:<12} {about}\n"));
     }
     s
@@ -54,8 +60,16 @@ fn main() -> ExitCode {
         eprint!("{}", usage());
         return ExitCode::from(2);
     };
-    match TASKS.iter().find(|(n, _, _)| n == name) {
-        Some((_, _, run)) => match run(&args[1..]) {
+    if matches!(name.as_str(), "-h" | "--help" | "help") {
+        print!("{}", usage());
+        return ExitCode::SUCCESS;
+    }
+    match TASKS.iter().find(|(n, _, _, _)| n == name) {
+        Some((_, _, help, _)) if args[1..].iter().any(|a| a == "-h" || a == "--help") => {
+            println!("usage: {help}");
+            ExitCode::SUCCESS
+        }
+        Some((_, _, _, run)) => match run(&args[1..]) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
                 eprintln!("xtask {name}: error: {e}");

@@ -46,7 +46,7 @@ pub enum ReplayError {
     Exceeded(usize),
 }
 
-const USAGE: &str = "cargo xtask replay [--dir DIR] [--front] [--tol TOL] [--ref-tol TOL] [--ref-substeps M]
+pub(crate) const USAGE: &str = "cargo xtask replay [--dir DIR] [--front] [--tol TOL] [--ref-tol TOL] [--ref-substeps M]
   --front: also replay every tracked run of the trade-off front, DIR/front/*/ (about 80 s each)
   defaults: --dir target/reproduce (a `cargo xtask reproduce` output),
             --tol 1e-9 (relative, replay A and B(a)), --ref-tol 1e-7 (relative, B(b): RK4 error at dt 0.01 measured 1.5e-9),
@@ -98,7 +98,6 @@ fn parse_opts(root: &Path, args: &[String]) -> Result<Opts, ReplayError> {
                     return Err(bad(&v));
                 }
             }
-            "-h" | "--help" => return Err(ReplayError::Usage("help".into())),
             other => return Err(ReplayError::Usage(format!("unknown flag {other}"))),
         }
     }

@@ -19,6 +19,13 @@ const NOT_BUILT: &[&str] = &[
     "the paper's own desired path (Figs. 4-5) is not given numerically: the scenario's joint-space quintic (docs/reproduction.md, \"Reproduction scenario\") is used instead",
 ];
 
+/// `cargo xtask reproduce --help`.
+pub(crate) const USAGE: &str = "cargo xtask reproduce [--out DIR]
+The paper's 7-DOF case end to end: the planning loop with the re-planning, the trade-off and
+ablation runs, the trade-off front, the paper's method alone and the robustness study; writes the
+report (report.md, summary.json, CSVs, SVGs, animation.html) and the front's runs.
+  --out DIR  report directory (default target/reproduce; relative to where it is started)";
+
 /// The paper's claims that `reproduce` guards: the peak torque and the energy of the returned
 /// plan relative to the desired path's must not exceed these (paper Section 5: about 15 % less
 /// peak torque, 82.01 % of the energy), and the plan must be feasible.
@@ -127,9 +134,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
         match a.as_str() {
             "--out" => out = start.join(it.next().ok_or("--out needs a directory")?),
             other => {
-                return Err(format!(
-                    "unknown argument `{other}` (usage: reproduce [--out DIR])"
-                ));
+                return Err(format!("unknown argument `{other}`\nusage: {USAGE}"));
             }
         }
     }

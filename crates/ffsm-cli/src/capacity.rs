@@ -63,7 +63,14 @@ fn fmt_opt(x: Option<f64>) -> String {
 pub fn run(a: &CapacityArgs) -> Result<(), CliError> {
     let t0 = Instant::now();
     let problem = scenario_io::load(&a.scenario)?;
-    let m_file = scenario_io::payload_mass(&problem, "SCENARIO")?;
+    // the capacity varies the payload mass: a scenario without one is a scenario error
+    let m_file = problem.payload().map(|p| p.mass).ok_or_else(|| {
+        CliError::Scenario(ffsm_planner::PlannerError::Field {
+            file: problem.file().to_path_buf(),
+            field: "payload".into(),
+            reason: "missing: `ffsm capacity` varies the payload's mass, so the scenario needs a payload RON (e.g. `payload: \"../sat6.payload.ron\"`)".into(),
+        })
+    })?;
     let range = match &a.mass_range {
         Some(t) => parse_mass_range(t)?,
         None => (0.1 * m_file, 4.0 * m_file),

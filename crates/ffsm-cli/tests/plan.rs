@@ -333,3 +333,19 @@ fn an_infeasible_plan_names_the_budget() {
     assert!(e.contains("within the budget of 6 iteration(s) ("), "{e}");
     assert!(e.contains("ran to the end"), "{e}");
 }
+
+/// `ffsm capacity` on a scenario without a payload is a scenario error naming the file and the
+/// field, not a message behind a placeholder prefix (issue 20: "SCENARIO: scenario … has no
+/// `payload` field"); exit code 3.
+#[test]
+fn capacity_without_a_payload_names_the_scenario_field() {
+    let sc = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../ffsm-planner/tests/data/planar2.ron")
+        .display()
+        .to_string();
+    let o = ffsm(&["capacity", sc.as_str()]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("planar2.ron`: field `payload`: missing"), "{e}");
+    assert!(!e.contains("SCENARIO:"), "{e}");
+}
