@@ -433,8 +433,47 @@ pub fn parse_ron(text: &str, file: &Path) -> Result<ScenarioFile, PlannerError> 
             file: file.to_path_buf(),
             line: e.span.start.line,
             column: e.span.start.col,
-            message: e.code.to_string(),
+            message: integer_hint(text, e.span.start.line, e.span.start.col)
+                .unwrap_or_else(|| e.code.to_string()),
         })
+}
+
+/// ron reads `max_iterations: 4.0` as the integer 4 followed by `.0` and reports "Expected
+/// comma" at the dot. When the error points just after the digits of a number, this says what
+/// was meant: which field wanted an integer, and the literal that is not one.
+fn integer_hint(text: &str, line: usize, col: usize) -> Option<String> {
+    let l = text.lines().nth(line.checked_sub(1)?)?;
+    let chars: Vec<char> = l.chars().collect();
+    let at = col.checked_sub(1)?;
+    let c = *chars.get(at)?;
+    if !(c == '.' || c == 'e' || c == 'E')
+        || !at.checked_sub(1).is_some_and(|i| chars[i].is_ascii_digit())
+    {
+        return None;
+    }
+    let start = (0..at)
+        .rev()
+        .take_while(|&i| chars[i].is_ascii_digit() || chars[i] == '-' || chars[i] == '+')
+        .last()?;
+    let end = (at..chars.len())
+        .take_while(|&i| {
+            chars[i].is_ascii_alphanumeric() || matches!(chars[i], '.' | '-' | '+' | '_')
+        })
+        .last()
+        .map_or(at, |i| i + 1);
+    let literal: String = chars[start..end].iter().collect();
+    let before: String = chars[..start].iter().collect();
+    let field = before
+        .rsplit(':')
+        .nth(1)
+        .and_then(|f| {
+            f.rsplit(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+                .find(|w| !w.is_empty())
+        })
+        .map_or(String::new(), |f| format!(" for `{f}`"));
+    Some(format!(
+        "an integer is expected{field}, found `{literal}` (write it without a decimal point or exponent)"
+    ))
 }
 
 /// What the re-planning minimizes (scenario field `replan.objective`).

@@ -146,3 +146,22 @@ fn paper_scenario_loads_with_the_documented_values() {
     assert!((sc.motion_end() - 120.0).abs() < 1e-12);
     assert!(sc.model().payload().is_some());
 }
+
+/// A float where an integer belongs (issue 20: `max_iterations: 4.0` gave "Expected comma") says
+/// that an integer was expected, for which field, and the literal found, at the line and column.
+#[test]
+fn a_float_for_an_integer_field_says_an_integer_was_expected() {
+    let t = text().replacen("max_iterations: 6", "max_iterations: 6.0", 1);
+    assert!(t.contains("max_iterations: 6.0"));
+    let e = parse(&t).unwrap_err();
+    assert!(matches!(e, PlannerError::Parse { .. }), "{e}");
+    assert!(
+        e.to_string()
+            .contains("an integer is expected for `max_iterations`, found `6.0`"),
+        "{e}"
+    );
+    // a real missing comma keeps ron's message
+    let t = text().replacen("ee_position_tol_m: 0.01,", "ee_position_tol_m: 0.01", 1);
+    let e = parse(&t).unwrap_err();
+    assert!(!e.to_string().contains("an integer is expected"), "{e}");
+}
