@@ -527,6 +527,9 @@ pub fn summary_json(input: &ReportInput<'_>) -> serde_json::Value {
         "final_ee_error": m.final_ee_error,
         "max_base_angular_rate_deg_s": m.max_base_angular_rate_deg_s,
         "max_base_rate_per_axis_deg_s": m.max_base_rate_deg_s,
+        "base_rotation_deg": BaseMotion::of(plan).map(|b| b.rotation_deg),
+        "base_final_rpy_deg": BaseMotion::of(plan).map(|b| b.final_rpy_deg),
+        "base_drift_m": BaseMotion::of(plan).map(|b| b.drift_m),
         "final_max_joint_rate_deg_s": m.final_max_joint_rate_deg_s,
         "cost_J": m.cost_j,
         "controller": {
@@ -600,6 +603,46 @@ fn constraint_unit(pb: &Problem, kind: ConstraintKind, index: usize) -> (f64, &'
     }
 }
 
+/// What a spacecraft engineer asks of a run first: how far the base turned and drifted.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BaseMotion {
+    /// Rotation angle of the final base attitude relative to the initial one, |log(R₀ᵀR_f)| (deg).
+    pub rotation_deg: f64,
+    /// Its axis in Σ_I (unit; zero when the base did not turn).
+    pub axis: [f64; 3],
+    /// The final base attitude as URDF roll-pitch-yaw, R = Rz(y)Ry(p)Rx(r) (deg).
+    pub final_rpy_deg: [f64; 3],
+    /// Distance of the base origin from where it started (m), and the displacement in Σ_I.
+    pub drift_m: f64,
+    /// The displacement p_f − p₀ (m, Σ_I).
+    pub displacement_m: [f64; 3],
+}
+
+impl BaseMotion {
+    /// The base motion of a plan's returned run (first to last sample).
+    pub fn of(plan: &PlanResult) -> Option<BaseMotion> {
+        let (a, b) = (plan.best_run.states.first()?, plan.best_run.states.last()?);
+        let (p0, pf) = (a.base_pose(), b.base_pose());
+        // the relative rotation in Σ_I axes, R_f R₀ᵀ, has the same angle as R₀ᵀR_f
+        let phi = ffsm_spatial::so3::log(&(pf.rot * p0.rot.transpose()));
+        let angle = phi.norm();
+        let axis = if angle > 0.0 {
+            [phi.x / angle, phi.y / angle, phi.z / angle]
+        } else {
+            [0.0; 3]
+        };
+        let rpy = pf.to_rpy();
+        let d = pf.trans - p0.trans;
+        Some(BaseMotion {
+            rotation_deg: angle.to_degrees(),
+            axis,
+            final_rpy_deg: [rpy.x.to_degrees(), rpy.y.to_degrees(), rpy.z.to_degrees()],
+            drift_m: d.norm(),
+            displacement_m: [d.x, d.y, d.z],
+        })
+    }
+}
+
 /// `report.md`.
 pub fn report_md(input: &ReportInput<'_>) -> String {
     let plan = input.plan;
@@ -644,6 +687,37 @@ pub fn report_md(input: &ReportInput<'_>) -> String {
         input.wall_time_s,
         1e6 * m.controller_time_per_step_s
     );
+
+    if let Some(b) = BaseMotion::of(plan) {
+        let _ = writeln!(
+            o,
+            "## Base motion
+"
+        );
+        let _ = writeln!(
+            o,
+            "- the base turned by **{:.4}°** over the run (about the Σ_I axis [{:.3}, {:.3}, {:.3}]); final attitude roll-pitch-yaw [{:.4}, {:.4}, {:.4}]° (URDF convention, R = Rz(y)Ry(p)Rx(r))",
+            b.rotation_deg,
+            b.axis[0],
+            b.axis[1],
+            b.axis[2],
+            b.final_rpy_deg[0],
+            b.final_rpy_deg[1],
+            b.final_rpy_deg[2]
+        );
+        let _ = writeln!(
+            o,
+            "- the base origin drifted **{:.4} m** (Σ_I: [{:.4}, {:.4}, {:.4}] m); peak base angular rate {:.4} deg/s against a limit of {:.4} deg/s per base axis\n",
+            b.drift_m,
+            b.displacement_m[0],
+            b.displacement_m[1],
+            b.displacement_m[2],
+            m.max_base_angular_rate_deg_s,
+            lim.base_rate_max
+                .iter()
+                .fold(0.0f64, |a, x| a.max(x.to_degrees()))
+        );
+    }
 
     if let Some(paper) = input.paper {
         let _ = writeln!(o, "## Paper vs this run\n");
@@ -804,13 +878,14 @@ pub fn report_md(input: &ReportInput<'_>) -> String {
             plan.best + 1
         );
         for c in it.report.violations() {
+            let (scale, unit) = constraint_unit(pb, c.kind, c.index);
             let _ = writeln!(
                 o,
-                "- {} (index {}): worst {:.6} vs limit {:.6} (SI units) at t = {:.2} s, first violated at t = {:.2} s, {:.1} % over",
+                "- {} (index {}): worst {:.6} {unit} vs limit {:.6} {unit} at t = {:.2} s, first violated at t = {:.2} s, {:.1} % over",
                 c.kind.label(),
                 c.index + 1,
-                c.worst_value,
-                c.limit,
+                c.worst_value * scale,
+                c.limit * scale,
                 c.worst_time,
                 c.first_violation.unwrap_or(f64::NAN),
                 100.0 * c.relative_excess()
@@ -993,6 +1068,19 @@ pub fn report_md(input: &ReportInput<'_>) -> String {
             .collect::<Vec<_>>()
             .join(", ")
     );
+    let _ = writeln!(o, "\n## Figures\n");
+    for (f, c) in FIGURES {
+        let _ = writeln!(o, "![{c}: {f}]({f})\n");
+    }
+    if input.tradeoff.len() >= 2 {
+        let _ = writeln!(o, "![trade-off]({TRADEOFF_SVG})\n");
+    }
+    if !input.front.points.is_empty() {
+        let _ = writeln!(o, "![trade-off front]({FRONT_SVG})\n");
+    }
+    if !input.robustness.rows.is_empty() {
+        let _ = writeln!(o, "![robustness]({ROBUSTNESS_SVG})\n");
+    }
     o
 }
 

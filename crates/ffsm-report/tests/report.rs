@@ -76,6 +76,27 @@ fn report_of_an_infeasible_run() {
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("No feasible plan found"));
     assert!(md.contains("thing X"));
+    // every violation line states its unit, the same as the constraint table's (issue 20 item 5)
+    let violations: Vec<&str> = md
+        .lines()
+        .skip_while(|l| !l.starts_with("### No feasible plan found"))
+        .filter(|l| l.starts_with("- ") && l.contains(" vs limit "))
+        .collect();
+    assert!(!violations.is_empty(), "{md}");
+    for l in &violations {
+        assert!(!l.contains("SI units"), "{l}");
+        assert!(
+            [
+                "N·m vs limit",
+                " m vs limit",
+                "deg vs limit",
+                "deg/s vs limit"
+            ]
+            .iter()
+            .any(|u| l.contains(u)),
+            "no unit: {l}"
+        );
+    }
     assert!(md.contains(&format!("{:.2}", m.max_torque_actual)));
     let traj = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
     let header = traj.lines().next().unwrap();
@@ -243,7 +264,8 @@ fn every_documented_summary_key_is_present_and_typed() {
             "constraints_satisfied" => v.is_boolean(),
             "iterations" | "best_iteration" => v.as_u64().is_some_and(|n| n >= 1),
             "final_ee_error" => numbers(v, 6),
-            "max_base_rate_per_axis_deg_s" => numbers(v, 3),
+            "max_base_rate_per_axis_deg_s" | "base_final_rpy_deg" => numbers(v, 3),
+            "base_rotation_deg" | "base_drift_m" => number(v) && v.as_f64().unwrap_or(-1.0) >= 0.0,
             "controller" => {
                 v["kind"].is_string() && v["feedforward"].is_boolean() && v.get("order").is_some()
             }

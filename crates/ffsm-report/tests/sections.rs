@@ -145,3 +145,48 @@ fn the_paper_method_section_picks_the_best_feasible_scale() {
     assert!(md.contains("Best feasible: R, ξ_R ×"), "{md}");
     assert!(md.contains("| 100 | stopped: "), "{md}");
 }
+
+/// The report states the base's rotation and drift (issue 20 item 1), the same numbers as
+/// summary.json, and embeds its figures as Markdown images (item 4).
+#[test]
+fn the_report_states_the_base_motion_and_embeds_the_figures() {
+    let pb = planar2();
+    let res = plan(&pb, &mut |_| {}).unwrap();
+    let b = ffsm_report::BaseMotion::of(&res).unwrap();
+    // the planar arm turns its base about z only, and the base moves in the plane
+    assert!(b.rotation_deg > 0.1, "{b:?}");
+    assert!((b.axis[2].abs() - 1.0).abs() < 1e-9, "{b:?}");
+    assert!(
+        b.drift_m > 0.0 && b.displacement_m[2].abs() < 1e-12,
+        "{b:?}"
+    );
+    let input = ffsm_report::ReportInput {
+        problem: &pb,
+        paper: None,
+        plan: &res,
+        wall_time_s: 0.0,
+        not_built: vec![],
+        tradeoff: vec![],
+        ablations: vec![],
+        front: Default::default(),
+        robustness: Default::default(),
+        paper_method: Default::default(),
+        notes: vec![],
+    };
+    let js = ffsm_report::summary_json(&input);
+    assert_eq!(js["base_rotation_deg"].as_f64().unwrap(), b.rotation_deg);
+    assert_eq!(js["base_drift_m"].as_f64().unwrap(), b.drift_m);
+    let md = ffsm_report::report_md(&input);
+    assert!(md.contains("## Base motion"), "{md}");
+    assert!(
+        md.contains(&format!("the base turned by **{:.4}°**", b.rotation_deg)),
+        "{md}"
+    );
+    assert!(
+        md.contains(&format!("drifted **{:.4} m**", b.drift_m)),
+        "{md}"
+    );
+    for (f, _) in ffsm_report::FIGURES {
+        assert!(md.contains(&format!("]({f})")), "{f} not embedded");
+    }
+}
