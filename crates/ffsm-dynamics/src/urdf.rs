@@ -59,9 +59,153 @@ impl Model {
         }
         let robot = urdf_rs::read_from_string(xml).map_err(|e| ModelError::UrdfParse {
             source_label: source_label.to_owned(),
-            message: e.to_string(),
+            // the parser's messages name no line or element: find them
+            message: locate_urdf_error(xml).unwrap_or_else(|| {
+                let m = e.to_string();
+                m.strip_prefix("custom: ").map_or(m.clone(), str::to_owned)
+            }),
         })?;
         build(&robot, source_label)
+    }
+}
+
+/// URDF joint types (`<joint type>`).
+const JOINT_TYPES: [&str; 7] = [
+    "revolute",
+    "continuous",
+    "prismatic",
+    "fixed",
+    "floating",
+    "planar",
+    "spherical",
+];
+
+/// Attributes a URDF element cannot do without.
+const REQUIRED_ATTRIBUTES: [(&str, &str); 6] = [
+    ("link", "name"),
+    ("joint", "name"),
+    ("joint", "type"),
+    ("parent", "link"),
+    ("child", "link"),
+    ("mass", "value"),
+];
+
+/// Numeric attributes of URDF elements and how many numbers each holds.
+const NUMERIC_ATTRIBUTES: [(&str, &str, usize); 20] = [
+    ("origin", "xyz", 3),
+    ("origin", "rpy", 3),
+    ("axis", "xyz", 3),
+    ("mass", "value", 1),
+    ("inertia", "ixx", 1),
+    ("inertia", "ixy", 1),
+    ("inertia", "ixz", 1),
+    ("inertia", "iyy", 1),
+    ("inertia", "iyz", 1),
+    ("inertia", "izz", 1),
+    ("limit", "lower", 1),
+    ("limit", "upper", 1),
+    ("limit", "effort", 1),
+    ("limit", "velocity", 1),
+    ("box", "size", 3),
+    ("cylinder", "radius", 1),
+    ("cylinder", "length", 1),
+    ("sphere", "radius", 1),
+    ("mesh", "scale", 3),
+    ("color", "rgba", 4),
+];
+
+/// Where URDF text the parser refused goes wrong, as `line L, <element> of <link|joint "name">: …`:
+/// an XML syntax error with its line and column, a required attribute missing, a joint type that
+/// is not one, or a numeric attribute that is not the right count of numbers. `None` when none of these is found (the
+/// parser's own message is used then). Reads the text with xml-rs, the reader urdf-rs uses.
+fn locate_urdf_error(xml: &str) -> Option<String> {
+    use xml::common::Position;
+    use xml::reader::{EventReader, XmlEvent};
+    let mut reader = EventReader::from_str(xml);
+    // the innermost enclosing <link> or <joint> and its name
+    let mut owners: Vec<(String, String)> = Vec::new();
+    let mut depth_of_owner: Vec<usize> = Vec::new();
+    let mut depth = 0usize;
+    loop {
+        let ev = match reader.next() {
+            Ok(ev) => ev,
+            Err(e) => {
+                let p = e.position();
+                return Some(format!(
+                    "line {}, column {}: {}",
+                    p.row + 1,
+                    p.column + 1,
+                    e.msg()
+                ));
+            }
+        };
+        let line = reader.position().row + 1;
+        match ev {
+            XmlEvent::StartElement {
+                name, attributes, ..
+            } => {
+                depth += 1;
+                let el = name.local_name;
+                let attr = |k: &str| {
+                    attributes
+                        .iter()
+                        .find(|a| a.name.local_name == k)
+                        .map(|a| a.value.clone())
+                };
+                // the enclosing link or joint (for a <link> or <joint> itself: none)
+                let whose = owners
+                    .last()
+                    .map_or(String::new(), |(k, n)| format!(" of {k} \"{n}\""));
+                if el == "link" || el == "joint" {
+                    owners.push((el.clone(), attr("name").unwrap_or_default()));
+                    depth_of_owner.push(depth);
+                }
+                for (e, a) in REQUIRED_ATTRIBUTES {
+                    if el == e && attr(a).is_none() {
+                        return Some(format!(
+                            "line {line}, <{el}>{whose}: attribute `{a}` is missing"
+                        ));
+                    }
+                }
+                if el == "joint"
+                    && let Some(t) = attr("type")
+                    && !JOINT_TYPES.contains(&t.as_str())
+                {
+                    return Some(format!(
+                        "line {line}, <joint name=\"{}\">: type \"{t}\" is not a URDF joint type ({})",
+                        attr("name").unwrap_or_default(),
+                        JOINT_TYPES.join(", ")
+                    ));
+                }
+                for (e, a, count) in NUMERIC_ATTRIBUTES {
+                    if el != e {
+                        continue;
+                    }
+                    let Some(v) = attr(a) else { continue };
+                    let parts: Vec<&str> = v.split_whitespace().collect();
+                    let numbers = parts.iter().all(|x| x.parse::<f64>().is_ok());
+                    if !numbers || parts.len() != count {
+                        return Some(format!(
+                            "line {line}, <{el}>{whose}: attribute `{a}` = \"{v}\" is not {}",
+                            if count == 1 {
+                                "a number".to_string()
+                            } else {
+                                format!("{count} numbers")
+                            }
+                        ));
+                    }
+                }
+            }
+            XmlEvent::EndElement { .. } => {
+                if depth_of_owner.last() == Some(&depth) {
+                    depth_of_owner.pop();
+                    owners.pop();
+                }
+                depth = depth.saturating_sub(1);
+            }
+            XmlEvent::EndDocument => return None,
+            _ => {}
+        }
     }
 }
 

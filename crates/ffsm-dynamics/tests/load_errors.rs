@@ -379,3 +379,41 @@ fn wrong_configuration_length() {
     let e = model.frame_placement(&[0.0; 7], "nowhere").unwrap_err();
     assert!(matches!(e, ModelError::UnknownFrame { .. }), "{e:?}");
 }
+
+/// URDF parse errors say where (issue 20 item 6): the line and the element — which link or
+/// joint, which attribute — and carry no parser-internal "custom:" prefix.
+#[test]
+fn urdf_parse_errors_name_the_line_and_the_element() {
+    let base = std::fs::read_to_string(corpus("../../crates/ffsm-planner/tests/data/planar2.urdf"))
+        .unwrap();
+    let cases = [
+        (
+            base.replacen("type=\"revolute\"", "type=\"prismatc\"", 1),
+            "line 17, <joint name=\"joint1\">: type \"prismatc\" is not a URDF joint type",
+        ),
+        (
+            base.replacen("<mass value=\"10\"/>", "<mass value=\"1O\"/>", 1),
+            "line 9, <mass> of link \"link1\": attribute `value` = \"1O\" is not a number",
+        ),
+        (
+            base.replacen("xyz=\"0.5 0 0\"", "xyz=\"0.5 0\"", 1),
+            "<origin> of link \"link1\": attribute `xyz` = \"0.5 0\" is not 3 numbers",
+        ),
+        (
+            base.replacen("</link>", "</lnk>", 1),
+            "line 7, column 8: Unexpected closing tag",
+        ),
+        (
+            base.replacen("<joint name=\"joint2\" ", "<joint ", 1),
+            "<joint>: attribute `name` is missing",
+        ),
+    ];
+    for (xml, needle) in cases {
+        let e = Model::from_urdf_str(&xml, "my.urdf").unwrap_err();
+        let msg = e.to_string();
+        assert!(matches!(e, ModelError::UrdfParse { .. }), "{msg}");
+        assert!(msg.contains(needle), "lacks {needle:?}: {msg}");
+        assert!(msg.starts_with("`my.urdf`: malformed URDF: "), "{msg}");
+        assert!(!msg.contains("custom:"), "{msg}");
+    }
+}
