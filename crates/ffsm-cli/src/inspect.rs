@@ -37,7 +37,10 @@ pub fn run(a: &InspectArgs) -> Result<(), CliError> {
         Some(s) => parse_list("--tau", s, n)?,
         None => vec![0.0; n],
     };
-    let ee = model_io::frame_index(&model, "--ee", &a.ee)?;
+    let (ee, ee_name) = match &a.ee {
+        Some(name) => (model_io::frame_index(&model, "--ee", name)?, name.clone()),
+        None => model_io::default_ee(&model, "--ee")?,
+    };
     let mut data = Data::new(&model);
     free_floating_terms(&model, &mut data, &base, &q, &qd, ee).map_err(numeric)?;
     let ff = &data.ff;
@@ -64,7 +67,7 @@ pub fn run(a: &InspectArgs) -> Result<(), CliError> {
         // serde_json cannot fail on a Value with string keys.
         outln!("{}", serde_json::to_string_pretty(&v).unwrap_or_default())
     } else {
-        let mut s = to_text(&model, &a.ee, &q, &qd, &base, ff);
+        let mut s = to_text(&model, &ee_name, &q, &qd, &base, ff);
         if let Some(d) = &deriv {
             s.push_str(&derivatives_text(d, &model, &qdd, &tau));
         }
@@ -374,6 +377,9 @@ fn to_text(
     );
     for (i, j) in model.joints().enumerate() {
         let (kind, qdeg) = match j.kind {
+            JointKind::Revolute if j.limits.is_none() => {
+                ("continuous", format!("{:>14.4}", q[i] * deg))
+            }
             JointKind::Revolute => ("revolute", format!("{:>14.4}", q[i] * deg)),
             JointKind::Prismatic => ("prismatic", format!("{:>14}", "-")),
         };

@@ -199,9 +199,10 @@ pub struct InspectArgs {
     /// Base pose in Σ_I: position then unit quaternion [w,x,y,z]; default the origin, identity.
     #[arg(long, value_name = "X,Y,Z,QW,QX,QY,QZ", allow_hyphen_values = true)]
     pub base_pose: Option<String>,
-    /// The end-effector frame (a link or frame name of the model).
-    #[arg(long, value_name = "FRAME", default_value = "ee")]
-    pub ee: String,
+    /// The end-effector frame (a link or frame name of the model); default `ee`, or the
+    /// robot's single leaf link when it has no frame `ee`.
+    #[arg(long, value_name = "FRAME")]
+    pub ee: Option<String>,
     /// Print JSON (matrices as row-major nested arrays) instead of tables.
     #[arg(long)]
     pub json: bool,

@@ -46,11 +46,8 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
             });
         }
         (None, None) => None,
-        (Some(_), name) => Some(model_io::frame_index(
-            &model,
-            "--ee",
-            name.as_deref().unwrap_or("ee"),
-        )?),
+        (Some(_), Some(name)) => Some(model_io::frame_index(&model, "--ee", name)?),
+        (Some(_), None) => Some(model_io::default_ee(&model, "--ee")?.0),
     };
     let schedule = read_torques(&a.torques, n)?;
     // Kept for the animation page only.
@@ -60,6 +57,8 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
         .map_err(|e| numeric(0.0, &e))?;
     let mut sim = Simulator::new(&model);
     let layout = TrajLayout::new(n);
+    let start = state.base_pose();
+    let (mut rows, mut momentum_max) = (0usize, 0.0f64);
     write_atomic(&a.out, |w| {
         let werr = |source| CliError::Write {
             path: a.out.clone(),
@@ -67,6 +66,7 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
         };
         writeln!(w, "{}", layout.header()).map_err(werr)?;
         let mut line = String::new();
+        rows = 0;
         sim.run_open_loop(
             &model,
             &mut state,
@@ -74,6 +74,8 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
             steps,
             |t| schedule.at(t),
             |t, s, h| {
+                rows += 1;
+                momentum_max = momentum_max.max(h.to_vector().norm());
                 if let Some(r) = run.as_mut() {
                     r.push(t, s, schedule.at(t));
                 }
@@ -88,6 +90,16 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
     if let (Some(path), Some(ee), Some(run)) = (&a.animation, ee, run) {
         write_animation(path, a, &model, ee, &run)?;
     }
+    // one line of what happened: rows, how far the base went, how well momentum was kept
+    let end = state.base_pose();
+    let turn = ffsm_spatial::so3::log(&(end.rot * start.rot.transpose())).norm();
+    crate::output::outln!(
+        "wrote {rows} rows ({steps} steps of {dt} s) to {}; base drift {:.6e} m, base rotation {:.6e} deg; max |momentum [p; L]| {:.3e} (zero-momentum start)",
+        a.out.display(),
+        (end.trans - start.trans).norm(),
+        turn.to_degrees(),
+        momentum_max
+    )?;
     Ok(())
 }
 

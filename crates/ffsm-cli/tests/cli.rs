@@ -719,3 +719,66 @@ fn simulate_ffsm7_with_payload() {
         assert!((n2 - 1.0).abs() < 1e-12);
     }
 }
+
+/// Issue 20 item 10: without `--ee` on a robot that has no frame `ee`, `inspect` uses its single
+/// leaf link (the same numbers as `--ee tool`), shows a continuous joint as such, and `simulate`
+/// ends with a one-line summary.
+#[test]
+fn inspect_defaults_to_the_single_leaf_and_simulate_summarizes() {
+    let urdf = data("noee.urdf").display().to_string();
+    let implicit = ok_json(&["inspect", "--robot", &urdf, "--q", "0.3", "--json"]);
+    let explicit = ok_json(&[
+        "inspect", "--robot", &urdf, "--q", "0.3", "--ee", "tool", "--json",
+    ]);
+    assert_eq!(implicit, explicit);
+    let table = ffsm(&["inspect", "--robot", &urdf, "--q", "0.3"]);
+    let text = String::from_utf8_lossy(&table.stdout);
+    assert!(text.contains("continuous"), "{text}");
+    assert!(text.contains("ee (tool) position"), "{text}");
+    // a second branch makes two chain tips: the error names the frames
+    let dir = std::env::temp_dir().join(format!("ffsm-cli-noee-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let two = dir.join("two.urdf");
+    let xml = std::fs::read_to_string(data("noee.urdf")).unwrap().replace(
+        "</robot>",
+        "  <link name=\"probe\"><inertial><mass value=\"1\"/><inertia ixx=\"0.1\" ixy=\"0\" ixz=\"0\" iyy=\"0.1\" iyz=\"0\" izz=\"0.1\"/></inertial></link>\n  <joint name=\"j2\" type=\"continuous\"><parent link=\"base\"/><child link=\"probe\"/><axis xyz=\"0 0 1\"/></joint>\n</robot>",
+    );
+    std::fs::write(&two, xml).unwrap();
+    let o = ffsm(&["inspect", "--robot", two.to_str().unwrap(), "--q", "0,0"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("has no frame \"ee\"") && e.contains("tool") && e.contains("probe"),
+        "{e}"
+    );
+    // simulate's summary line
+    let tq = dir.join("tq.csv");
+    std::fs::write(&tq, "t,tau1\n0,1\n").unwrap();
+    let traj = dir.join("traj.csv");
+    let o = ffsm(&[
+        "simulate",
+        "--robot",
+        &urdf,
+        "--q0",
+        "0",
+        "--torques",
+        tq.to_str().unwrap(),
+        "--dt",
+        "0.01",
+        "--duration",
+        "1",
+        "--out",
+        traj.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.starts_with("wrote 101 rows (100 steps of 0.01 s) to "),
+        "{out}"
+    );
+    assert!(
+        out.contains("base drift") && out.contains("max |momentum [p; L]|"),
+        "{out}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
