@@ -200,12 +200,14 @@ pub fn run(a: &PlanArgs) -> Result<(), CliError> {
             m.max_base_angular_rate_deg_s
         )?;
         for c in res.best_iteration().report.violations() {
+            // in the constraint's own unit, as the header lines above
+            let (scale, unit) = ffsm_report::constraint_unit(&sc, c.kind, c.index);
             outln!(
-                "violated                 : {} [{}, 1-based]: worst {:.4} vs limit {:.4} at t = {:.2} s",
+                "violated                 : {} [{}, 1-based]: worst {:.4} {unit} vs limit {:.4} {unit} at t = {:.2} s",
                 c.kind.label(),
                 c.index + 1,
-                c.worst_value,
-                c.limit,
+                c.worst_value * scale,
+                c.limit * scale,
                 c.worst_time
             )?;
         }

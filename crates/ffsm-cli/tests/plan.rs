@@ -332,6 +332,23 @@ fn an_infeasible_plan_names_the_budget() {
     let e = stderr(&o);
     assert!(e.contains("within the budget of 6 iteration(s) ("), "{e}");
     assert!(e.contains("ran to the end"), "{e}");
+    // the violation lines give the constraint's unit (issue 20 item 5)
+    let out = String::from_utf8_lossy(&o.stdout);
+    let v: Vec<&str> = out.lines().filter(|l| l.starts_with("violated")).collect();
+    assert!(!v.is_empty(), "{out}");
+    for l in v {
+        assert!(
+            [
+                "N·m vs limit",
+                " m vs limit",
+                "deg vs limit",
+                "deg/s vs limit"
+            ]
+            .iter()
+            .any(|u| l.contains(u)),
+            "no unit: {l}"
+        );
+    }
 }
 
 /// `ffsm capacity` on a scenario without a payload is a scenario error naming the file and the

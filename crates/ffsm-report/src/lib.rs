@@ -587,7 +587,7 @@ fn pct(x: f64) -> String {
 
 /// The display scale and unit of a constraint's values (SI → deg for angles; a joint's own unit
 /// for joint efforts, rates and positions).
-fn constraint_unit(pb: &Problem, kind: ConstraintKind, index: usize) -> (f64, &'static str) {
+pub fn constraint_unit(pb: &Problem, kind: ConstraintKind, index: usize) -> (f64, &'static str) {
     let joint = pb.joints().get(index);
     let prismatic = joint.is_some_and(|j| j.is_prismatic());
     match kind {
