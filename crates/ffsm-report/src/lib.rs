@@ -651,12 +651,8 @@ pub fn report_md(input: &ReportInput<'_>) -> String {
     let m = &it.metrics;
     let lim = pb.limits();
     let mut o = String::new();
-    let title = if input.paper.is_some() {
-        "Reproduction report"
-    } else {
-        "Plan report"
-    };
-    let _ = writeln!(o, "# {title}: `{}`\n", pb.name());
+    // one title for every plan: the reproduction adds its "Paper vs this run" section itself
+    let _ = writeln!(o, "# Plan report: `{}`\n", pb.name());
     let _ = writeln!(o, "{}\n", pb.description());
     let _ = writeln!(o, "- scenario file: `{}`", pb.file().display());
     let _ = writeln!(

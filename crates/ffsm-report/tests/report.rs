@@ -207,7 +207,8 @@ fn the_comparison_table_is_written_only_when_figures_are_given() {
     let mut with = input(&sc, &res, vec![]);
     with.paper = Some(&fig);
     let md = ffsm_report::report_md(&with);
-    assert!(md.starts_with("# Reproduction report: `planar2`"));
+    // the same scenario-agnostic title; the paper section comes with the figures (issue 20 item 3)
+    assert!(md.starts_with("# Plan report: `planar2`"), "{md}");
     assert!(md.contains("## Paper vs this run"));
     assert!(md.contains("| quantity | published run X | this run |"));
     assert!(md.contains("| peak joint torque, desired path (N·m) | 11.00 |"));
