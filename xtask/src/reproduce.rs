@@ -481,19 +481,7 @@ fn write_front_runs(
         })
         .collect();
     let write = |(d, plan): &(std::path::PathBuf, &ffsm_planner::PlanResult)| {
-        let input = ReportInput {
-            problem: sc,
-            paper: None,
-            plan,
-            wall_time_s: 0.0,
-            not_built: Vec::new(),
-            tradeoff: Vec::new(),
-            ablations: Vec::new(),
-            front: Front::default(),
-            robustness: Default::default(),
-            paper_method: Default::default(),
-            notes: Vec::new(),
-        };
+        let input = ReportInput::new(sc, plan);
         ffsm_report::write_run_files(d, &input).map_err(|e| e.to_string())
     };
     let half = jobs.len().div_ceil(2);

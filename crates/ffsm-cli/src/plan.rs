@@ -135,20 +135,15 @@ pub fn run(a: &PlanArgs) -> Result<(), CliError> {
     }
     notes.extend(study.failed);
     let input = ReportInput {
-        problem: &sc,
-        paper: None,
-        plan: &res,
         wall_time_s: wall,
-        not_built: Vec::new(),
         tradeoff: study.tradeoff,
         ablations: study.ablations,
         front: Front {
             points: front_points,
             wall_time_s: front_t0.elapsed().as_secs_f64(),
         },
-        robustness: Default::default(),
-        paper_method: Default::default(),
         notes,
+        ..ReportInput::new(&sc, &res)
     };
     let files = write_report(&a.out, &input)?;
     let m = &res.best_iteration().metrics;

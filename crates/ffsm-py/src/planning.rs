@@ -5,7 +5,7 @@ use crate::errors::{OrRaise, input};
 use ffsm_planner::study::{CapacityOptions, CapacitySearch};
 use ffsm_planner::{Problem, Progress};
 use ffsm_report::csv::{TorquesLayout, TrajLayout};
-use ffsm_report::{Front, ReportInput, summary_json, torques_rows, trajectory_rows, write_report};
+use ffsm_report::{ReportInput, summary_json, torques_rows, trajectory_rows, write_report};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
@@ -164,17 +164,9 @@ pub fn plan(
             notes.push(format!("torque limits set to ±{l} N·m by torque_limit"));
         }
         let input = ReportInput {
-            problem: &pb,
-            paper: None,
-            plan: &res,
             wall_time_s: t0.elapsed().as_secs_f64(),
-            not_built: Vec::new(),
-            tradeoff: Vec::new(),
-            ablations: Vec::new(),
-            front: Front::default(),
-            robustness: Default::default(),
-            paper_method: Default::default(),
             notes,
+            ..ReportInput::new(&pb, &res)
         };
         let files = match &out {
             Some(dir) => write_report(dir, &input).or_raise()?,

@@ -17,19 +17,11 @@ fn main() {
         .and_then(|sc| {
             let res = plan(&sc, &mut |_| {}).map_err(|e| e.to_string())?;
             let input = ReportInput {
-                problem: &sc,
-                paper: None,
-                plan: &res,
                 wall_time_s: t0.elapsed().as_secs_f64(),
-                not_built: Vec::new(),
-                tradeoff: Vec::new(),
-                ablations: Vec::new(),
-                front: Default::default(),
-                robustness: Default::default(),
-                paper_method: Default::default(),
                 notes: vec![format!(
                     "written by the ffsm-report example from {scenario}"
                 )],
+                ..ReportInput::new(&sc, &res)
             };
             let files = write_report(&PathBuf::from(out), &input).map_err(|e| e.to_string())?;
             Ok((res.feasible, files))

@@ -11,19 +11,7 @@
 //! let pb = Problem::from_ron_file(file)?;
 //! let res = plan(&pb, &mut |_| {})?;
 //! let dir = std::env::temp_dir().join(format!("ffsm-report-doc-{}", std::process::id()));
-//! let input = ReportInput {
-//!     problem: &pb,
-//!     paper: None,
-//!     plan: &res,
-//!     wall_time_s: 0.0,
-//!     not_built: Vec::new(),
-//!     tradeoff: Vec::new(),
-//!     ablations: Vec::new(),
-//!     front: Default::default(),
-//!     robustness: Default::default(),
-//!     paper_method: Default::default(),
-//!     notes: Vec::new(),
-//! };
+//! let input = ReportInput::new(&pb, &res);
 //! let files = write_report(&dir, &input)?;
 //! assert!(files.iter().any(|f| f.ends_with("report.md")));
 //! let summary: serde_json::Value =
@@ -244,6 +232,27 @@ pub struct ReportInput<'a> {
     pub paper_method: PaperMethod,
     /// Extra notes (one line each).
     pub notes: Vec<String>,
+}
+
+impl<'a> ReportInput<'a> {
+    /// The report of `plan` alone: no published figures, no studies, no notes, wall time 0;
+    /// callers set what they have with struct update syntax,
+    /// `ReportInput { wall_time_s, notes, ..ReportInput::new(&pb, &res) }`.
+    pub fn new(problem: &'a Problem, plan: &'a PlanResult) -> Self {
+        ReportInput {
+            problem,
+            paper: None,
+            plan,
+            wall_time_s: 0.0,
+            not_built: Vec::new(),
+            tradeoff: Vec::new(),
+            ablations: Vec::new(),
+            front: Front::default(),
+            robustness: Robustness::default(),
+            paper_method: PaperMethod::default(),
+            notes: Vec::new(),
+        }
+    }
 }
 
 /// File names inside the output directory.

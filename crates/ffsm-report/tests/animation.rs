@@ -50,19 +50,7 @@ fn a_plan_page_embeds_the_run() {
     let res = plan(&pb, &mut |_| {}).unwrap();
     let out = std::env::temp_dir().join(format!("ffsm-animation-test-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let input = ReportInput {
-        problem: &pb,
-        paper: None,
-        plan: &res,
-        wall_time_s: 0.0,
-        not_built: vec![],
-        tradeoff: vec![],
-        ablations: vec![],
-        front: Default::default(),
-        robustness: Default::default(),
-        paper_method: Default::default(),
-        notes: vec![],
-    };
+    let input = ReportInput::new(&pb, &res);
     write_report(&out, &input).unwrap();
     let html = std::fs::read_to_string(out.join(ANIMATION_HTML)).unwrap();
     std::fs::remove_dir_all(&out).unwrap();

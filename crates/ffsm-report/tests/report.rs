@@ -7,17 +7,9 @@ use std::path::Path;
 /// The report input of a planning run with no trade-off, ablation or note sections.
 fn input<'a>(sc: &'a Problem, res: &'a PlanResult, not_built: Vec<String>) -> ReportInput<'a> {
     ReportInput {
-        problem: sc,
-        paper: None,
-        plan: res,
         wall_time_s: 1.0,
         not_built,
-        tradeoff: vec![],
-        ablations: vec![],
-        front: Default::default(),
-        robustness: Default::default(),
-        paper_method: Default::default(),
-        notes: vec![],
+        ..ReportInput::new(sc, res)
     }
 }
 

@@ -160,19 +160,7 @@ fn the_report_states_the_base_motion_and_embeds_the_figures() {
         b.drift_m > 0.0 && b.displacement_m[2].abs() < 1e-12,
         "{b:?}"
     );
-    let input = ffsm_report::ReportInput {
-        problem: &pb,
-        paper: None,
-        plan: &res,
-        wall_time_s: 0.0,
-        not_built: vec![],
-        tradeoff: vec![],
-        ablations: vec![],
-        front: Default::default(),
-        robustness: Default::default(),
-        paper_method: Default::default(),
-        notes: vec![],
-    };
+    let input = ffsm_report::ReportInput::new(&pb, &res);
     let js = ffsm_report::summary_json(&input);
     assert_eq!(js["base_rotation_deg"].as_f64().unwrap(), b.rotation_deg);
     assert_eq!(js["base_drift_m"].as_f64().unwrap(), b.drift_m);
