@@ -206,6 +206,9 @@ pub fn run(a: &PlanArgs) -> Result<(), CliError> {
                 c.worst_time
             )?;
         }
+        if let Some(step) = ffsm_report::next_step(&sc, &res) {
+            outln!("what to do               : {step}")?;
+        }
         outln!("wall time                : {wall:.2} s")?;
         outln!("wrote {} files to {}", files.len(), a.out.display())?;
     }

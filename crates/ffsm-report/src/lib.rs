@@ -652,6 +652,61 @@ impl BaseMotion {
     }
 }
 
+/// What to do when a plan is infeasible, from the run's own margins: the binding constraint (the
+/// largest relative excess) and a concrete next step. Rates scale as 1/T and torques, without
+/// gravity, as 1/T² when a move is slowed down uniformly, so a base- or joint-rate violation
+/// suggests a duration T·(worst/limit) and a torque violation T·√(worst/limit) (5 % added);
+/// an end-effector error suggests tighter tracking; a joint position limit, another goal.
+pub fn next_step(pb: &Problem, plan: &PlanResult) -> Option<String> {
+    let it = plan.best_iteration();
+    let c = it
+        .report
+        .violations()
+        .max_by(|a, b| a.relative_excess().total_cmp(&b.relative_excess()))?;
+    let (scale, unit) = constraint_unit(pb, c.kind, c.index);
+    let duration = match pb.motion() {
+        ffsm_planner::Motion::Joint(mv) => Some(mv.duration),
+        ffsm_planner::Motion::TaskSpace { waypoints, .. } => waypoints.last().map(|w| w.t),
+    };
+    let ratio = (c.worst_value / c.limit).abs();
+    let what = format!(
+        "{} of {} (worst {:.4} {unit} against {:.4} {unit}, {:.1} % over)",
+        c.kind.label(),
+        match c.kind {
+            ConstraintKind::BaseRate => format!("base axis {}", ["x", "y", "z"][c.index.min(2)]),
+            ConstraintKind::EePosition | ConstraintKind::EeOrientation => "the end effector".into(),
+            _ => format!("joint {}", c.index + 1),
+        },
+        c.worst_value * scale,
+        c.limit * scale,
+        100.0 * c.relative_excess()
+    );
+    let slower = |power: f64| {
+        duration.map_or(String::new(), |t| {
+            format!(
+                "lengthen the move from {t} s to about {:.1} s",
+                1.05 * t * ratio.powf(power)
+            )
+        })
+    };
+    let step = match c.kind {
+        ConstraintKind::BaseRate | ConstraintKind::JointRate => {
+            format!("{} (rates scale as 1/T)", slower(1.0))
+        }
+        ConstraintKind::TorqueUpper | ConstraintKind::TorqueLower => format!(
+            "{} (torques scale as 1/T² without gravity), lighten the payload, or re-plan the path (`replan`) to lower the peak",
+            slower(0.5)
+        ),
+        ConstraintKind::EePosition | ConstraintKind::EeOrientation => {
+            "tighten the tracking: raise Q (`weights.q_position`) or lower R, or re-plan with a smaller `replan.tolerance_fraction`".into()
+        }
+        ConstraintKind::PositionUpper | ConstraintKind::PositionLower => {
+            "the path leaves the joint's range: change the goal, or widen `constraints.joint_position_limits`".into()
+        }
+    };
+    Some(format!("the binding constraint is the {what}: {step}"))
+}
+
 /// `report.md`.
 pub fn report_md(input: &ReportInput<'_>) -> String {
     let plan = input.plan;
@@ -877,6 +932,9 @@ pub fn report_md(input: &ReportInput<'_>) -> String {
     let _ = writeln!(o);
     if !plan.feasible {
         let _ = writeln!(o, "### No feasible plan found\n");
+        if let Some(step) = next_step(pb, plan) {
+            let _ = writeln!(o, "**What to do:** {step}.\n");
+        }
         let _ = writeln!(
             o,
             "Returned: the best plan (iteration {}, smallest violation score). Violated constraints:\n",

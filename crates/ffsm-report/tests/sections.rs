@@ -178,3 +178,38 @@ fn the_report_states_the_base_motion_and_embeds_the_figures() {
         assert!(md.contains(&format!("]({f})")), "{f} not embedded");
     }
 }
+
+/// An infeasible plan's report names the binding constraint and a concrete next step (issue 20
+/// item 3); on the torque-limited planar arm the duration it suggests makes the plan feasible.
+#[test]
+fn an_infeasible_report_says_what_to_do_and_the_advice_works() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../ffsm-planner/tests/data");
+    let file = dir.join("planar2-infeasible.ron");
+    let pb = Problem::from_ron_file(&file).unwrap();
+    let res = plan(&pb, &mut |_| {}).unwrap();
+    assert!(!res.feasible);
+    let md = ffsm_report::report_md(&ffsm_report::ReportInput::new(&pb, &res));
+    let line = md
+        .lines()
+        .find(|l| l.starts_with("**What to do:**"))
+        .unwrap_or_else(|| panic!("no advice in {md}"));
+    assert!(
+        line.contains("the binding constraint is the joint torque"),
+        "{line}"
+    );
+    let t: f64 = line
+        .split("to about ")
+        .nth(1)
+        .and_then(|r| r.split(" s").next())
+        .and_then(|x| x.parse().ok())
+        .unwrap_or_else(|| panic!("no duration in {line}"));
+    assert!(t > 4.0, "{line}");
+    let text = std::fs::read_to_string(&file)
+        .unwrap()
+        .replace("duration: 4.0", &format!("duration: {t}"))
+        .replace("horizon: 4.0", &format!("horizon: {t}"));
+    let slower = Problem::from_ron_str(&text, &file, &dir).unwrap();
+    let res = plan(&slower, &mut |_| {}).unwrap();
+    assert!(res.feasible, "{:?}", res.best_iteration().report);
+    assert!(ffsm_report::next_step(&slower, &res).is_none());
+}
