@@ -314,10 +314,20 @@ fn ee_correction(
     for ((r, q), d) in reference.iter_mut().zip(desired.q[k].iter()).zip(delta) {
         *r = q + d;
     }
-    let zero = vec![0.0; reference.len()];
-    free_floating_terms(model, data, pose, reference, &zero, ee_frame).map_err(
-        PlannerError::dynamics("the end-effector outer loop", Some(t)),
-    )?;
+    // J_float and the end-effector pose do not depend on the joint rates: the path's own are
+    // passed (no buffer to allocate per step)
+    free_floating_terms(
+        model,
+        data,
+        pose,
+        reference,
+        desired.qd[k].as_slice(),
+        ee_frame,
+    )
+    .map_err(PlannerError::dynamics(
+        "the end-effector outer loop",
+        Some(t),
+    ))?;
     let at = data.ff.ee_pose;
     let dp = plan.trans - at.trans;
     let dr = so3::log(&(plan.rot * at.rot.transpose()));

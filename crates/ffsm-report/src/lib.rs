@@ -519,6 +519,7 @@ pub fn desired_csv(plan: &PlanResult) -> String {
 /// `summary.json` with the keys of conventions.md (plus a few extra).
 pub fn summary_json(input: &ReportInput<'_>) -> serde_json::Value {
     let plan = input.plan;
+    let base = BaseMotion::of(plan);
     let it = plan.best_iteration();
     let m = &it.metrics;
     json!({
@@ -536,9 +537,9 @@ pub fn summary_json(input: &ReportInput<'_>) -> serde_json::Value {
         "final_ee_error": m.final_ee_error,
         "max_base_angular_rate_deg_s": m.max_base_angular_rate_deg_s,
         "max_base_rate_per_axis_deg_s": m.max_base_rate_deg_s,
-        "base_rotation_deg": BaseMotion::of(plan).map(|b| b.rotation_deg),
-        "base_final_rpy_deg": BaseMotion::of(plan).map(|b| b.final_rpy_deg),
-        "base_drift_m": BaseMotion::of(plan).map(|b| b.drift_m),
+        "base_rotation_deg": base.map(|b| b.rotation_deg),
+        "base_final_rpy_deg": base.map(|b| b.final_rpy_deg),
+        "base_drift_m": base.map(|b| b.drift_m),
         "final_max_joint_rate_deg_s": m.final_max_joint_rate_deg_s,
         "cost_J": m.cost_j,
         "controller": {
