@@ -33,7 +33,8 @@
 //! **Trust region.** A step is accepted when the true merit (objective + `μ`·largest relative
 //! violation, evaluated on the check grid) falls by at least a tenth of what the model predicted;
 //! the radius grows ×1.5 after a ratio above 3/4 at the boundary (×2 overshot into rejections
-//! every other step on the paper case), halves after a rejection. The
+//! every other step on the paper case), halves after a rejection; a rejected step keeps the
+//! linearization (its rows, screened for the larger radius, cover the smaller one). The
 //! iteration stops when the predicted decrease falls below `tol` or the radius below
 //! `Δ_min`. If the result violates a constraint on the caller's grid though not on the check
 //! grid (between check samples), the enforced fraction or limits are tightened by the overshoot
@@ -544,11 +545,18 @@ fn iterate<T: JointTrajectory + Clone>(
 ) -> Result<(), PlannerError> {
     let spec = ctx.spec;
     let mut radius = *radius_io;
+    // The linearization at `c`, kept while `c` stays (after a rejected step or a failed solve
+    // the radius shrinks: rows screened for the larger radius are a superset of those the
+    // smaller one needs, and only the trust region is rebuilt).
+    let mut model: Option<(Rows, DMatrix<f64>, DVector<f64>)> = None;
     while *iterations < ctx.budget && radius >= spec.min_trust_radius {
         *iterations += 1;
         let iterations = *iterations;
-        let (rows, pmat, qvec) = subproblem(ctx, data, path, c, &cur, radius)?;
-        let Some(step) = solve(ctx, &rows, &pmat, &qvec, radius)? else {
+        let (rows, pmat, qvec) = match &model {
+            Some(m) => m,
+            None => model.insert(subproblem(ctx, data, path, c, &cur, radius)?),
+        };
+        let Some(step) = solve(ctx, rows, pmat, qvec, radius)? else {
             radius *= 0.5;
             continue;
         };
@@ -580,6 +588,7 @@ fn iterate<T: JointTrajectory + Clone>(
         if rho >= 0.1 {
             *c = trial;
             cur = next;
+            model = None;
             *accepted += 1;
             let at_boundary = dc.iter().fold(0.0f64, |a, v| a.max(v.abs())) >= 0.99 * radius;
             if rho > 0.75 && at_boundary {
@@ -818,14 +827,15 @@ fn subproblem<T: JointTrajectory + Clone>(
                 v
             };
             // within the trust region |δc| ≤ Δ the row moves by at most Δ‖g‖₁: screen out the
-            // samples that cannot come near the peak
+            // samples that cannot come near the peak (2Δ‖g‖₁ before kept a third more rows on
+            // the paper case for the same plan)
             let reach = radius * g.iter().map(|v| v.abs()).sum::<f64>();
             // ±(τ + gδc) ≤ t  (scaled by the reference peak), each sign where it can come near
-            if want_peak && tau + 2.0 * reach >= 0.9 * cur.peak {
+            if want_peak && tau + reach >= 0.9 * cur.peak {
                 rows.lin
                     .push(row(&coef(1.0 / tau_scale, &[(it, -1.0)]), -tau / tau_scale));
             }
-            if want_peak && -tau + 2.0 * reach >= 0.9 * cur.peak {
+            if want_peak && -tau + reach >= 0.9 * cur.peak {
                 rows.lin
                     .push(row(&coef(-1.0 / tau_scale, &[(it, -1.0)]), tau / tau_scale));
             }
@@ -1135,9 +1145,14 @@ fn solve<T: JointTrajectory + Clone>(
     }
     q[is] = ctx.penalty;
     let p = csc_upper(pmat);
+    // Without iterative refinement: the subproblem's KKT system has ~900 rows dense in the
+    // coefficients, and refinement's extra solves and products with it took 40 % of Clarabel's
+    // time on the paper case (62.7 against 29.2 ms per subproblem, the same plan to every printed
+    // digit). A subproblem that fails to converge without it only shrinks the trust region.
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
         .max_iter(200)
+        .iterative_refinement_enable(false)
         .build()
         .map_err(|e| PlannerError::Solver {
             context: "the SCP solver settings",
