@@ -56,41 +56,95 @@ pub(crate) fn cholesky_solve(l: &DMatrix<f64>, b: &mut DVector<f64>) {
 
 /// `out = −a·b` (`a` n×n, `b` and `out` n×m, column-major), the columns `0..c0` of `out` set
 /// to zero instead (for a `b` whose leading columns are known to be zero). Register-blocked:
-/// each 4×4 block of `out` keeps its sixteen partial sums in registers while `k` runs over the
-/// contiguous columns of `a` (two vector loads of `a` and four broadcasts of `b` per sixteen
-/// multiply-adds); edge blocks use the same kernel at their size. nalgebra's `gemm` would pack
-/// through `matrixmultiply`, which allocates.
+/// each 8×4 block of `out` keeps its 32 partial sums in registers while `k` runs over the
+/// contiguous columns of `a` (vector loads of `a`, four broadcasts of `b` per 32 multiply-adds);
+/// edge blocks (4, 2, 1 rows; 3, 2, 1 columns) use the same kernel at their size. Compiled for
+/// AVX2 + FMA and chosen at run time where the CPU has them (pulp's dispatch, scalar otherwise):
+/// `aba_derivatives_ns` in `cargo xtask bench` is its row (two products, (6+n)² (3+n) multiply-adds
+/// each). nalgebra's `gemm` would pack through `matrixmultiply`, which allocates.
 pub(crate) fn neg_mul_into(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>, c0: usize) {
     let n = a.nrows();
     let m = b.ncols();
+    let c0 = c0.min(m);
     let (av, bv) = (a.as_slice(), b.as_slice());
     let ov = out.as_mut_slice();
-    let c0 = c0.min(m);
     ov[..c0 * n].fill(0.0);
+    pulp::Arch::new().dispatch(NegMul {
+        av,
+        bv,
+        ov,
+        n,
+        m,
+        c0,
+    });
+}
+
+/// [`neg_mul_into`]'s blocks as a [`pulp::WithSimd`] operation (inlined into pulp's
+/// target-feature context, where the compiler vectorizes the fixed-size accumulators).
+struct NegMul<'a> {
+    av: &'a [f64],
+    bv: &'a [f64],
+    ov: &'a mut [f64],
+    n: usize,
+    m: usize,
+    c0: usize,
+}
+
+impl pulp::WithSimd for NegMul<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        // fused multiply-adds where the instruction set has them (on the scalar fallback
+        // `mul_add` would be a library call)
+        if S::IS_SCALAR {
+            neg_mul_blocks::<false>(self);
+        } else {
+            neg_mul_blocks::<true>(self);
+        }
+    }
+}
+
+/// The block loop of [`neg_mul_into`].
+#[inline(always)]
+fn neg_mul_blocks<const F: bool>(op: NegMul<'_>) {
+    let NegMul {
+        av,
+        bv,
+        ov,
+        n,
+        m,
+        c0,
+    } = op;
     let mut c = c0;
     while c < m {
         let cw = (m - c).min(4);
         let mut r = 0;
         while r < n {
-            let rw = (n - r).min(4);
+            let rw = match n - r {
+                x if x >= 8 => 8,
+                x if x >= 4 => 4,
+                x if x >= 2 => 2,
+                _ => 1,
+            };
             let at = (av, bv, &mut *ov, n, r, c);
             match (rw, cw) {
-                (4, 4) => block::<4, 4>(at),
-                (4, 3) => block::<4, 3>(at),
-                (4, 2) => block::<4, 2>(at),
-                (4, _) => block::<4, 1>(at),
-                (3, 4) => block::<3, 4>(at),
-                (3, 3) => block::<3, 3>(at),
-                (3, 2) => block::<3, 2>(at),
-                (3, _) => block::<3, 1>(at),
-                (2, 4) => block::<2, 4>(at),
-                (2, 3) => block::<2, 3>(at),
-                (2, 2) => block::<2, 2>(at),
-                (2, _) => block::<2, 1>(at),
-                (_, 4) => block::<1, 4>(at),
-                (_, 3) => block::<1, 3>(at),
-                (_, 2) => block::<1, 2>(at),
-                _ => block::<1, 1>(at),
+                (8, 4) => block::<8, 4, F>(at),
+                (8, 3) => block::<8, 3, F>(at),
+                (8, 2) => block::<8, 2, F>(at),
+                (8, _) => block::<8, 1, F>(at),
+                (4, 4) => block::<4, 4, F>(at),
+                (4, 3) => block::<4, 3, F>(at),
+                (4, 2) => block::<4, 2, F>(at),
+                (4, _) => block::<4, 1, F>(at),
+                (2, 4) => block::<2, 4, F>(at),
+                (2, 3) => block::<2, 3, F>(at),
+                (2, 2) => block::<2, 2, F>(at),
+                (2, _) => block::<2, 1, F>(at),
+                (_, 4) => block::<1, 4, F>(at),
+                (_, 3) => block::<1, 3, F>(at),
+                (_, 2) => block::<1, 2, F>(at),
+                _ => block::<1, 1, F>(at),
             }
             r += rw;
         }
@@ -98,9 +152,10 @@ pub(crate) fn neg_mul_into(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix
     }
 }
 
-/// One `R×C` block of [`neg_mul_into`] at rows `r..r+R`, columns `c..c+C`.
+/// One `R×C` block of [`neg_mul_into`] at rows `r..r+R`, columns `c..c+C` (fused multiply-adds
+/// when `F`).
 #[inline(always)]
-fn block<const R: usize, const C: usize>(
+fn block<const R: usize, const C: usize, const F: bool>(
     (av, bv, ov, n, r, c): (&[f64], &[f64], &mut [f64], usize, usize, usize),
 ) {
     let mut acc = [[0.0f64; R]; C];
@@ -109,11 +164,18 @@ fn block<const R: usize, const C: usize>(
         return;
     }
     for (acol, k) in av.chunks_exact(n).zip(0..n) {
-        let a = &acol[r..r + R];
+        let a: &[f64; R] = match acol[r..r + R].try_into() {
+            Ok(a) => a,
+            Err(_) => return,
+        };
         for j in 0..C {
-            let f = bc[j][k];
+            let f = -bc[j][k];
             for l in 0..R {
-                acc[j][l] -= f * a[l];
+                acc[j][l] = if F {
+                    f.mul_add(a[l], acc[j][l])
+                } else {
+                    acc[j][l] + f * a[l]
+                };
             }
         }
     }
@@ -221,6 +283,53 @@ fn syrk_tile<const R: usize, const C: usize>(
         ss[(c + j) * n + r..(c + j) * n + r + R].copy_from_slice(&acc[j]);
         for l in 0..R {
             ss[(r + l) * n + c + j] = acc[j][l];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    /// Both instantiations of [`neg_mul_into`]'s blocks (the fused one the dispatch picks on
+    /// AVX2 + FMA machines, the scalar fallback) against the plain product, at sizes that use
+    /// every block shape, with leading zero columns.
+    #[test]
+    fn neg_mul_blocks_match_the_plain_product_fused_and_scalar() {
+        for (n, m, c0) in [(1, 1, 0), (7, 5, 0), (13, 13, 3), (15, 10, 2), (36, 33, 3)] {
+            let a = DMatrix::from_fn(n, n, |i, j| {
+                ((i * 7 + j * 3) % 11) as f64 - 5.0 + 0.1 * j as f64
+            });
+            let b = DMatrix::from_fn(n, m, |i, j| {
+                if j < c0 {
+                    0.0
+                } else {
+                    ((i + 2 * j) % 5) as f64 - 2.0
+                }
+            });
+            let want = -(&a * &b);
+            for fused in [true, false] {
+                let mut out = DMatrix::from_element(n, m, f64::NAN);
+                out.as_mut_slice()[..c0 * n].fill(0.0);
+                let op = NegMul {
+                    av: a.as_slice(),
+                    bv: b.as_slice(),
+                    ov: out.as_mut_slice(),
+                    n,
+                    m,
+                    c0,
+                };
+                if fused {
+                    neg_mul_blocks::<true>(op);
+                } else {
+                    neg_mul_blocks::<false>(op);
+                }
+                assert_relative_eq!(out, want, epsilon = 1e-12, max_relative = 1e-12);
+            }
+            let mut out = DMatrix::from_element(n, m, f64::NAN);
+            neg_mul_into(&a, &b, &mut out, c0);
+            assert_relative_eq!(out, want, epsilon = 1e-12, max_relative = 1e-12);
         }
     }
 }
