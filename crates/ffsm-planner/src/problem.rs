@@ -144,6 +144,8 @@ pub struct Problem {
     file: PathBuf,
     robot_path: PathBuf,
     payload_path: Option<PathBuf>,
+    robot_file: PathBuf,
+    payload_file: Option<PathBuf>,
     bare: Model,
     payload: Option<Payload>,
     model: Model,
@@ -786,6 +788,8 @@ impl Problem {
             file: file.to_path_buf(),
             robot_path,
             payload_path,
+            robot_file: spec.robot,
+            payload_file: spec.payload,
             bare,
             payload,
             model,
@@ -835,6 +839,18 @@ impl Problem {
     /// The payload RON path, if any.
     pub fn payload_path(&self) -> Option<&Path> {
         self.payload_path.as_deref()
+    }
+
+    /// The robot's URDF as written in the scenario's `robot` field (relative to the scenario
+    /// file's directory), for reports: unlike [`Problem::robot_path`], never joined to a directory.
+    pub fn robot_file(&self) -> &Path {
+        &self.robot_file
+    }
+
+    /// The payload RON as written in the scenario's `payload` field, if any (see
+    /// [`Problem::robot_file`]).
+    pub fn payload_file(&self) -> Option<&Path> {
+        self.payload_file.as_deref()
     }
 
     /// The payload as merged (its file values, or the builder's), if any.
