@@ -1,4 +1,4 @@
-//! The project's one SVG line-plot writer (no plotting dependency): linear axes with 1-2-5 ticks or log10 axes with ticks at decades, per axis; labels, title, legend, solid or dashed series, optional point markers. Used by the report figures, `ffsm capacity` and `cargo xtask bench`.
+//! The project's one SVG line-plot writer (no plotting dependency): linear axes with 1-2-5 ticks or log10 axes with ticks at decades, per axis; labels, title, legend, solid or dashed series, optional point markers; with a [`Decor`], dashed labelled limit lines, per-series colours, dotted or marker-only series, hollow markers, point labels and extra legend rows. Used by the report figures, `ffsm capacity` and `cargo xtask bench`.
 
 use std::fmt::Write as _;
 
@@ -62,16 +62,132 @@ impl Style {
     }
 }
 
+/// How a series' line is drawn ([`SeriesLook::stroke`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Stroke {
+    /// A solid line.
+    #[default]
+    Solid,
+    /// Dashes (`stroke-dasharray="6,4"`, what [`Series::dashed`] draws).
+    Dashed,
+    /// Dots (`stroke-dasharray="1.5,3"`), drawn wider (2.5 px) to show over a solid line.
+    Dotted,
+    /// No line: the points' markers only.
+    None,
+}
+
+/// A point marker ([`SeriesLook::marker`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Marker {
+    /// No marker.
+    #[default]
+    None,
+    /// A filled dot (what [`Style::markers`] draws).
+    Dot,
+    /// A hollow ring (`<circle class="ring" …>`), e.g. for the infeasible points of a search.
+    Ring,
+}
+
+/// How one series is drawn, overriding the plot's defaults ([`Decor::looks`]); the default
+/// changes nothing.
+#[derive(Debug, Clone, Default)]
+pub struct SeriesLook {
+    /// Colour (CSS), instead of the palette's colour for the series' index.
+    pub color: Option<&'static str>,
+    /// Line, instead of solid or [`Series::dashed`].
+    pub stroke: Option<Stroke>,
+    /// Marker, instead of [`Style::markers`]' dot or none.
+    pub marker: Option<Marker>,
+    /// Leave the series out of the legend (e.g. when [`Decor::legend`] explains the styles).
+    pub hide_in_legend: bool,
+    /// A text beside each point (by index into x and y; an empty string or a missing entry: no
+    /// label), drawn as `<text class="point-label">`.
+    pub point_labels: Vec<String>,
+    /// Point labels below their points instead of above (e.g. for the lower of two series).
+    pub labels_below: bool,
+}
+
+/// A horizontal reference line, a limit or a tolerance: dashed, grey, labelled at its right end
+/// (`<line class="limit">` and `<text class="limit-label">`).
+#[derive(Debug, Clone)]
+pub struct RefLine {
+    /// The y value (plot units).
+    pub y: f64,
+    /// The label, e.g. "tolerance 0.01 m".
+    pub label: String,
+}
+
+/// A legend row that is not a series, e.g. what a line style means.
+#[derive(Debug, Clone)]
+pub struct LegendEntry {
+    /// The text.
+    pub name: String,
+    /// Colour (CSS).
+    pub color: &'static str,
+    /// Line sample.
+    pub stroke: Stroke,
+    /// Marker sample.
+    pub marker: Marker,
+}
+
+/// What is drawn beside the series ([`LinePlot::to_svg_decorated`]); the default adds nothing.
+///
+/// The linear y range is widened to show every reference line unless that would make it more
+/// than [`REF_SPAN_MAX`] times the data's span (a limit far above the data would flatten it); a
+/// line left out is named at the plot's top or bottom edge, "… (above the plot)" or "… (below
+/// the plot)". On a log y axis a line outside the data's range is named the same way.
+#[derive(Debug, Clone, Default)]
+pub struct Decor {
+    /// Limit and tolerance lines.
+    pub ref_lines: Vec<RefLine>,
+    /// Per series, by index (missing: the default look).
+    pub looks: Vec<SeriesLook>,
+    /// Rows added to the legend after the series'.
+    pub legend: Vec<LegendEntry>,
+}
+
+/// The largest factor by which reference lines may widen a linear y range ([`Decor`]).
+pub const REF_SPAN_MAX: f64 = 4.0;
+
+/// The palette, by series index.
+pub const COLORS: [&str; 10] = [
+    "#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
+    "#bcbd22", "#17becf",
+];
+
+/// The colour of reference lines and of style-only legend rows.
+const GREY: &str = "#444444";
+
+/// The `stroke-dasharray` attribute of a stroke (empty for a solid line).
+fn dash_attr(stroke: Stroke) -> &'static str {
+    match stroke {
+        Stroke::Dashed => r#" stroke-dasharray="6,4""#,
+        Stroke::Dotted => r#" stroke-dasharray="1.5,3""#,
+        Stroke::Solid | Stroke::None => "",
+    }
+}
+
+/// A marker at (px, py), or nothing.
+fn marker_svg(marker: Marker, px: f64, py: f64, color: &str) -> String {
+    match marker {
+        Marker::None => String::new(),
+        Marker::Dot => {
+            format!(r#"<circle cx="{px:.2}" cy="{py:.2}" r="2.5" fill="{color}"/>"#) + "\n"
+        }
+        Marker::Ring => {
+            format!(
+                r#"<circle class="ring" cx="{px:.2}" cy="{py:.2}" r="3.5" fill="white" stroke="{color}" stroke-width="1.5"/>"#
+            ) + "\n"
+        }
+    }
+}
+
 const W: f64 = 760.0;
 const H: f64 = 440.0;
 const LEFT: f64 = 80.0;
 const RIGHT: f64 = 180.0;
 const TOP: f64 = 40.0;
 const BOTTOM: f64 = 60.0;
-const COLORS: [&str; 10] = [
-    "#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
-    "#bcbd22", "#17becf",
-];
 /// A log axis spanning more than this many decades is labelled at decades only (and its range
 /// widened to whole decades); a narrower one also at 2 and 5 × 10ᵏ.
 const LOG_LABEL_125_MAX_DECADES: f64 = 3.0;
@@ -255,6 +371,12 @@ impl LinePlot {
     /// (non-finite, or non-positive on a log axis) are skipped; long series are decimated to
     /// at most 1500 points by keeping every k-th (plus the last).
     pub fn to_svg_styled(&self, style: &Style) -> String {
+        self.to_svg_decorated(style, &Decor::default())
+    }
+
+    /// The plot drawn in `style` with `decor`'s limit lines, series looks and legend rows
+    /// ([`Decor`]); with the default decor, the document of [`LinePlot::to_svg_styled`].
+    pub fn to_svg_decorated(&self, style: &Style, decor: &Decor) -> String {
         let probe = |scale| Axis {
             scale,
             lo: 0.0,
@@ -290,6 +412,27 @@ impl LinePlot {
             Scale::Log10 => log_range(y0, y1),
             Scale::Linear => {
                 let (mut y0, mut y1) = if empty { (0.0, 1.0) } else { (y0, y1) };
+                // widen to the reference lines nearest the data first, up to REF_SPAN_MAX × the
+                // data's span (any span when the data are flat or absent)
+                let span = if y1 > y0 && !empty {
+                    y1 - y0
+                } else {
+                    f64::INFINITY
+                };
+                let mut refs: Vec<f64> = decor
+                    .ref_lines
+                    .iter()
+                    .map(|r| r.y)
+                    .filter(|y| y.is_finite())
+                    .collect();
+                let dist = |y: f64| (y0 - y).max(y - y1).max(0.0);
+                refs.sort_by(|a, b| dist(*a).total_cmp(&dist(*b)));
+                for r in refs {
+                    let (lo, hi) = (y0.min(r), y1.max(r));
+                    if hi - lo <= REF_SPAN_MAX * span {
+                        (y0, y1) = (lo, hi);
+                    }
+                }
                 if y1 <= y0 {
                     let d = if y0 == 0.0 { 1.0 } else { y0.abs() * 0.1 };
                     y0 -= d;
@@ -385,9 +528,80 @@ impl LinePlot {
             TOP + ph / 2.0,
             esc(&self.y_label)
         );
+        // limit and tolerance lines, inside the plotted range; the others named at an edge
+        let (mut above, mut below) = (0usize, 0usize);
+        for r in decor.ref_lines.iter().filter(|r| r.y.is_finite()) {
+            let inside = ya.accepts(r.y) && r.y >= ya.lo && r.y <= ya.hi;
+            if inside {
+                let py = sy(r.y);
+                let _ = writeln!(
+                    o,
+                    r#"<line class="limit" x1="{LEFT}" y1="{py:.2}" x2="{:.2}" y2="{py:.2}" stroke="{GREY}" stroke-width="1" stroke-dasharray="8,4"/><text class="limit-label" x="{:.2}" y="{:.2}" text-anchor="end" font-size="11" fill="{GREY}">{}</text>"#,
+                    LEFT + pw,
+                    LEFT + pw - 4.0,
+                    py - 4.0,
+                    esc(&r.label)
+                );
+            } else {
+                let (py, side) = if r.y > ya.hi {
+                    above += 1;
+                    (TOP + 14.0 * above as f64, "above")
+                } else {
+                    below += 1;
+                    (TOP + ph - 6.0 - 14.0 * (below - 1) as f64, "below")
+                };
+                let _ = writeln!(
+                    o,
+                    r#"<text class="limit-label" x="{:.2}" y="{py:.2}" text-anchor="end" font-size="11" fill="{GREY}">{} ({side} the plot)</text>"#,
+                    LEFT + pw - 4.0,
+                    esc(&r.label)
+                );
+            }
+        }
         // series
+        let default_look = SeriesLook::default();
+        let mut legend_row = 0usize;
+        let lx = LEFT + pw + 12.0;
+        let legend_sample = |o: &mut String,
+                             row: usize,
+                             name: &str,
+                             color: &str,
+                             stroke: Stroke,
+                             marker: Marker,
+                             plain: bool| {
+            let ly = TOP + 10.0 + 18.0 * row as f64;
+            if stroke != Stroke::None {
+                let _ = write!(
+                    o,
+                    r#"<line x1="{lx}" y1="{ly}" x2="{}" y2="{ly}" stroke="{color}" stroke-width="2"{}/>"#,
+                    lx + 26.0,
+                    dash_attr(stroke)
+                );
+            }
+            if !plain {
+                o.push_str(marker_svg(marker, lx + 13.0, ly, color).trim_end());
+            }
+            let _ = writeln!(
+                o,
+                r#"<text x="{}" y="{}">{}</text>"#,
+                lx + 32.0,
+                ly + 4.0,
+                esc(name)
+            );
+        };
         for (i, s) in self.series.iter().enumerate() {
-            let color = COLORS[i % COLORS.len()];
+            let look = decor.looks.get(i).unwrap_or(&default_look);
+            let color = look.color.unwrap_or(COLORS[i % COLORS.len()]);
+            let stroke = look.stroke.unwrap_or(if s.dashed {
+                Stroke::Dashed
+            } else {
+                Stroke::Solid
+            });
+            let marker = look.marker.unwrap_or(if style.markers {
+                Marker::Dot
+            } else {
+                Marker::None
+            });
             let len = s.x.len().min(s.y.len());
             let stride = len.div_ceil(1500).max(1);
             let mut pts = String::new();
@@ -404,34 +618,55 @@ impl LinePlot {
                 if k < len && drawable(s.x[k], s.y[k]) {
                     let (px, py) = (sx(s.x[k]), sy(s.y[k]));
                     let _ = write!(pts, "{px:.2},{py:.2} ");
-                    if style.markers && !repeat {
-                        let _ = writeln!(
-                            dots,
-                            r#"<circle cx="{px:.2}" cy="{py:.2}" r="2.5" fill="{color}"/>"#
-                        );
+                    if !repeat {
+                        dots.push_str(&marker_svg(marker, px, py, color));
+                        if let Some(l) = look.point_labels.get(k).filter(|l| !l.is_empty()) {
+                            // right of the point, or left of it in the plot's right quarter
+                            let (lx, anchor) = if px > LEFT + 0.75 * pw {
+                                (px - 5.0, "end")
+                            } else {
+                                (px + 5.0, "start")
+                            };
+                            let ly = if look.labels_below {
+                                py + 14.0
+                            } else {
+                                py - 6.0
+                            };
+                            let _ = writeln!(
+                                dots,
+                                r#"<text class="point-label" x="{lx:.2}" y="{ly:.2}" text-anchor="{anchor}" font-size="10" fill="{color}">{}</text>"#,
+                                esc(l)
+                            );
+                        }
                     }
                 }
             }
-            let dash = if s.dashed {
-                r#" stroke-dasharray="6,4""#
-            } else {
-                ""
-            };
-            let _ = writeln!(
-                o,
-                r#"<polyline fill="none" stroke="{color}" stroke-width="1.5"{dash} points="{pts}"/>"#
-            );
+            if stroke != Stroke::None {
+                let _ = writeln!(
+                    o,
+                    r#"<polyline fill="none" stroke="{color}" stroke-width="{}"{} points="{pts}"/>"#,
+                    if stroke == Stroke::Dotted {
+                        "2.5"
+                    } else {
+                        "1.5"
+                    },
+                    dash_attr(stroke)
+                );
+            }
             o.push_str(&dots);
-            let ly = TOP + 10.0 + 18.0 * i as f64;
-            let lx = LEFT + pw + 12.0;
-            let _ = writeln!(
-                o,
-                r#"<line x1="{lx}" y1="{ly}" x2="{}" y2="{ly}" stroke="{color}" stroke-width="2"{dash}/><text x="{}" y="{}">{}</text>"#,
-                lx + 26.0,
-                lx + 32.0,
-                ly + 4.0,
-                esc(&s.name)
+            if !look.hide_in_legend {
+                // the legend sample shows the marker only where it tells series apart: a
+                // ring, or a series without a line
+                let plain = marker != Marker::Ring && stroke != Stroke::None;
+                legend_sample(&mut o, legend_row, &s.name, color, stroke, marker, plain);
+                legend_row += 1;
+            }
+        }
+        for e in &decor.legend {
+            legend_sample(
+                &mut o, legend_row, &e.name, e.color, e.stroke, e.marker, false,
             );
+            legend_row += 1;
         }
         o.push_str("</svg>\n");
         o
@@ -575,5 +810,115 @@ mod tests {
         assert_abs_diff_eq!(p[1].0, LEFT + 0.5 * pw, epsilon = 0.006);
         assert_abs_diff_eq!(p[1].1, TOP + 0.5 * ph, epsilon = 0.006);
         assert_abs_diff_eq!(p[2].1, TOP, epsilon = 0.006);
+    }
+
+    fn decor_plot(y: Vec<f64>) -> LinePlot {
+        LinePlot {
+            title: "t".into(),
+            x_label: "x".into(),
+            y_label: "y".into(),
+            series: vec![
+                Series {
+                    name: "a".into(),
+                    x: (0..y.len()).map(|i| i as f64).collect(),
+                    y: y.clone(),
+                    dashed: false,
+                },
+                Series {
+                    name: "b".into(),
+                    x: (0..y.len()).map(|i| i as f64).collect(),
+                    y: y.iter().map(|v| -v).collect(),
+                    dashed: false,
+                },
+            ],
+        }
+    }
+
+    #[test]
+    fn reference_lines_widen_the_range_or_are_named_at_the_edge() {
+        let plot = decor_plot(vec![0.0, 1.0, 2.0]);
+        let decor = Decor {
+            ref_lines: vec![
+                RefLine {
+                    y: 2.5,
+                    label: "limit +2.5".into(),
+                },
+                RefLine {
+                    y: -100.0,
+                    label: "limit <far>".into(),
+                },
+            ],
+            ..Decor::default()
+        };
+        let svg = plot.to_svg_decorated(&Style::default(), &decor);
+        // 2.5 widens the data's span 4 → 4.5, drawn at its height; −100 would make it 102.5
+        let ph = H - TOP - BOTTOM;
+        let (lo, hi) = (-2.0 - 0.05 * 4.5, 2.5 + 0.05 * 4.5);
+        let py = TOP + (hi - 2.5) / (hi - lo) * ph;
+        assert!(
+            svg.contains(&format!(r#"<line class="limit" x1="{LEFT}" y1="{py:.2}""#)),
+            "{svg}"
+        );
+        assert!(svg.contains(">limit +2.5</text>"), "{svg}");
+        assert_eq!(svg.matches(r#"<line class="limit""#).count(), 1);
+        assert!(
+            svg.contains(">limit &lt;far&gt; (below the plot)</text>"),
+            "{svg}"
+        );
+        // the default decor draws what to_svg_styled draws
+        assert_eq!(
+            plot.to_svg_decorated(&Style::default(), &Decor::default()),
+            plot.to_svg()
+        );
+        // flat data: every line is shown
+        let flat = decor_plot(vec![0.0, 0.0]);
+        let svg = flat.to_svg_decorated(&Style::default(), &decor);
+        assert_eq!(svg.matches(r#"<line class="limit""#).count(), 2, "{svg}");
+    }
+
+    #[test]
+    fn series_looks_set_colour_stroke_marker_labels_and_legend() {
+        let plot = decor_plot(vec![1.0, 2.0]);
+        let decor = Decor {
+            looks: vec![
+                SeriesLook {
+                    color: Some("#123456"),
+                    stroke: Some(Stroke::Dotted),
+                    hide_in_legend: true,
+                    point_labels: vec!["p0".into(), String::new()],
+                    ..SeriesLook::default()
+                },
+                SeriesLook {
+                    stroke: Some(Stroke::None),
+                    marker: Some(Marker::Ring),
+                    ..SeriesLook::default()
+                },
+            ],
+            legend: vec![LegendEntry {
+                name: "dotted: a".into(),
+                color: GREY,
+                stroke: Stroke::Dotted,
+                marker: Marker::None,
+            }],
+            ..Decor::default()
+        };
+        let svg = plot.to_svg_decorated(&Style::default(), &decor);
+        // a: dotted, own colour, one label, not in the legend; b: rings only, no line
+        assert_eq!(svg.matches("<polyline").count(), 1, "{svg}");
+        assert!(svg.contains(r##"<polyline fill="none" stroke="#123456" stroke-width="2.5" stroke-dasharray="1.5,3""##));
+        assert_eq!(svg.matches(r#"class="point-label""#).count(), 1);
+        assert!(svg.contains(">p0</text>") && !svg.contains(">a</text>"));
+        // two rings and the legend's
+        assert_eq!(svg.matches(r#"<circle class="ring""#).count(), 3, "{svg}");
+        assert!(svg.contains(">b</text>") && svg.contains(">dotted: a</text>"));
+        // b's legend row is the first, the extra row the second
+        assert!(
+            svg.contains(&format!(
+                r#"<text x="{}" y="{}">dotted: a</text>"#,
+                LEFT + (W - LEFT - RIGHT) + 44.0,
+                TOP + 10.0 + 18.0 + 4.0
+            )),
+            "{svg}"
+        );
     }
 }
