@@ -708,6 +708,195 @@ pub fn next_step(pb: &Problem, plan: &PlanResult) -> Option<String> {
     Some(format!("the binding constraint is the {what}: {step}"))
 }
 
+/// A number in its shortest form that reads back to the same `f64` after rounding to 9
+/// significant digits (e.g. 1° converted to rad and back prints `1`, not `1.0000000000000002`).
+fn short(x: f64) -> String {
+    format!("{:.9e}", x)
+        .parse::<f64>()
+        .map_or_else(|_| format!("{x}"), |v| format!("{v}"))
+}
+
+/// A joint position (rad or m) as "0.1745 rad (10.0000°)" or "0.1000 m".
+fn joint_value(j: Option<&ffsm_planner::JointInfo>, x: f64) -> String {
+    if j.is_some_and(|j| j.is_prismatic()) {
+        format!("{x:.4} m")
+    } else {
+        format!("{x:.4} rad ({:.4}°)", x.to_degrees())
+    }
+}
+
+/// The margin of a constraint check in % of its limit: −100 × its relative excess (positive:
+/// inside the limit; for a joint position limit relative to max(|limit|, 1 rad or 1 m)).
+pub fn margin_percent(c: &ffsm_planner::ConstraintCheck) -> f64 {
+    -100.0 * c.relative_excess()
+}
+
+/// The "What was planned" section of report.md: the robot and payload files as written in the
+/// scenario, the payload as merged, the initial and final joint configuration, the tolerances,
+/// the limits, and every constraint's margin in % of its limit.
+fn what_was_planned(o: &mut String, pb: &Problem, plan: &PlanResult) {
+    let lim = pb.limits();
+    let joints = pb.joints();
+    let _ = writeln!(
+        o,
+        "## What was planned
+"
+    );
+    let _ = writeln!(
+        o,
+        "- robot: `{}` ({} joints; end effector: frame `{}`)",
+        pb.robot_file().display(),
+        joints.len(),
+        pb.ee_frame_name()
+    );
+    match (pb.payload(), pb.payload_file()) {
+        (None, _) => {
+            let _ = writeln!(o, "- payload: none");
+        }
+        (Some(p), file) => {
+            let i = &p.inertia;
+            let _ = writeln!(
+                o,
+                "- payload: {}, attached to `{}`: mass **{} kg**; inertia about its centre of mass (payload axes) I_xx, I_yy, I_zz = {}, {}, {} kg·m², I_xy, I_xz, I_yz = {}, {}, {} kg·m²; centre of mass [{}] m in the `{}` frame (the values planned with, after any change of the mass by the caller, e.g. `--payload-mass`)",
+                file.map_or("set by the caller (no file)".to_string(), |f| format!(
+                    "`{}`",
+                    f.display()
+                )),
+                p.attach_to,
+                short(p.mass),
+                short(i.ixx),
+                short(i.iyy),
+                short(i.izz),
+                short(i.ixy),
+                short(i.ixz),
+                short(i.iyz),
+                p.com
+                    .iter()
+                    .map(|x| short(*x))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                p.attach_to
+            );
+        }
+    }
+    let motion = match pb.motion() {
+        ffsm_planner::Motion::Joint(mv) => format!(
+            "joint-space polynomial ({:?} profile) from t = {} s over {} s",
+            mv.profile, mv.t0, mv.duration
+        ),
+        ffsm_planner::Motion::TaskSpace { waypoints, .. } => format!(
+            "task-space path through {} end-effector waypoint(s) to t = {} s, joint path by IK",
+            waypoints.len(),
+            pb.motion_end()
+        ),
+    };
+    let _ = writeln!(o, "- motion: {motion}");
+    let _ = writeln!(
+        o,
+        "- tolerances (eq. 28): end-effector position **{} m**, orientation **{}°** ({} rad), {:?} norm; {}",
+        short(lim.ee_position_tol),
+        short(lim.ee_orientation_tol.to_degrees()),
+        short(lim.ee_orientation_tol),
+        lim.norm,
+        match pb.replan() {
+            Some(r) => format!(
+                "the re-planned path is held within **{}** × these tolerances of the desired one",
+                short(r.tolerance_fraction)
+            ),
+            None => "no re-planning".to_string(),
+        }
+    );
+    let _ = writeln!(
+        o,
+        "- base angular-rate limit: [{}] deg/s per base axis (x, y, z)\n",
+        lim.base_rate_max
+            .iter()
+            .map(|x| short(x.to_degrees()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let _ = writeln!(
+        o,
+        "| joint | name | initial | final, desired | final, actual | rate limit | torque limits | position limits |"
+    );
+    let _ = writeln!(o, "|---|---|---|---|---|---|---|---|");
+    let q_des = plan.desired.q.last();
+    let q_act = plan.best_run.states.last().map(|s| &s.q);
+    for (i, j) in joints.iter().enumerate() {
+        let at = |v: Option<&nalgebra::DVector<f64>>| {
+            v.and_then(|v| v.get(i))
+                .map_or("-".to_string(), |x| joint_value(Some(j), *x))
+        };
+        let _ = writeln!(
+            o,
+            "| {} | `{}` | {} | {} | {} | {} | [{}, {}] {} | {} |",
+            i + 1,
+            j.name,
+            pb.q0()
+                .get(i)
+                .map_or("-".to_string(), |x| joint_value(Some(j), *x)),
+            at(q_des),
+            at(q_act),
+            lim.joint_rate_max
+                .get(i)
+                .map_or("-".to_string(), |x| format!(
+                    "{} {}",
+                    short(j.display(*x)),
+                    j.rate_unit()
+                )),
+            lim.u_min.get(i).map_or("-".to_string(), |x| short(*x)),
+            lim.u_max.get(i).map_or("-".to_string(), |x| short(*x)),
+            j.effort_unit(),
+            match lim.joint_position.get(i).copied().flatten() {
+                Some((a, b)) => format!(
+                    "[{}, {}] {}",
+                    short(j.display(a)),
+                    short(j.display(b)),
+                    j.position_unit()
+                ),
+                None => "none".to_string(),
+            }
+        );
+    }
+    let _ = writeln!(o);
+    let _ = writeln!(
+        o,
+        "### Margin of every constraint (returned plan, % of its limit)\n"
+    );
+    let _ = writeln!(
+        o,
+        "The margin is how far the worst value stays inside its limit, in % of the limit's magnitude (negative: violated; for a joint position limit, of max(|limit|, 1 rad or 1 m)).\n"
+    );
+    let _ = writeln!(
+        o,
+        "| constraint | joint/axis | worst value | limit | unit | margin (% of limit) |"
+    );
+    let _ = writeln!(o, "|---|---|---|---|---|---|");
+    for c in &plan.best_iteration().report.checks {
+        let (scale, unit) = constraint_unit(pb, c.kind, c.index);
+        let _ = writeln!(
+            o,
+            "| {} | {} | {:.5} | {:.5} | {unit} | {:.2} % |",
+            c.kind.label(),
+            constraint_index(c),
+            c.worst_value * scale,
+            c.limit * scale,
+            margin_percent(c)
+        );
+    }
+    let _ = writeln!(o);
+}
+
+/// The joint or axis of a constraint as report.md names it: "-" for the end effector, the base
+/// axis x, y or z, else the 1-based joint.
+fn constraint_index(c: &ffsm_planner::ConstraintCheck) -> String {
+    match c.kind {
+        ConstraintKind::EePosition | ConstraintKind::EeOrientation => "-".to_string(),
+        ConstraintKind::BaseRate => ["x", "y", "z"][c.index.min(2)].to_string(),
+        _ => format!("{}", c.index + 1),
+    }
+}
+
 /// `report.md`.
 pub fn report_md(input: &ReportInput<'_>) -> String {
     let plan = input.plan;
@@ -748,6 +937,7 @@ pub fn report_md(input: &ReportInput<'_>) -> String {
         input.wall_time_s,
         1e6 * m.controller_time_per_step_s
     );
+    what_was_planned(&mut o, pb, plan);
 
     if let Some(b) = BaseMotion::of(plan) {
         let _ = writeln!(
@@ -869,11 +1059,7 @@ pub fn report_md(input: &ReportInput<'_>) -> String {
     let _ = writeln!(o, "|---|---|---|---|---|---|---|");
     for c in &it.report.checks {
         let (scale, unit) = constraint_unit(pb, c.kind, c.index);
-        let idx = match c.kind {
-            ConstraintKind::EePosition | ConstraintKind::EeOrientation => "-".to_string(),
-            ConstraintKind::BaseRate => ["x", "y", "z"][c.index.min(2)].to_string(),
-            _ => format!("{}", c.index + 1),
-        };
+        let idx = constraint_index(c);
         let status = match c.first_violation {
             None => "ok".to_string(),
             Some(t0) => format!(

@@ -307,13 +307,23 @@ fn prismatic_joints_are_labelled_in_their_own_units() {
     let sc = Problem::from_ron_file(&p).unwrap();
     let res = plan(&sc, &mut |_| {}).unwrap();
     let md = ffsm_report::report_md(&input(&sc, &res, vec![]));
-    // Joint 2 is prismatic: its effort row in N, its rate in m/s, its position limit in m.
-    let row = |label: &str, idx: &str| {
-        md.lines()
+    // Joint 2 is prismatic: its effort row in N, its rate in m/s, its position limit in m (the
+    // constraint table; the margin table of "What was planned" has the unit in its own column).
+    let row_in = |section: &str, label: &str, idx: &str| {
+        let at = md.find(section).unwrap_or_else(|| panic!("no {section}"));
+        md[at..]
+            .lines()
             .find(|l| l.starts_with(&format!("| {label} | {idx} |")))
             .unwrap_or_else(|| panic!("no row `{label}` [{idx}] in\n{md}"))
             .to_string()
     };
+    let row = |label: &str, idx: &str| row_in("## Constraints of the returned plan", label, idx);
+    let margin = row_in(
+        "### Margin of every constraint",
+        "joint position (upper limit)",
+        "2",
+    );
+    assert!(margin.contains("| 0.30000 | 0.40000 | m |"), "{margin}");
     assert!(row("joint torque (upper limit)", "2").contains(" N |"));
     assert!(row("joint torque (upper limit)", "1").contains(" N·m |"));
     assert!(row("joint rate", "2").contains(" m/s |"));

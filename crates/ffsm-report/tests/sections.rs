@@ -213,3 +213,126 @@ fn an_infeasible_report_says_what_to_do_and_the_advice_works() {
     assert!(res.feasible, "{:?}", res.best_iteration().report);
     assert!(ffsm_report::next_step(&slower, &res).is_none());
 }
+
+/// The rows of the table under the heading `heading` of `md` (header and rule skipped).
+fn table_rows<'a>(md: &'a str, heading: &str) -> Vec<&'a str> {
+    let at = md
+        .find(heading)
+        .unwrap_or_else(|| panic!("no `{heading}` in {md}"));
+    md[at..]
+        .lines()
+        .skip_while(|l| !l.starts_with('|'))
+        .take_while(|l| l.starts_with('|'))
+        .skip(2)
+        .collect()
+}
+
+/// "What was planned" (issue 20 item 2): the robot file as written in the scenario, no payload,
+/// the initial and final joint configuration in rad and deg, the tolerances and limits of the
+/// problem, and one margin row per constraint with the margin in % of its limit.
+#[test]
+fn the_report_says_what_was_planned_and_every_margin() {
+    let pb = planar2();
+    let res = plan(&pb, &mut |_| {}).unwrap();
+    let md = ffsm_report::report_md(&ffsm_report::ReportInput::new(&pb, &res));
+    let at = md.find("## What was planned").expect("section");
+    let section = &md[at..md[at..].find("\n## ").map_or(md.len(), |e| at + e)];
+    assert!(
+        section.contains("- robot: `planar2.urdf` (2 joints; end effector: frame `ee`)"),
+        "{section}"
+    );
+    assert!(section.contains("- payload: none"), "{section}");
+    assert!(
+        section.contains(
+            "end-effector position **0.01 m**, orientation **1°** (0.01745329252 rad), Euclidean norm; no re-planning"
+        ),
+        "{section}"
+    );
+    assert!(
+        section.contains("- base angular-rate limit: [20, 20, 20] deg/s per base axis"),
+        "{section}"
+    );
+    // joint rows: initial (q_deg 10, 30), final of the desired path (+60, +45), the limits
+    let rows = table_rows(section, "| joint | name |");
+    assert_eq!(rows.len(), pb.n(), "{section}");
+    let final_desired = res.desired.q.last().unwrap();
+    for (i, (q0_deg, qf_deg)) in [(10.0f64, 70.0f64), (30.0, 75.0)].into_iter().enumerate() {
+        approx::assert_abs_diff_eq!(pb.q0()[i], q0_deg.to_radians(), epsilon = 1e-12);
+        approx::assert_abs_diff_eq!(final_desired[i], qf_deg.to_radians(), epsilon = 1e-9);
+        let cells: Vec<&str> = rows[i].split('|').map(str::trim).collect();
+        assert_eq!(cells[1], format!("{}", i + 1));
+        assert_eq!(cells[2], format!("`joint{}`", i + 1));
+        assert_eq!(
+            cells[3],
+            format!("{:.4} rad ({q0_deg:.4}°)", q0_deg.to_radians())
+        );
+        assert_eq!(
+            cells[4],
+            format!("{:.4} rad ({qf_deg:.4}°)", qf_deg.to_radians())
+        );
+        assert!(cells[5].ends_with("°)"), "{}", rows[i]);
+        assert_eq!(cells[6], "60 deg/s");
+        assert_eq!(cells[7], "[-100, 100] N·m");
+    }
+    // one margin row per constraint, the margin −100 × relative excess
+    let checks = &res.best_iteration().report.checks;
+    let rows = table_rows(section, "### Margin of every constraint");
+    assert_eq!(rows.len(), checks.len(), "{section}");
+    for (row, c) in rows.iter().zip(checks) {
+        let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+        assert_eq!(cells[1], c.kind.label(), "{row}");
+        let (scale, unit) = ffsm_report::constraint_unit(&pb, c.kind, c.index);
+        assert_eq!(cells[5], unit, "{row}");
+        let num = |s: &str| s.trim_end_matches(" %").parse::<f64>().unwrap();
+        approx::assert_abs_diff_eq!(num(cells[3]), c.worst_value * scale, epsilon = 1e-5);
+        approx::assert_abs_diff_eq!(num(cells[4]), c.limit * scale, epsilon = 1e-5);
+        approx::assert_abs_diff_eq!(num(cells[6]), -100.0 * c.relative_excess(), epsilon = 0.006);
+        approx::assert_abs_diff_eq!(ffsm_report::margin_percent(c), -100.0 * c.relative_excess());
+    }
+    // the planar plan is feasible: every margin is positive
+    assert!(res.feasible && checks.iter().all(|c| ffsm_report::margin_percent(c) > 0.0));
+}
+
+/// With a payload file and a re-planning fraction: both as written in the scenario (relative),
+/// the payload's mass, inertia about its centre of mass and attach link; no absolute path.
+#[test]
+fn what_was_planned_names_the_payload_file_and_the_replanning_fraction() {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../ffsm-planner/tests/data");
+    let dir = std::env::temp_dir().join(format!("ffsm-report-planned-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("robots")).unwrap();
+    std::fs::copy(data.join("planar2.urdf"), dir.join("robots/planar2.urdf")).unwrap();
+    std::fs::write(
+        dir.join("robots/box.payload.ron"),
+        "(attach_to: \"link2\", mass: 0.5, inertia: (ixx: 0.01, iyy: 0.02, izz: 0.03, ixy: 0.001), com: (0.1, 0.0, 0.0))",
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(data.join("planar2.ron"))
+        .unwrap()
+        .replace(
+            "robot: \"planar2.urdf\",",
+            "robot: \"robots/planar2.urdf\",\n    payload: \"robots/box.payload.ron\",",
+        )
+        .replace(
+            "planning: (max_iterations: 6),",
+            "planning: (max_iterations: 1),\n    replan: Some((basis: 1, dt: 0.2, dt_check: 0.02, max_iterations: 5, tolerance_fraction: 0.5)),",
+        );
+    let pb = Problem::from_ron_str(&text, Path::new("box.ron"), &dir).unwrap();
+    assert_eq!(pb.robot_file(), Path::new("robots/planar2.urdf"));
+    assert_eq!(pb.payload_file(), Some(Path::new("robots/box.payload.ron")));
+    let res = plan(&pb, &mut |_| {}).unwrap();
+    let md = ffsm_report::report_md(&ffsm_report::ReportInput::new(&pb, &res));
+    assert!(md.contains("- robot: `robots/planar2.urdf`"), "{md}");
+    assert!(
+        md.contains(
+            "- payload: `robots/box.payload.ron`, attached to `link2`: mass **0.5 kg**; inertia about its centre of mass (payload axes) I_xx, I_yy, I_zz = 0.01, 0.02, 0.03 kg·m², I_xy, I_xz, I_yz = 0.001, 0, 0 kg·m²; centre of mass [0.1, 0, 0] m in the `link2` frame"
+        ),
+        "{md}"
+    );
+    assert!(
+        md.contains("the re-planned path is held within **0.5** × these tolerances"),
+        "{md}"
+    );
+    let dir_text = dir.to_str().unwrap();
+    assert!(!md.contains(dir_text), "an absolute path in {md}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
