@@ -270,14 +270,16 @@ pub const FRONT_SVG: &str = "front.svg";
 
 /// The front plot: the tracked runs' optimized ratio (peak torque for the peak-optimal plans,
 /// energy for the energy-optimal ones; the other ratio is in the table) against their max
-/// end-effector position error, with the desired path tracked as it is (`desired`) and the
-/// scenario's own plan (`scenario`) as marked pairs of points (peak τ, E).
+/// end-effector position error, each point marked and labelled with its tolerance fraction
+/// ("0.5×"), with the desired path tracked as it is (`desired`) and the scenario's own plan
+/// (`scenario`) as marked pairs of points labelled "…: τ" and "…: E".
 pub fn front_svg(
     points: &[FrontPoint],
     desired: Option<&TradeoffPoint>,
     scenario: Option<&TradeoffPoint>,
 ) -> String {
     let mut series = Vec::new();
+    let mut looks = Vec::new();
     for (objective, name) in [
         ("peak", "peak τ, peak-optimal"),
         ("energy", "E, energy-optimal"),
@@ -300,6 +302,14 @@ pub fn front_svg(
             y: p.iter().map(|q| ratio(q)).collect(),
             dashed: objective == "energy",
         });
+        looks.push(svg::SeriesLook {
+            marker: Some(svg::Marker::Dot),
+            point_labels: p
+                .iter()
+                .map(|q| format!("{}×", q.tolerance_fraction))
+                .collect(),
+            ..svg::SeriesLook::default()
+        });
     }
     for (name, p) in [("desired path", desired), ("scenario", scenario)] {
         if let Some(p) = p {
@@ -309,6 +319,11 @@ pub fn front_svg(
                 y: vec![p.torque_ratio, p.energy_ratio],
                 dashed: true,
             });
+            looks.push(svg::SeriesLook {
+                marker: Some(svg::Marker::Dot),
+                point_labels: vec![format!("{name}: τ"), format!("{name}: E")],
+                ..svg::SeriesLook::default()
+            });
         }
     }
     LinePlot {
@@ -317,14 +332,21 @@ pub fn front_svg(
         y_label: "ratio actual / desired path's".into(),
         series,
     }
-    .to_svg_styled(&svg::Style {
-        markers: true,
-        ..svg::Style::default()
-    })
+    .to_svg_decorated(
+        &svg::Style {
+            markers: true,
+            ..svg::Style::default()
+        },
+        &svg::Decor {
+            looks,
+            ..svg::Decor::default()
+        },
+    )
 }
 
 /// The trade-off plot: peak-torque and energy ratios against the max EE position error, the
-/// points sorted by that error.
+/// points sorted by that error, each marked; the peak-torque points are labelled with their
+/// variant (the energy point of a variant is at the same error), an infeasible one with "✗".
 pub fn tradeoff_svg(points: &[TradeoffPoint]) -> String {
     let mut p: Vec<&TradeoffPoint> = points.iter().collect();
     p.sort_by(|a, b| a.max_ee_position_error.total_cmp(&b.max_ee_position_error));
@@ -348,7 +370,28 @@ pub fn tradeoff_svg(points: &[TradeoffPoint]) -> String {
             },
         ],
     }
-    .to_svg()
+    .to_svg_decorated(
+        &svg::Style {
+            markers: true,
+            ..svg::Style::default()
+        },
+        &svg::Decor {
+            looks: vec![svg::SeriesLook {
+                point_labels: p
+                    .iter()
+                    .map(|q| {
+                        if q.feasible {
+                            q.label.clone()
+                        } else {
+                            format!("{} ✗", q.label)
+                        }
+                    })
+                    .collect(),
+                ..svg::SeriesLook::default()
+            }],
+            ..svg::Decor::default()
+        },
+    )
 }
 
 fn join(v: &[f64], prec: usize) -> String {
@@ -1334,6 +1377,81 @@ pub fn report_md(input: &ReportInput<'_>) -> String {
     o
 }
 
+/// Values that several joints or axes share, with the (1-based) indices that share each, in
+/// first-seen order.
+fn grouped(
+    values: impl Iterator<Item = (f64, &'static str)>,
+) -> Vec<(f64, &'static str, Vec<usize>)> {
+    let mut out: Vec<(f64, &'static str, Vec<usize>)> = Vec::new();
+    for (i, (v, unit)) in values.enumerate() {
+        match out.iter_mut().find(|(w, u, _)| *w == v && *u == unit) {
+            Some((_, _, idx)) => idx.push(i + 1),
+            None => out.push((v, unit, vec![i + 1])),
+        }
+    }
+    out
+}
+
+/// The effort limit lines of the torque figures: u_max and u_min, one line per distinct value
+/// (naming its joints when not every joint shares it), in N·m (N for a prismatic joint).
+pub fn torque_limit_lines(problem: &Problem) -> Vec<svg::RefLine> {
+    let lim = problem.limits();
+    let joints = problem.joints();
+    let unit = |i: usize| joints.get(i).map_or("N·m", |j| j.effort_unit());
+    let mut lines = Vec::new();
+    for (name, values) in [("u_max", &lim.u_max), ("u_min", &lim.u_min)] {
+        let groups = grouped(values.iter().enumerate().map(|(i, v)| (*v, unit(i))));
+        let all = groups.len() == 1;
+        for (v, unit, idx) in groups {
+            let which = if all {
+                String::new()
+            } else {
+                format!(
+                    " (joint {})",
+                    idx.iter()
+                        .map(|i| i.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            };
+            lines.push(svg::RefLine {
+                y: v,
+                label: format!("torque limit {name} = {} {unit}{which}", short(v)),
+            });
+        }
+    }
+    lines
+}
+
+/// The base angular-rate limit lines of the base-rate figure, ± each distinct per-axis limit
+/// (deg/s), naming the axes when they differ.
+pub fn base_rate_limit_lines(problem: &Problem) -> Vec<svg::RefLine> {
+    let lim = problem.limits();
+    let groups = grouped(lim.base_rate_max.iter().map(|v| (v.to_degrees(), "deg/s")));
+    let all = groups.len() == 1;
+    let mut lines = Vec::new();
+    for (v, unit, idx) in groups {
+        let which = if all {
+            String::new()
+        } else {
+            format!(
+                " (ω{})",
+                idx.iter()
+                    .map(|i| ["x", "y", "z"][(i - 1).min(2)])
+                    .collect::<Vec<_>>()
+                    .join(", ω")
+            )
+        };
+        for (sign, y) in [("+", v), ("−", -v)] {
+            lines.push(svg::RefLine {
+                y,
+                label: format!("base-rate limit {sign}{} {unit}{which}", short(v)),
+            });
+        }
+    }
+    lines
+}
+
 /// The SVG figures written, with the paper figure each matches.
 pub const FIGURES: [(&str, &str); 7] = [
     ("fig4_ee_path.svg", "Fig. 4"),
@@ -1391,15 +1509,130 @@ pub fn figures(problem: &Problem, plan: &PlanResult) -> Vec<(&'static str, Strin
             false,
         ));
     }
-    let joints: Vec<Series> = (0..n)
-        .map(|i| {
-            ser(
-                format!("q{} desired", i + 1),
-                d.q.iter().map(|q| show(i, q[i])).collect(),
-                false,
-            )
+    // Fig. 5: per joint (one colour) the desired path (dashed), the re-planned one the controller
+    // tracked (dotted, when re-planned) and the actual one (solid); the legend names the joints
+    // and the three styles
+    let mut joints = Vec::new();
+    let mut joint_looks = Vec::new();
+    let kinds: [(&str, svg::Stroke, Option<&ffsm_planner::DesiredMotion>); 2] = [
+        ("desired", svg::Stroke::Dashed, Some(d)),
+        ("re-planned", svg::Stroke::Dotted, plan.tracked.as_ref()),
+    ];
+    for i in 0..n {
+        let color = svg::COLORS[i % svg::COLORS.len()];
+        // drawn desired, actual, then the re-planned path on top (dotted and wider, so that it
+        // shows where the actual path tracks it closely)
+        let desired_q = || d.q.iter().map(|q| show(i, q[i])).collect();
+        let mut paths: Vec<(&str, svg::Stroke, Vec<f64>, Vec<f64>)> = vec![
+            ("desired", svg::Stroke::Dashed, d.t.clone(), desired_q()),
+            (
+                "actual",
+                svg::Stroke::Solid,
+                r.t.clone(),
+                r.states.iter().map(|s| show(i, s.q[i])).collect(),
+            ),
+        ];
+        if let Some(p) = &plan.tracked {
+            paths.push((
+                "re-planned",
+                svg::Stroke::Dotted,
+                p.t.clone(),
+                p.q.iter().map(|q| show(i, q[i])).collect(),
+            ));
+        }
+        for (kind, stroke, x, y) in paths {
+            joints.push(Series {
+                name: format!("q{} {kind}", i + 1),
+                x,
+                y,
+                dashed: stroke == svg::Stroke::Dashed,
+            });
+            joint_looks.push(svg::SeriesLook {
+                color: Some(color),
+                stroke: Some(stroke),
+                hide_in_legend: true,
+                ..svg::SeriesLook::default()
+            });
+        }
+    }
+    let mut joint_legend: Vec<svg::LegendEntry> = (0..n)
+        .map(|i| svg::LegendEntry {
+            name: format!(
+                "q{}{}",
+                i + 1,
+                joints_info
+                    .get(i)
+                    .map_or(String::new(), |j| format!(" ({})", j.name))
+            ),
+            color: svg::COLORS[i % svg::COLORS.len()],
+            stroke: svg::Stroke::Solid,
+            marker: svg::Marker::None,
         })
         .collect();
+    for (kind, stroke, path) in kinds {
+        if path.is_some() {
+            joint_legend.push(svg::LegendEntry {
+                name: kind.into(),
+                color: "#444444",
+                stroke,
+                marker: svg::Marker::None,
+            });
+        }
+    }
+    joint_legend.push(svg::LegendEntry {
+        name: "actual".into(),
+        color: "#444444",
+        stroke: svg::Stroke::Solid,
+        marker: svg::Marker::None,
+    });
+    let joints_title = if plan.tracked.is_some() {
+        "Joint paths: desired (dashed), re-planned and tracked (dotted), actual (solid)"
+    } else {
+        "Joint paths: desired (dashed) and actual (solid); not re-planned"
+    };
+    let joints_decor = svg::Decor {
+        looks: joint_looks,
+        legend: joint_legend,
+        ..svg::Decor::default()
+    };
+    // limit and tolerance lines
+    let lim = problem.limits();
+    let pm = |label: &str, v: f64, unit: &str| {
+        vec![
+            svg::RefLine {
+                y: v,
+                label: format!("{label} +{} {unit}", short(v)),
+            },
+            svg::RefLine {
+                y: -v,
+                label: format!("{label} −{} {unit}", short(v)),
+            },
+        ]
+    };
+    let norm = match lim.norm {
+        ffsm_planner::file::ErrorNorm::Euclidean => "on ‖·‖₂",
+        ffsm_planner::file::ErrorNorm::MaxAbs => "on max |·|",
+    };
+    let perr_decor = svg::Decor {
+        ref_lines: pm(&format!("tolerance ({norm})"), lim.ee_position_tol, "m"),
+        ..svg::Decor::default()
+    };
+    let oerr_decor = svg::Decor {
+        ref_lines: pm(
+            &format!("tolerance ({norm})"),
+            lim.ee_orientation_tol.to_degrees(),
+            "deg",
+        ),
+        ..svg::Decor::default()
+    };
+    let torque_decor = svg::Decor {
+        ref_lines: torque_limit_lines(problem),
+        ..svg::Decor::default()
+    };
+    let base_decor = svg::Decor {
+        ref_lines: base_rate_limit_lines(problem),
+        ..svg::Decor::default()
+    };
     let perr: Vec<Series> = (0..3)
         .map(|a| {
             ser(
@@ -1448,14 +1681,17 @@ pub fn figures(problem: &Problem, plan: &PlanResult) -> Vec<(&'static str, Strin
             )
         })
         .collect();
-    let plot = |title: &str, y: &str, series: Vec<Series>| {
+    let plot_decorated = |title: &str, y: &str, series: Vec<Series>, decor: &svg::Decor| {
         LinePlot {
             title: title.into(),
             x_label: "t (s)".into(),
             y_label: y.into(),
             series,
         }
-        .to_svg()
+        .to_svg_decorated(&svg::Style::default(), decor)
+    };
+    let plot = |title: &str, y: &str, series: Vec<Series>| {
+        plot_decorated(title, y, series, &svg::Decor::default())
     };
     vec![
         (
@@ -1468,46 +1704,56 @@ pub fn figures(problem: &Problem, plan: &PlanResult) -> Vec<(&'static str, Strin
         ),
         (
             FIGURES[1].0,
-            plot(
-                "Desired joint trajectories",
+            plot_decorated(
+                joints_title,
                 &in_own_unit("joint position", "deg", "m"),
                 joints,
+                &joints_decor,
             ),
         ),
         (
             FIGURES[2].0,
-            plot("End-effector position error p_des − p", "error (m)", perr),
+            plot_decorated(
+                "End-effector position error p_des − p",
+                "error (m)",
+                perr,
+                &perr_decor,
+            ),
         ),
         (
             FIGURES[3].0,
-            plot(
+            plot_decorated(
                 "End-effector orientation error, rotation vector of R_desᵀR",
                 "error (deg)",
                 oerr,
+                &oerr_decor,
             ),
         ),
         (
             FIGURES[4].0,
-            plot(
+            plot_decorated(
                 "Joint torques along the desired path (inverse dynamics)",
                 &in_own_unit("torque", "N·m", "N"),
                 tdes,
+                &torque_decor,
             ),
         ),
         (
             FIGURES[5].0,
-            plot(
+            plot_decorated(
                 "Joint torques along the actual path (applied)",
                 &in_own_unit("torque", "N·m", "N"),
                 tact,
+                &torque_decor,
             ),
         ),
         (
             FIGURES[6].0,
-            plot(
+            plot_decorated(
                 "Base angular velocity (base axes)",
                 "angular rate (deg/s)",
                 base,
+                &base_decor,
             ),
         ),
     ]

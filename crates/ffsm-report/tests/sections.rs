@@ -334,5 +334,133 @@ fn what_was_planned_names_the_payload_file_and_the_replanning_fraction() {
     );
     let dir_text = dir.to_str().unwrap();
     assert!(!md.contains(dir_text), "an absolute path in {md}");
+    // Fig. 5 of a re-planned run: desired (dashed), re-planned (dotted), actual (solid) per joint
+    let figs = ffsm_report::figures(&pb, &res);
+    let fig5 = &figs[1].1;
+    assert_eq!(figs[1].0, "fig5_joints.svg");
+    assert_eq!(fig5.matches("<polyline").count(), 3 * pb.n(), "{fig5}");
+    for kind in ["desired", "re-planned", "actual"] {
+        assert!(fig5.contains(&format!(">{kind}</text>")), "{kind}: {fig5}");
+    }
+    let dotted = r#"stroke-dasharray="1.5,3""#;
+    let dashed = r#"stroke-dasharray="6,4""#;
+    // n lines and one legend sample each
+    assert_eq!(fig5.matches(dotted).count(), pb.n() + 1, "{fig5}");
+    assert_eq!(fig5.matches(dashed).count(), pb.n() + 1, "{fig5}");
+    // the re-planned path is the tracked one, the actual the closed loop's: the three differ
+    let tracked = res.tracked.as_ref().unwrap();
+    assert!(
+        tracked
+            .q
+            .iter()
+            .zip(&res.desired.q)
+            .any(|(a, b)| (a - b).norm() > 1e-6)
+    );
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The limit and tolerance lines of the figures (issue 20 item 4): the torque limit ± on both
+/// torque plots (drawn: the torque-limited plan reaches it), the end-effector tolerance ± and
+/// the base-rate limit ± (labelled, drawn or named at the plot's edge); Fig. 5 of a plan
+/// without re-planning has the desired and actual paths only.
+#[test]
+fn the_figures_show_the_limits_and_the_joint_paths() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../ffsm-planner/tests/data");
+    let pb = Problem::from_ron_file(dir.join("planar2-infeasible.ron")).unwrap();
+    let res = plan(&pb, &mut |_| {}).unwrap();
+    let figs = ffsm_report::figures(&pb, &res);
+    let fig = |name: &str| {
+        &figs
+            .iter()
+            .find(|(f, _)| *f == name)
+            .unwrap_or_else(|| panic!("no {name}"))
+            .1
+    };
+    for f in ["fig7_torques_desired.svg", "fig8_torques_actual.svg"] {
+        let s = fig(f);
+        for l in ["torque limit u_max = 1 N·m", "torque limit u_min = -1 N·m"] {
+            assert!(s.contains(&format!(">{l}</text>")), "{l} not drawn in {f}");
+        }
+    }
+    // the applied torques saturate at the limit, so the lines are inside the plot
+    assert_eq!(
+        fig("fig8_torques_actual.svg")
+            .matches(r#"<line class="limit""#)
+            .count(),
+        2
+    );
+    for (f, labels) in [
+        (
+            "fig6a_ee_position_error.svg",
+            ["tolerance (on ‖·‖₂) +0.01 m", "tolerance (on ‖·‖₂) −0.01 m"],
+        ),
+        (
+            "fig6b_ee_orientation_error.svg",
+            ["tolerance (on ‖·‖₂) +1 deg", "tolerance (on ‖·‖₂) −1 deg"],
+        ),
+        (
+            "fig9_base_rates.svg",
+            ["base-rate limit +20 deg/s", "base-rate limit −20 deg/s"],
+        ),
+    ] {
+        let s = fig(f);
+        for l in labels {
+            assert!(
+                s.contains(&format!(">{l}</text>"))
+                    || s.contains(&format!(">{l} (above"))
+                    || s.contains(&format!(">{l} (below")),
+                "{l} not in {f}: {s}"
+            );
+        }
+        assert_eq!(s.matches(r#"class="limit-label""#).count(), 2, "{f}");
+    }
+    let fig5 = fig("fig5_joints.svg");
+    assert_eq!(fig5.matches("<polyline").count(), 2 * pb.n(), "{fig5}");
+    assert!(!fig5.contains(">re-planned</text>") && fig5.contains(">actual</text>"));
+}
+
+/// The trade-off and front plots mark every point and label it (issue 20 item 4).
+#[test]
+fn the_tradeoff_and_front_plots_have_markers_and_labels() {
+    let point = |label: &str, e: f64, feasible: bool| ffsm_report::TradeoffPoint {
+        label: label.into(),
+        torque_ratio: 1.0 - e,
+        energy_ratio: 1.0 + e,
+        max_ee_position_error: e,
+        max_ee_orientation_error_deg: 0.1,
+        max_base_rate_deg_s: 0.5,
+        feasible,
+    };
+    let pts = vec![
+        point("R × 10", 0.003, true),
+        point("R × 1", 0.001, true),
+        point("R × 100", 0.009, false),
+    ];
+    let s = ffsm_report::tradeoff_svg(&pts);
+    assert_eq!(s.matches("<circle").count(), 6, "{s}");
+    for l in ["R × 1", "R × 10", "R × 100 ✗"] {
+        assert!(s.contains(&format!(">{l}</text>")), "{l}: {s}");
+    }
+    assert_eq!(s.matches(r#"class="point-label""#).count(), 3);
+    let front: Vec<ffsm_report::FrontPoint> = [("peak", 0.5), ("peak", 1.0), ("energy", 0.5)]
+        .into_iter()
+        .map(|(objective, f)| ffsm_report::FrontPoint {
+            objective,
+            tolerance_fraction: f,
+            planned_torque_ratio: 0.9,
+            planned_energy_ratio: 0.9,
+            planned_feasible: true,
+            kept_previous: false,
+            replan_wall_time_s: 0.1,
+            tracked: point("front", 0.002 * f, true),
+        })
+        .collect();
+    let desired = point("no re-planning", 0.001, true);
+    let s = ffsm_report::front_svg(&front, Some(&desired), None);
+    // 3 front points and the desired path's pair (τ, E)
+    assert_eq!(s.matches("<circle").count(), 5, "{s}");
+    assert_eq!(s.matches(r#"class="point-label""#).count(), 5, "{s}");
+    for l in ["0.5×", "1×", "desired path: τ", "desired path: E"] {
+        assert!(s.contains(&format!(">{l}</text>")), "{l}: {s}");
+    }
 }
