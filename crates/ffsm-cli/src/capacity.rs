@@ -6,7 +6,7 @@ use crate::output::{outln, write_atomic};
 use crate::scenario_io;
 use ffsm_planner::Problem;
 use ffsm_planner::study::{CAPACITY_FAMILY as FAMILY, CapacityOptions, CapacitySearch, capacity};
-use ffsm_report::svg::{LinePlot, Series};
+use ffsm_report::svg::{Decor, LinePlot, Marker, Series, SeriesLook, Stroke, Style};
 use serde_json::{Value, json};
 use std::time::Instant;
 
@@ -265,26 +265,76 @@ fn write_outputs(
         }
         Ok(())
     })?;
-    let pts: Vec<(f64, f64)> = results
-        .iter()
-        .filter_map(|s| Some((s.torque_limit?, s.capacity?)))
-        .collect();
-    if pts.len() >= 2 {
-        let plot = LinePlot {
-            title: format!("{}: payload capacity against torque limit", problem.name()),
-            x_label: "torque limit |u| ≤ L (N·m)".into(),
-            y_label: "payload capacity (kg)".into(),
-            series: vec![Series {
-                name: "largest feasible mass".into(),
-                x: pts.iter().map(|p| p.0).collect(),
-                y: pts.iter().map(|p| p.1).collect(),
-                dashed: false,
-            }],
-        };
+    if let Some(svg) = capacity_svg(problem.name(), results) {
         let p = dir.join("capacity.svg");
-        write_atomic(&p, |w| {
-            w.write_all(plot.to_svg().as_bytes()).map_err(io(&p))
-        })?;
+        write_atomic(&p, |w| w.write_all(svg.as_bytes()).map_err(io(&p)))?;
     }
     Ok(())
+}
+
+/// The capacity plot, when at least two searches have a torque limit: against the limit, the
+/// largest feasible mass of each search ("capacity (feasible)": filled markers, solid line,
+/// labels below) and the smallest infeasible one above it (the bracket's infeasible side,
+/// "infeasible above": hollow red markers, dashed, labels above), each point labelled with its
+/// mass in kg; a search whose end is open (no feasible or no infeasible mass in the
+/// range) has no point on that side.
+pub fn capacity_svg(name: &str, results: &[CapacitySearch]) -> Option<String> {
+    let with_limit: Vec<(f64, &CapacitySearch)> = results
+        .iter()
+        .filter_map(|s| Some((s.torque_limit?, s)))
+        .collect();
+    if with_limit.len() < 2 {
+        return None;
+    }
+    let side = |pick: fn(&CapacitySearch) -> Option<f64>| -> (Vec<f64>, Vec<f64>, Vec<String>) {
+        let pts: Vec<(f64, f64)> = with_limit
+            .iter()
+            .filter_map(|(l, s)| Some((*l, pick(s)?)))
+            .collect();
+        (
+            pts.iter().map(|p| p.0).collect(),
+            pts.iter().map(|p| p.1).collect(),
+            pts.iter().map(|p| format!("{:.2} kg", p.1)).collect(),
+        )
+    };
+    let (fx, fy, fl) = side(|s| s.capacity);
+    let (ix, iy, il) = side(|s| s.infeasible_at);
+    let plot = LinePlot {
+        title: format!("{name}: payload capacity against torque limit"),
+        x_label: "torque limit |u| ≤ L (N·m)".into(),
+        y_label: "payload mass (kg)".into(),
+        series: vec![
+            Series {
+                name: "capacity (feasible)".into(),
+                x: fx,
+                y: fy,
+                dashed: false,
+            },
+            Series {
+                name: "infeasible above".into(),
+                x: ix,
+                y: iy,
+                dashed: true,
+            },
+        ],
+    };
+    let decor = Decor {
+        looks: vec![
+            SeriesLook {
+                marker: Some(Marker::Dot),
+                point_labels: fl,
+                labels_below: true,
+                ..SeriesLook::default()
+            },
+            SeriesLook {
+                color: Some("#d62728"),
+                stroke: Some(Stroke::Dashed),
+                marker: Some(Marker::Ring),
+                point_labels: il,
+                ..SeriesLook::default()
+            },
+        ],
+        ..Decor::default()
+    };
+    Some(plot.to_svg_decorated(&Style::default(), &decor))
 }

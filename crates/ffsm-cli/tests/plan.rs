@@ -221,8 +221,27 @@ fn capacity_bracket_is_verified_and_monotone_in_torque_limit() {
     let first: Vec<&str> = lines.next().unwrap().split(',').collect();
     assert_eq!(first[0].parse::<f64>().unwrap(), 50.0);
     assert_eq!(first[1].parse::<f64>().unwrap(), caps[0]);
+    // The SVG (issue 20 item 4): both sides of each bracket, marked and labelled in kg; the
+    // infeasible side hollow and red, with its legend row.
     let svg = std::fs::read_to_string(out.join("capacity.svg")).unwrap();
     assert!(svg.contains("<svg") && svg.contains("torque limit"));
+    assert!(svg.contains(">capacity (feasible)</text>"), "{svg}");
+    assert!(svg.contains(">infeasible above</text>"), "{svg}");
+    assert_eq!(
+        svg.matches(r##"r="2.5" fill="#1f77b4""##).count(),
+        2,
+        "{svg}"
+    );
+    // two probes and the legend's sample
+    assert_eq!(svg.matches(r##"<circle class="ring""##).count(), 3, "{svg}");
+    assert!(svg.contains(r##"fill="white" stroke="#d62728""##), "{svg}");
+    for r in res {
+        for key in ["capacity", "infeasible_at"] {
+            let label = format!(">{:.2} kg</text>", r[key].as_f64().unwrap());
+            assert!(svg.contains(&label), "{label} not in {svg}");
+        }
+    }
+    assert_eq!(svg.matches(r#"class="point-label""#).count(), 4, "{svg}");
     let j: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("capacity.json")).unwrap()).unwrap();
     assert_eq!(j["results"], v["results"]);
