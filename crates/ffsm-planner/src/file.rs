@@ -180,7 +180,8 @@ pub struct Constraints {
     pub ee_orientation_tol_deg: f64,
     /// The norm of both errors.
     pub ee_error_norm: ErrorNorm,
-    /// Base angular-rate limits ω_b^max per Σ_I axis (deg/s), paper eq. 29.
+    /// Base angular-rate limits ω_b^max per base axis (deg/s; the base angular velocity in base
+    /// axes, as the runs record and the re-planner constrains it), paper eq. 29.
     pub base_rate_max_deg_s: [f64; 3],
     /// Lower joint effort limits u_min (N·m; N for a prismatic joint), paper eq. 30.
     pub u_min: Vec<f64>,

@@ -81,7 +81,7 @@ pub struct Limits {
     pub ee_orientation_tol: f64,
     /// Norm of both errors.
     pub norm: ErrorNorm,
-    /// Base angular-rate limits per Σ_I axis (rad/s).
+    /// Base angular-rate limits per base axis (rad/s; the base angular velocity in base axes).
     pub base_rate_max: [f64; 3],
     /// Lower effort limits (N·m; N for a prismatic joint).
     pub u_min: Vec<f64>,
