@@ -769,8 +769,18 @@ fn joint_value(j: Option<&ffsm_planner::JointInfo>, x: f64) -> String {
 }
 
 /// The margin of a constraint check in % of its limit: −100 × its relative excess (positive:
-/// inside the limit; for a joint position limit relative to max(|limit|, 1 rad or 1 m)).
-pub fn margin_percent(c: &ffsm_planner::ConstraintCheck) -> f64 {
+/// inside the limit); for a joint position limit in % of the joint's range `hi − lo` (a limit's
+/// own magnitude says nothing about how far a joint is from it: −80° under a 270° limit would
+/// read 130 %), or of max(|limit|, 1 rad or 1 m) when the range is empty.
+pub fn margin_percent(pb: &Problem, c: &ffsm_planner::ConstraintCheck) -> f64 {
+    if matches!(
+        c.kind,
+        ConstraintKind::PositionUpper | ConstraintKind::PositionLower
+    ) && let Some(Some((lo, hi))) = pb.limits().joint_position.get(c.index)
+        && (hi - lo).abs() > 0.0
+    {
+        return -100.0 * c.excess() / (hi - lo).abs();
+    }
     -100.0 * c.relative_excess()
 }
 
@@ -822,6 +832,10 @@ fn what_was_planned(o: &mut String, pb: &Problem, plan: &PlanResult) {
             );
         }
     }
+    let _ = writeln!(
+        o,
+        "- file paths as written in the scenario, relative to the scenario file's directory"
+    );
     let motion = match pb.motion() {
         ffsm_planner::Motion::Joint(mv) => format!(
             "joint-space polynomial ({:?} profile) from t = {} s over {} s",
@@ -908,7 +922,7 @@ fn what_was_planned(o: &mut String, pb: &Problem, plan: &PlanResult) {
     );
     let _ = writeln!(
         o,
-        "The margin is how far the worst value stays inside its limit, in % of the limit's magnitude (negative: violated; for a joint position limit, of max(|limit|, 1 rad or 1 m)).\n"
+        "The margin is how far the worst value stays inside its limit, in % of the limit's magnitude (negative: violated; for a joint position limit, in % of the joint's range).\n"
     );
     let _ = writeln!(
         o,
@@ -924,7 +938,7 @@ fn what_was_planned(o: &mut String, pb: &Problem, plan: &PlanResult) {
             constraint_index(c),
             c.worst_value * scale,
             c.limit * scale,
-            margin_percent(c)
+            margin_percent(pb, c)
         );
     }
     let _ = writeln!(o);

@@ -286,11 +286,29 @@ fn the_report_says_what_was_planned_and_every_margin() {
         let num = |s: &str| s.trim_end_matches(" %").parse::<f64>().unwrap();
         approx::assert_abs_diff_eq!(num(cells[3]), c.worst_value * scale, epsilon = 1e-5);
         approx::assert_abs_diff_eq!(num(cells[4]), c.limit * scale, epsilon = 1e-5);
-        approx::assert_abs_diff_eq!(num(cells[6]), -100.0 * c.relative_excess(), epsilon = 0.006);
-        approx::assert_abs_diff_eq!(ffsm_report::margin_percent(c), -100.0 * c.relative_excess());
+        // a position limit's margin in % of the joint's range, the others of the limit
+        let want = match (
+            c.kind,
+            pb.limits().joint_position.get(c.index).copied().flatten(),
+        ) {
+            (
+                ffsm_planner::ConstraintKind::PositionUpper
+                | ffsm_planner::ConstraintKind::PositionLower,
+                Some((lo, hi)),
+            ) => -100.0 * c.excess() / (hi - lo),
+            _ => -100.0 * c.relative_excess(),
+        };
+        approx::assert_abs_diff_eq!(num(cells[6]), want, epsilon = 0.006);
+        approx::assert_abs_diff_eq!(ffsm_report::margin_percent(&pb, c), want, epsilon = 1e-12);
+        assert!(want <= 100.0, "{row}: a margin beyond its range");
     }
     // the planar plan is feasible: every margin is positive
-    assert!(res.feasible && checks.iter().all(|c| ffsm_report::margin_percent(c) > 0.0));
+    assert!(
+        res.feasible
+            && checks
+                .iter()
+                .all(|c| ffsm_report::margin_percent(&pb, c) > 0.0)
+    );
 }
 
 /// With a payload file and a re-planning fraction: both as written in the scenario (relative),
