@@ -88,8 +88,9 @@ fn e_tr_mul(e22: &Mat3, pl: &Vec3, s: &Motion) -> Force {
 /// The held-base derivative core, in base coordinates, after `base_pass`, `inertia_pass`,
 /// `velocity_pass`, `rnea_base` (so `b_a` and the composite forces `b_f` are those of the state)
 /// and `crba_base` (`b_ic`, `b_hbm`): fills the scratch vectors and the n×n blocks `dq`, `dv`
-/// (module documentation).
-pub(crate) fn held_base_core(data: &mut Data, fill_mass: bool) {
+/// (module documentation), and with `want_mq` the momentum's joint derivative `M^q_j` of
+/// [`momentum_composites`] (the reduced derivatives need it, the RNEA and ABA ones do not).
+pub(crate) fn held_base_core(data: &mut Data, fill_mass: bool, want_mq: bool) {
     let nb = data.nb;
     // the body momenta once, for E_i and for the composite momenta of momentum_terms
     let d = &mut data.der;
@@ -104,7 +105,7 @@ pub(crate) fn held_base_core(data: &mut Data, fill_mass: bool) {
         let e = d.e22[i];
         d.e22[p] += e;
     }
-    momentum_composites(data);
+    momentum_composites(data, want_mq);
     let d = &mut data.der;
     for j in 1..nb {
         let p = data.consts[j].parent;
@@ -205,12 +206,12 @@ fn momentum_terms(data: &mut Data) {
     for i in 0..data.nb {
         d.hc[i] = data.b_i[i].mul(&data.b_v[i]);
     }
-    momentum_composites(data);
+    momentum_composites(data, true);
 }
 
 /// The rest of [`momentum_terms`] once `der.hc` holds the body momenta `I_i v_i`: their
-/// composites, `u_j` and `M^q_j`.
-fn momentum_composites(data: &mut Data) {
+/// composites, `u_j` and (with `want_mq`) `M^q_j`.
+fn momentum_composites(data: &mut Data, want_mq: bool) {
     let nb = data.nb;
     let d = &mut data.der;
     for i in (1..nb).rev() {
@@ -223,7 +224,9 @@ fn momentum_composites(data: &mut Data) {
         let s = data.b_s[j];
         let u = data.b_v[p].cross_motion(&s);
         d.u[j] = u;
-        d.mq[j] = s.cross_force(&d.hc[j]) + data.b_ic[j].mul(&u);
+        if want_mq {
+            d.mq[j] = s.cross_force(&d.hc[j]) + data.b_ic[j].mul(&u);
+        }
     }
 }
 
@@ -355,7 +358,7 @@ fn rnea_derivatives_unchecked(
             data.b_ic[p].add_assign(&ci);
         }
     }
-    held_base_core(data, !prepared);
+    held_base_core(data, !prepared, false);
     crba_outputs(data);
 
     let r = base_pose.rot;
@@ -724,7 +727,7 @@ fn reduced_core(
 /// `dτ*/dx` for `x = q, q̇`.
 fn reduced_assemble(data: &mut Data, base_pose: &Transform) -> Result<(), DynamicsError> {
     let n = data.nb - 1;
-    held_base_core(data, false);
+    held_base_core(data, false, true);
     twist_dq(data, base_pose)?;
     let d = &mut data.der;
     // dτ*/dx = [∂τ/∂x + Qᵀ V_x] + J_bmᵀ [∂F_0/∂x + E^C_0 V_x], x = q (V_q) or q̇ (V = J_bm).
