@@ -9,7 +9,7 @@
 
 mod common;
 
-use common::{State, ffsm7, model_and_state, rotate, run, state};
+use common::{State, chain_and_state, ffsm7, model_and_state, rotate, run, state};
 use ffsm_dynamics::*;
 use ffsm_spatial::{Force, Motion, Transform, Vec3};
 use nalgebra::{DMatrix, DVector};
@@ -334,6 +334,21 @@ fn full_derivatives_match_finite_differences_on_random_trees() {
     run("full_derivatives", 48, model_and_state(NS), |(m, s)| {
         check_full(&m, &s)
     });
+}
+
+/// Serial chains of 10 to 16 joints (the serial-chain path of the pair loop, longer than the
+/// random trees).
+#[test]
+fn full_and_reduced_derivatives_match_finite_differences_on_random_chains() {
+    run(
+        "chain_derivatives",
+        12,
+        chain_and_state(10..=16),
+        |(m, s)| {
+            check_full(&m, &s)?;
+            check_reduced(&m, &s)
+        },
+    );
 }
 
 #[test]

@@ -105,7 +105,29 @@ pub fn model(nrange: std::ops::RangeInclusive<usize>) -> impl Strategy<Value = M
         vec3(0.5),
         rotation(),
     )
-        .prop_map(|(base, bodies, ee_t, ee_r)| build(base, &bodies, ee_t, ee_r))
+        .prop_map(|(base, bodies, ee_t, ee_r)| build(base, &bodies, ee_t, ee_r, false))
+}
+
+/// As [`model`], a serial chain: every body's parent is the one before it (the algorithms'
+/// serial-chain paths, which skip clearing the entries of unrelated joints).
+pub fn chain(nrange: std::ops::RangeInclusive<usize>) -> impl Strategy<Value = Model> {
+    (
+        inertia(20.0..60.0, 1.5),
+        prop::collection::vec(body_strategy(), nrange),
+        vec3(0.5),
+        rotation(),
+    )
+        .prop_map(|(base, bodies, ee_t, ee_r)| build(base, &bodies, ee_t, ee_r, true))
+}
+
+/// A random serial chain together with a state for it.
+pub fn chain_and_state(
+    nrange: std::ops::RangeInclusive<usize>,
+) -> impl Strategy<Value = (Model, State)> {
+    chain(nrange).prop_flat_map(|m| {
+        let n = m.nq();
+        (Just(m), state(n))
+    })
 }
 
 fn build(
@@ -113,6 +135,7 @@ fn build(
     specs: &[(u32, bool, Vec3, Mat3, Vec3, SpatialInertia)],
     ee_t: Vec3,
     ee_r: Mat3,
+    serial: bool,
 ) -> Model {
     let mut bodies = vec![Body {
         name: "base".into(),
@@ -125,7 +148,7 @@ fn build(
         let i = k + 1;
         bodies.push(Body {
             name: format!("link{i}"),
-            parent: Some(*p as usize % i),
+            parent: Some(if serial { i - 1 } else { *p as usize % i }),
             joint: Some(Joint {
                 name: format!("joint{i}"),
                 kind: if *rev {
