@@ -55,7 +55,16 @@ fn main() -> ExitCode {
         ..pb.replan().map(ScpSpec::from_replan).unwrap_or_default()
     };
     let t = std::time::Instant::now();
-    match scp_replan(&rp, &spec, lim, pb.grid().dt, None, &mut |_| {}) {
+    let verbose = std::env::var_os("SCP_TRACE").is_some();
+    let mut trace = |p: &ffsm_planner::scp::ScpProgress| {
+        if verbose {
+            eprintln!(
+                "{:3} r={:.3e} merit={:.6} pred={:.3e} act={:.3e} {}",
+                p.iteration, p.radius, p.merit, p.predicted, p.actual, p.accepted
+            );
+        }
+    };
+    match scp_replan(&rp, &spec, lim, pb.grid().dt, None, &mut trace) {
         Ok((_, summary)) => {
             let s = &summary.result;
             println!(

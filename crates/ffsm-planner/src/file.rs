@@ -563,7 +563,7 @@ impl Default for TruthSpec {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ReplanSpec {
-    /// What is minimized (default `Mix(energy_weight: 0.3)`).
+    /// What is minimized (default `Mix(energy_weight: 0.5)`, the paper scenario's).
     #[serde(default = "d_objective")]
     pub objective: ReplanObjective,
     /// Number of basis functions per joint (1..=12): 64 (s(1−s))³ P_j(2s − 1), P_j Legendre.
@@ -586,7 +586,7 @@ pub struct ReplanSpec {
 }
 
 fn d_objective() -> ReplanObjective {
-    ReplanObjective::Mix { energy_weight: 0.3 }
+    ReplanObjective::Mix { energy_weight: 0.5 }
 }
 fn d_basis() -> usize {
     6

@@ -20,11 +20,16 @@
 //! `‖e_o + J_o δc‖ ≤ f·tol_o (1 + σ)` on the check grid, torque, joint-rate, position and
 //! base-rate limits `(1 + σ)`-relaxed, and the trust region `|δc| ≤ Δ`. The elastic slack keeps
 //! every subproblem feasible; a plan is feasible when every constraint holds on the caller's
-//! grid. The cones are placed where the deviation can reach the tolerance within the trust
-//! region (`‖e‖ + Δ Σ_l ‖J[:, l]‖ ≥ tol/2`): at the local maxima in time of that bound and their
-//! neighbours, and at every check node on the linearization grid's spacing, so that a long
-//! active arc is held all along (the deviation is smooth in time: what it does between cones is
-//! second order and the acceptance test sees every node). The subproblems hold the deviation
+//! grid. **Row generation:** every row and cone that can reach its bound within the trust
+//! region (a row moves by at most `Δ‖g‖₁`; a cone only where the per-component bound
+//! `‖(|e_a| + Δ‖J_a‖₁)_a‖ ≥ f·tol`), at every node of the check grid, is a candidate; the solver
+//! first gets only those near their bound (torque rows within 3 % of the peak, cones at the local
+//! maxima in time of the deviation above 85 % of the tolerance, limits within 10–20 %) and the
+//! ones binding at the previous subproblem's solution; after each solve the violated candidates
+//! join and the subproblem is solved again (at most 8 times), so the step is that of
+//! the subproblem with every candidate, at the factorization cost of the active ones only (the
+//! cones on the linearization grid's spacing alone let trial steps of the paper case through
+//! to a deviation at the nodes between them). The subproblems hold the deviation
 //! 2 % inside its bound, so that the linearization's second-order overshoot does not land in the
 //! penalty: on the paper case, trial steps at a radius of 0.01 rad overshot a 0.5 % margin by
 //! 0.1–0.5 % and were rejected, which halved the usable steps. Every constraint row is one-sided
@@ -333,13 +338,112 @@ impl<T: JointTrajectory + Clone> Ctx<'_, T> {
 /// bound instead of in the merit's penalty.
 const EE_MARGIN: f64 = 2e-2;
 
-/// A linear constraint row `a·x ≤ b` (x = [δc; t; σ]) or a cone block.
+/// Which constraint a row or cone is, so that a later subproblem can recognize it: (kind,
+/// sample — the time's bits or the check node —, joint or axis and side).
+type Key = (u8, u64, usize);
+
+/// A linear row `a·x ≤ b` over x = [δc; t; σ].
+type Lin = (Vec<f64>, f64);
+
+/// A second-order cone of dimension 4: rows (coefficients, rhs) in the order [s0; s1..3],
+/// `s = b − A x`, `‖s1..3‖ ≤ s0`.
+type Soc = [(Vec<f64>, f64); 4];
+
+/// The constraint rows of a subproblem: the active ones handed to the solver and the pool of
+/// those that can come near their bound within the trust region, checked at every solution.
 struct Rows {
-    /// Nonnegative-cone rows: (dense coefficients over x, right-hand side).
-    lin: Vec<(Vec<f64>, f64)>,
-    /// Second-order cones of dimension 4: rows (coefficients, rhs) in the order [s0; s1..3].
-    soc: Vec<[(Vec<f64>, f64); 4]>,
+    /// Nonnegative-cone rows.
+    lin: Vec<(Lin, Key)>,
+    /// Second-order cones.
+    soc: Vec<(Soc, Key)>,
+    /// Linear rows not yet handed to the solver.
+    lin_pool: Vec<(Lin, Key)>,
+    /// Cones likewise.
+    soc_pool: Vec<(Soc, Key)>,
+    /// The keys that were binding at the previous subproblem's solution: active from the start.
+    memory: std::collections::BTreeSet<Key>,
 }
+
+fn dot(a: &[f64], x: &[f64]) -> f64 {
+    a.iter().zip(x).map(|(u, v)| u * v).sum()
+}
+
+/// How far `x` is beyond the row's bound (relative units; negative inside).
+fn lin_excess(r: &Lin, x: &[f64]) -> f64 {
+    dot(&r.0, x) - r.1
+}
+
+/// How far `x` is outside the cone (relative units; negative inside).
+fn soc_excess(c: &Soc, x: &[f64]) -> f64 {
+    let sv: Vec<f64> = c.iter().map(|(a, b)| b - dot(a, x)).collect();
+    (sv[1] * sv[1] + sv[2] * sv[2] + sv[3] * sv[3]).sqrt() - sv[0]
+}
+
+impl Rows {
+    fn add_lin(&mut self, r: Lin, key: Key, active: bool) {
+        if active || self.memory.contains(&key) {
+            self.lin.push((r, key));
+        } else {
+            self.lin_pool.push((r, key));
+        }
+    }
+    fn add_soc(&mut self, c: Soc, key: Key, active: bool) {
+        if active || self.memory.contains(&key) {
+            self.soc.push((c, key));
+        } else {
+            self.soc_pool.push((c, key));
+        }
+    }
+    /// Moves the pool's rows and cones that `x` violates into the active ones; true if any.
+    fn generate(&mut self, x: &[f64]) -> bool {
+        let before = (self.lin.len(), self.soc.len());
+        let (add, keep): (Vec<_>, Vec<_>) = std::mem::take(&mut self.lin_pool)
+            .into_iter()
+            .partition(|(r, _)| lin_excess(r, x) > GEN_TOL);
+        self.lin.extend(add);
+        self.lin_pool = keep;
+        let (add, keep): (Vec<_>, Vec<_>) = std::mem::take(&mut self.soc_pool)
+            .into_iter()
+            .partition(|(c, _)| soc_excess(c, x) > GEN_TOL);
+        self.soc.extend(add);
+        self.soc_pool = keep;
+        (self.lin.len(), self.soc.len()) != before
+    }
+    /// The keys of the active rows and cones binding (within [`NEAR_BINDING`]) at `x`.
+    fn binding(&self, x: &[f64]) -> std::collections::BTreeSet<Key> {
+        let lin = self
+            .lin
+            .iter()
+            .filter(|(r, _)| lin_excess(r, x) >= -NEAR_BINDING)
+            .map(|(_, k)| *k);
+        let soc = self
+            .soc
+            .iter()
+            .filter(|(c, _)| soc_excess(c, x) >= -NEAR_BINDING)
+            .map(|(_, k)| *k);
+        lin.chain(soc).collect()
+    }
+}
+
+/// A row or cone within this (relative) distance of its bound at a subproblem's solution is
+/// active from the start in the next subproblem.
+const NEAR_BINDING: f64 = 1e-2;
+
+/// A pooled row or cone is violated at a subproblem's solution when it exceeds its (relative)
+/// bound by more than this.
+const GEN_TOL: f64 = 1e-6;
+
+/// Clarabel's gap and feasibility tolerances (its default 1e-8): the pool is checked to
+/// [`GEN_TOL`], and on the paper case 1e-6 gave the same plan to every printed digit with
+/// fewer interior-point iterations.
+const SOLVER_TOL: f64 = 1e-6;
+
+/// A torque row at a sample within this fraction of the current peak is active from the start.
+const PEAK_ACTIVE: f64 = 0.97;
+
+/// A cone at a local maximum in time of the deviation above this fraction of the (enforced)
+/// tolerance is active from the start.
+const CONE_ACTIVE: f64 = 0.85;
 
 /// Triplets of dense rows into Clarabel's compressed-column form.
 fn csc_from_rows(rows: &[&(Vec<f64>, f64)], ncols: usize) -> CscMatrix<f64> {
@@ -549,17 +653,28 @@ fn iterate<T: JointTrajectory + Clone>(
     // the radius shrinks: rows screened for the larger radius are a superset of those the
     // smaller one needs, and only the trust region is rebuilt).
     let mut model: Option<(Rows, DMatrix<f64>, DVector<f64>)> = None;
+    // the rows binding at the last solution, active from the start in the next subproblem
+    let mut memory = std::collections::BTreeSet::new();
     while *iterations < ctx.budget && radius >= spec.min_trust_radius {
         *iterations += 1;
         let iterations = *iterations;
-        let (rows, pmat, qvec) = match &model {
+        let (rows, pmat, qvec) = match &mut model {
             Some(m) => m,
-            None => model.insert(subproblem(ctx, data, path, c, &cur, radius)?),
+            None => model.insert(subproblem(
+                ctx,
+                data,
+                path,
+                c,
+                &cur,
+                radius,
+                std::mem::take(&mut memory),
+            )?),
         };
         let Some(step) = solve(ctx, rows, pmat, qvec, radius)? else {
             radius *= 0.5;
             continue;
         };
+        memory = rows.binding(&step.x);
         let merit0 = ctx.merit(&cur);
         // the model's decrease: peak ratio, energy ratio and μ·violation, from δc = 0 to δc
         let peak0 = if matches!(spec.objective, ReplanObjective::Energy) {
@@ -749,6 +864,7 @@ fn subproblem<T: JointTrajectory + Clone>(
     c: &[f64],
     cur: &Eval,
     radius: f64,
+    memory: std::collections::BTreeSet<Key>,
 ) -> Result<(Rows, DMatrix<f64>, DVector<f64>), PlannerError> {
     let (n, m) = (ctx.n, ctx.m);
     let nx = m + 2;
@@ -759,6 +875,9 @@ fn subproblem<T: JointTrajectory + Clone>(
     let mut rows = Rows {
         lin: Vec::new(),
         soc: Vec::new(),
+        lin_pool: Vec::new(),
+        soc_pool: Vec::new(),
+        memory,
     };
     let row = |coef: &[(usize, f64)], rhs: f64| {
         let mut a = vec![0.0; nx];
@@ -831,30 +950,34 @@ fn subproblem<T: JointTrajectory + Clone>(
             // the paper case for the same plan)
             let reach = radius * g.iter().map(|v| v.abs()).sum::<f64>();
             // ±(τ + gδc) ≤ t  (scaled by the reference peak), each sign where it can come near
-            if want_peak && tau + reach >= 0.9 * cur.peak {
-                rows.lin
-                    .push(row(&coef(1.0 / tau_scale, &[(it, -1.0)]), -tau / tau_scale));
-            }
-            if want_peak && -tau + reach >= 0.9 * cur.peak {
-                rows.lin
-                    .push(row(&coef(-1.0 / tau_scale, &[(it, -1.0)]), tau / tau_scale));
+            for sign in [1.0, -1.0] {
+                let v = sign * tau;
+                if want_peak && v + reach >= 0.9 * cur.peak {
+                    rows.add_lin(
+                        row(&coef(sign / tau_scale, &[(it, -1.0)]), -v / tau_scale),
+                        (0, t.to_bits(), 2 * r + usize::from(sign < 0.0)),
+                        v >= PEAK_ACTIVE * cur.peak,
+                    );
+                }
             }
             let (hi, lo) = (
                 lim.u_max[r] * ctx.limit_scale,
                 lim.u_min[r] * ctx.limit_scale,
             );
             // τ + gδc ≤ u_max (1 + σ), −(τ + gδc) ≤ −u_min (1 + σ), each near its limit
-            if tau >= 0.8 * hi {
-                rows.lin.push(row(
-                    &coef(1.0 / hi.abs(), &[(is, -1.0)]),
-                    (hi - tau) / hi.abs(),
-                ));
+            if tau + reach >= 0.9 * hi {
+                rows.add_lin(
+                    row(&coef(1.0 / hi.abs(), &[(is, -1.0)]), (hi - tau) / hi.abs()),
+                    (1, t.to_bits(), 2 * r),
+                    tau >= 0.9 * hi,
+                );
             }
-            if tau <= 0.8 * lo {
-                rows.lin.push(row(
-                    &coef(-1.0 / lo.abs(), &[(is, -1.0)]),
-                    (tau - lo) / lo.abs(),
-                ));
+            if tau - reach <= 0.9 * lo {
+                rows.add_lin(
+                    row(&coef(-1.0 / lo.abs(), &[(is, -1.0)]), (tau - lo) / lo.abs()),
+                    (1, t.to_bits(), 2 * r + 1),
+                    tau <= 0.9 * lo,
+                );
             }
             // joint rates: exact in c
             let rmax = lim.joint_rate_max[r] * ctx.limit_scale;
@@ -863,15 +986,24 @@ fn subproblem<T: JointTrajectory + Clone>(
                 .enumerate()
                 .map(|(b, (_, f1, _))| (r * spec.basis + b, *f1 / rmax))
                 .collect();
-            if qd[r] >= 0.8 * rmax {
+            let reach_v = radius * gv.iter().map(|(_, v)| v.abs()).sum::<f64>();
+            if qd[r] / rmax + reach_v >= 0.9 {
                 let mut a = gv.clone();
                 a.push((is, -1.0));
-                rows.lin.push(row(&a, 1.0 - qd[r] / rmax));
+                rows.add_lin(
+                    row(&a, 1.0 - qd[r] / rmax),
+                    (2, t.to_bits(), 2 * r),
+                    qd[r] >= 0.9 * rmax,
+                );
             }
-            if qd[r] <= -0.8 * rmax {
+            if -qd[r] / rmax + reach_v >= 0.9 {
                 let mut a: Vec<(usize, f64)> = gv.iter().map(|(i, v)| (*i, -v)).collect();
                 a.push((is, -1.0));
-                rows.lin.push(row(&a, 1.0 + qd[r] / rmax));
+                rows.add_lin(
+                    row(&a, 1.0 + qd[r] / rmax),
+                    (2, t.to_bits(), 2 * r + 1),
+                    qd[r] <= -0.9 * rmax,
+                );
             }
             if let Some((lo, hi)) = lim.joint_position[r] {
                 let span = (hi - lo).abs().max(1e-12);
@@ -885,12 +1017,16 @@ fn subproblem<T: JointTrajectory + Clone>(
                 if q[r] >= hi - 0.2 * span {
                     let mut a = gv.clone();
                     a.push((is, -1.0));
-                    rows.lin.push(row(&a, (hi - q[r]) / span));
+                    rows.add_lin(row(&a, (hi - q[r]) / span), (3, t.to_bits(), 2 * r), true);
                 }
                 if q[r] <= lo + 0.2 * span {
                     let mut a: Vec<(usize, f64)> = gv.iter().map(|(i, v)| (*i, -v)).collect();
                     a.push((is, -1.0));
-                    rows.lin.push(row(&a, (q[r] - lo) / span));
+                    rows.add_lin(
+                        row(&a, (q[r] - lo) / span),
+                        (3, t.to_bits(), 2 * r + 1),
+                        true,
+                    );
                 }
             }
         }
@@ -938,46 +1074,12 @@ fn subproblem<T: JointTrajectory + Clone>(
     // the tolerance: the deviation is smooth along the path, so its maximum sits at one of them,
     // and the acceptance test sees every node.
     let kn = k_steps.min(ctx.reference_check.k_final) + 1;
-    let mut node = Vec::with_capacity(kn);
+    let mut cones = Vec::with_capacity(kn);
     for (k, dxk) in dx.iter().enumerate().take(kn) {
         let actual = &path.ee_poses[k];
         let (ep, eo) = ee_error(&ctx.reference_check.ee_pose[k], actual);
         // δe_p = −δp_e, δe_o = J_r⁻¹(e_o) Rᵀ δθ_e
         let jr = so3::right_jacobian_inv(&eo) * actual.rot.transpose();
-        let (mut reach_p, mut reach_o) = (0.0, 0.0);
-        for col in 0..m {
-            let dpv = Vec3::new(dxk[(0, col)], dxk[(1, col)], dxk[(2, col)]);
-            let dov = jr * Vec3::new(dxk[(3, col)], dxk[(4, col)], dxk[(5, col)]);
-            reach_p += dpv.norm();
-            reach_o += dov.norm();
-        }
-        let bound = (
-            (ep.norm() + radius * reach_p) / tp,
-            (eo.norm() + radius * reach_o) / to,
-        );
-        node.push((ep, eo, jr, bound));
-    }
-    // every `stride`-th node (the linearization grid's spacing) where the bound can come near the
-    // tolerance, so that a long active arc is held all along, not only at its maxima
-    let stride = ((spec.dt_linearize / h).round() as usize).max(1);
-    let mut keep: Vec<bool> = (0..kn)
-        .map(|k| k % stride == 0 && (node[k].3.0 >= 0.5 || node[k].3.1 >= 0.5))
-        .collect();
-    for which in 0..2 {
-        let b = |k: usize| if which == 0 { node[k].3.0 } else { node[k].3.1 };
-        for k in 0..kn {
-            let left = k == 0 || b(k) >= b(k - 1);
-            let right = k + 1 == kn || b(k) >= b(k + 1);
-            if left && right && b(k) >= 0.5 {
-                keep[k.saturating_sub(1)..(k + 2).min(kn)].fill(true);
-            }
-        }
-    }
-    for (k, (ep, eo, jr, _)) in node.iter().enumerate() {
-        if !keep[k] {
-            continue;
-        }
-        let dxk = &dx[k];
         let mut cone_p: [(Vec<f64>, f64); 4] = std::array::from_fn(|_| (vec![0.0; nx], 0.0));
         let mut cone_o: [(Vec<f64>, f64); 4] = std::array::from_fn(|_| (vec![0.0; nx], 0.0));
         // s0 = 1 + σ = b0 − A0 x with A0 = −e_σ (the cone is scaled by the tolerance)
@@ -985,6 +1087,8 @@ fn subproblem<T: JointTrajectory + Clone>(
         cone_p[0].1 = 1.0;
         cone_o[0].0[is] = -1.0;
         cone_o[0].1 = 1.0;
+        // per component, the most it can reach within the trust region: |e_a| + Δ‖J_a‖₁
+        let (mut reach_p, mut reach_o) = ([0.0f64; 3], [0.0f64; 3]);
         for a in 0..3 {
             // s_a = (e + J δc)/tol = b − A x with A = −J/tol, b = e/tol
             for col in 0..m {
@@ -994,12 +1098,41 @@ fn subproblem<T: JointTrajectory + Clone>(
                     v += jr[(a, bb)] * dxk[(3 + bb, col)];
                 }
                 cone_o[1 + a].0[col] = -v / to;
+                reach_p[a] += cone_p[1 + a].0[col].abs();
+                reach_o[a] += cone_o[1 + a].0[col].abs();
             }
             cone_p[1 + a].1 = ep[a] / tp;
             cone_o[1 + a].1 = eo[a] / to;
+            reach_p[a] = cone_p[1 + a].1.abs() + radius * reach_p[a];
+            reach_o[a] = cone_o[1 + a].1.abs() + radius * reach_o[a];
         }
-        rows.soc.push(cone_p);
-        rows.soc.push(cone_o);
+        let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        cones.push((
+            (cone_p, ep.norm() / tp, norm(reach_p)),
+            (cone_o, eo.norm() / to, norm(reach_o)),
+        ));
+    }
+    // A cone enters the pool where the deviation can reach the tolerance within the trust
+    // region (‖(|e_a| + Δ‖J_a‖₁)_a‖ ≥ tol, exact); it is active from the start at the local
+    // maxima in time of the deviation above CONE_ACTIVE of the tolerance.
+    let dev = |k: usize, which: usize| {
+        if which == 0 {
+            cones[k].0.1
+        } else {
+            cones[k].1.1
+        }
+    };
+    for which in 0..2 {
+        for k in 0..kn {
+            let d = dev(k, which);
+            let left = k == 0 || d >= dev(k - 1, which);
+            let right = k + 1 == kn || d >= dev(k + 1, which);
+            let active = left && right && d >= CONE_ACTIVE;
+            let (cone, _, bound) = if which == 0 { &cones[k].0 } else { &cones[k].1 };
+            if *bound >= 1.0 {
+                rows.add_soc(cone.clone(), (4, k as u64, which), active);
+            }
+        }
     }
     for k in 0..=k_steps {
         let t = k as f64 * h;
@@ -1013,10 +1146,6 @@ fn subproblem<T: JointTrajectory + Clone>(
         let phi = ctx.basis_at(t);
         for a in 0..3 {
             let wmax = lim.base_rate_max[a] * ctx.limit_scale;
-            let (up_near, down_near) = (wb[a] >= 0.5 * wmax, wb[a] <= -0.5 * wmax);
-            if !(up_near || down_near) {
-                continue;
-            }
             // ∂ω_b/∂c = Rᵀ (∂ω/∂q Φ + J_bm,ω Φ')
             let mut g = vec![0.0; m];
             for j in 0..n {
@@ -1035,17 +1164,19 @@ fn subproblem<T: JointTrajectory + Clone>(
                     g[j * spec.basis + b] = (bq[a] * fv + bv[a] * f1) / wmax;
                 }
             }
-            if up_near {
+            let reach = radius * g.iter().map(|v| v.abs()).sum::<f64>();
+            let rel = wb[a] / wmax;
+            if rel + reach >= 0.9 {
                 let mut up: Vec<(usize, f64)> =
                     g.iter().enumerate().map(|(i, v)| (i, *v)).collect();
                 up.push((is, -1.0));
-                rows.lin.push(row(&up, 1.0 - wb[a] / wmax));
+                rows.add_lin(row(&up, 1.0 - rel), (5, k as u64, 2 * a), rel >= 0.8);
             }
-            if down_near {
+            if -rel + reach >= 0.9 {
                 let mut dn: Vec<(usize, f64)> =
                     g.iter().enumerate().map(|(i, v)| (i, -v)).collect();
                 dn.push((is, -1.0));
-                rows.lin.push(row(&dn, 1.0 + wb[a] / wmax));
+                rows.add_lin(row(&dn, 1.0 + rel), (5, k as u64, 2 * a + 1), rel <= -0.8);
             }
         }
     }
@@ -1105,6 +1236,29 @@ fn subproblem<T: JointTrajectory + Clone>(
 /// no solution.
 fn solve<T: JointTrajectory + Clone>(
     ctx: &Ctx<'_, T>,
+    rows: &mut Rows,
+    pmat: &DMatrix<f64>,
+    qvec: &DVector<f64>,
+    radius: f64,
+) -> Result<Option<Step>, PlannerError> {
+    let mut solves = 0;
+    loop {
+        solves += 1;
+        let Some(step) = solve_active(ctx, rows, pmat, qvec, radius)? else {
+            return Ok(None);
+        };
+        if solves >= MAX_SOLVES || !rows.generate(&step.x) {
+            return Ok(Some(step));
+        }
+    }
+}
+
+/// The most solves of one subproblem (each after moving the violated pool rows in).
+const MAX_SOLVES: usize = 8;
+
+/// [`solve`] with the active rows only.
+fn solve_active<T: JointTrajectory + Clone>(
+    ctx: &Ctx<'_, T>,
     rows: &Rows,
     pmat: &DMatrix<f64>,
     qvec: &DVector<f64>,
@@ -1128,9 +1282,10 @@ fn solve<T: JointTrajectory + Clone>(
     let mut a = vec![0.0; nx];
     a[it] = -1.0;
     lin.push((a, 0.0));
-    let mut all: Vec<&(Vec<f64>, f64)> = lin.iter().chain(rows.lin.iter()).collect();
+    let mut all: Vec<&(Vec<f64>, f64)> =
+        lin.iter().chain(rows.lin.iter().map(|(r, _)| r)).collect();
     let n_lin = all.len();
-    for cone in &rows.soc {
+    for (cone, _) in &rows.soc {
         for r in cone {
             all.push(r);
         }
@@ -1153,6 +1308,9 @@ fn solve<T: JointTrajectory + Clone>(
         .verbose(false)
         .max_iter(200)
         .iterative_refinement_enable(false)
+        .tol_gap_abs(SOLVER_TOL)
+        .tol_gap_rel(SOLVER_TOL)
+        .tol_feas(SOLVER_TOL)
         .build()
         .map_err(|e| PlannerError::Solver {
             context: "the SCP solver settings",
@@ -1184,6 +1342,7 @@ fn solve<T: JointTrajectory + Clone>(
         peak,
         energy_change: quad,
         slack: x[is].max(0.0),
+        x: x.clone(),
     }))
 }
 
@@ -1194,4 +1353,5 @@ struct Step {
     peak: f64,
     energy_change: f64,
     slack: f64,
+    x: Vec<f64>,
 }
