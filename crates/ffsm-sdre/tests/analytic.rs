@@ -104,6 +104,45 @@ fn scalar_pointwise_matches_closed_form() {
 }
 
 #[test]
+fn extrapolated_warm_starts_along_a_smooth_path_give_the_closed_form_and_a_jump_falls_back() {
+    let mut sys = scalar_system();
+    let mut ctl = PointwiseSdre::new(&sys, scalar_weights(), PointwiseOptions::default()).unwrap();
+    let mut plain = PointwiseSdre::new(
+        &sys,
+        scalar_weights(),
+        PointwiseOptions {
+            extrapolate: false,
+            ..PointwiseOptions::default()
+        },
+    )
+    .unwrap();
+    let mut u = DVector::zeros(1);
+    // a smooth path, then a jump far away (the extrapolation of the last two is then a poor
+    // guess, possibly not stabilizing), then smooth again
+    let path: Vec<f64> = (0..40)
+        .map(|i| 0.2 * (0.05 * i as f64).sin())
+        .chain([2.5, -1.0])
+        .chain((0..10).map(|i| -1.0 + 0.01 * i as f64))
+        .collect();
+    for &x in &path {
+        let xv = dvector![x];
+        ctl.regulate(&mut sys, &xv, &mut u).unwrap();
+        plain.regulate(&mut sys, &xv, &mut u).unwrap();
+        approx::assert_relative_eq!(ctl.riccati()[(0, 0)], scalar_k(x), max_relative = 1e-12);
+        approx::assert_relative_eq!(
+            ctl.riccati()[(0, 0)],
+            plain.riccati()[(0, 0)],
+            max_relative = 1e-12
+        );
+    }
+    let st = ctl.stats();
+    assert_eq!(st.cold_solves + st.warm_solves, path.len(), "{st:?}");
+    // every smooth step after the first two starts from the extrapolation
+    assert!(st.extrapolated_solves >= 40, "{st:?}");
+    assert_eq!(plain.stats().extrapolated_solves, 0);
+}
+
+#[test]
 fn scalar_taylor_error_order_is_n_plus_one() {
     let eps = [0.2, 0.1, 0.05, 0.025, 0.0125];
     let x0 = 0.4;
