@@ -1068,11 +1068,10 @@ fn subproblem<T: JointTrajectory + Clone>(
         .map_err(dyn_err("propagating the end-effector sensitivities"))?;
     let f = ctx.fraction;
     let (tp, to) = (f * ctx.pb.tolerances.0, f * ctx.pb.tolerances.1);
-    // Per node: the deviations, the orientation's tangent map and the most the deviation can
-    // reach within the trust region, ‖e‖ + Δ Σ_l ‖J[:, l]‖ (relative to the tolerance). Cones go
-    // to the local maxima in time of that bound (and their neighbours) where it can come near
-    // the tolerance: the deviation is smooth along the path, so its maximum sits at one of them,
-    // and the acceptance test sees every node.
+    // Per check node: the position and orientation cones (the deviations and their
+    // sensitivities through the orientation's tangent map), the deviation relative to the
+    // tolerance and the most each can reach within the trust region (per component
+    // |e_a| + Δ‖J_a‖₁, relative to the tolerance); which of them enter is decided below.
     let kn = k_steps.min(ctx.reference_check.k_final) + 1;
     let mut cones = Vec::with_capacity(kn);
     for (k, dxk) in dx.iter().enumerate().take(kn) {
