@@ -35,6 +35,9 @@ pub use ffsm_riccati::CareOptions;
 pub use gain::{GainInfo, SdreGain};
 pub use pointwise::{PointwiseOptions, PointwiseSdre, PointwiseStats};
 pub use system::{FnSystem, LinearSystem, SdcMatrices, SdcSystem, evaluate_checked};
-pub use taylor::{Expansion, RecenterPolicy, SeparableBasis, TaylorOptions, TaylorSdre};
+pub use taylor::{
+    Expansion, RECENTER_CORRECTION_FACTOR, RecenterPolicy, SeparableBasis, TaylorOptions,
+    TaylorSdre,
+};
 pub use tracking::{CostateSweep, DesiredSample, PredictedTrajectory, TorquePenalty, TrackingLaw};
 pub use weights::Weights;

@@ -26,13 +26,24 @@ use ffsm_riccati::{
 };
 use nalgebra::{DMatrix, DVector};
 
-/// Re-centering policy: a new expansion point (and a new L₀ by CARE) when the variation grows.
+/// Re-centering policy: a new expansion point (and a new L₀ by CARE) when the variation grows,
+/// or when the series' correction does.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RecenterPolicy {
     /// Re-centre when max(‖ΔA‖_F/‖A_cl‖_F, ‖ΔB‖_F/‖B₀‖_F) exceeds this (A_cl: closed loop at the
-    /// expansion point, the natural rate scale; ‖A₀‖ may be zero).
+    /// expansion point, the natural rate scale; ‖A₀‖ may be zero), and, after the series is
+    /// formed, when its correction ‖K − L₀‖_F = ‖L₁ + … + L_N‖_F exceeds
+    /// [`RECENTER_CORRECTION_FACTOR`] × this × ‖L₀‖_F: the CARE solution can be far more sensitive to
+    /// the state than the SDC matrices are (a slow, weakly weighted mode beside fast ones), and
+    /// a truncated series whose correction is large is no longer near K(x) — on the paper case's
+    /// re-planned path the order-1 gain's closed loop along X_des turned unstable (max Re λ up to
+    /// +20 1/s for 0.4 s) at a variation of 0.008 while its correction was 0.03 of L₀ (typically
+    /// 0.002–0.006).
     pub threshold: f64,
 }
+
+/// The correction bound of [`RecenterPolicy`] in units of its threshold.
+pub const RECENTER_CORRECTION_FACTOR: f64 = 2.0;
 
 /// Options of [`TaylorSdre`].
 #[derive(Clone, Debug)]
@@ -183,6 +194,11 @@ pub struct TaylorSdre {
     info0: GainInfo,
     recenters: usize,
     last_variation: f64,
+    /// ‖L₀‖_F of the expansion (for the correction bound of [`RecenterPolicy`]).
+    l0_norm: f64,
+    /// The next [`TaylorSdre::begin_step`] re-centres whatever the variation (set when the
+    /// series' correction exceeded its bound).
+    force_recenter: bool,
     fast: FastFirstOrder,
     /// Where a policy-triggered re-centering expands (None: the current state).
     recenter_point: Option<DVector<f64>>,
@@ -331,6 +347,8 @@ impl TaylorSdre {
             info0: GainInfo::default(),
             recenters: 0,
             last_variation: 0.0,
+            l0_norm: 1.0,
+            force_recenter: false,
             fast: FastFirstOrder::new(n, m),
             recenter_point: None,
         };
@@ -423,6 +441,7 @@ impl TaylorSdre {
         );
         self.acl_norm = fro(&self.acl).max(f64::MIN_POSITIVE);
         self.b0_norm = fro(&self.b0);
+        self.l0_norm = fro(&self.l[0]);
         self.factor = LyapunovFactor::new(fview(&self.acl))
             .map_err(SdreError::riccati("Taylor SDRE: Schur factor of A_cl"))?;
         let abscissa = self.factor.spectral_abscissa();
@@ -475,8 +494,9 @@ impl TaylorSdre {
             db2.sqrt()
         };
         self.last_variation = rho_a.max(rho_b);
+        let forced = std::mem::take(&mut self.force_recenter);
         if let Some(rp) = self.opts.recenter
-            && self.last_variation > rp.threshold
+            && (self.last_variation > rp.threshold || forced)
         {
             let Some(p) = self.recenter_point.take() else {
                 self.expand_here(x, true)?;
@@ -513,6 +533,43 @@ impl TaylorSdre {
             }
         }
         Ok(())
+    }
+
+    /// One step of [`SdreGain::update`]'s series: the re-centering test, then L₁ … L_N at `x`
+    /// (zero after a re-centre at `x` itself).
+    fn series_step(
+        &mut self,
+        sys: &mut dyn SdcSystem,
+        x: &DVector<f64>,
+    ) -> Result<GainInfo, SdreError> {
+        if self.begin_step(sys, x)? {
+            for t in self.l.iter_mut().skip(1) {
+                t.fill(0.0);
+            }
+            Ok(self.info0)
+        } else {
+            self.gather_coefficients()?;
+            self.series()?;
+            Ok(self.step_info())
+        }
+    }
+
+    /// ‖L₁ + … + L_N‖_F of the series in `self.l`.
+    fn correction_norm(&self) -> f64 {
+        let mut sum = 0.0;
+        for idx in 0..self.l[0].len() {
+            let v: f64 = self.l.iter().skip(1).map(|t| t[idx]).sum();
+            sum += v * v;
+        }
+        sum.sqrt()
+    }
+
+    /// The correction bound of [`RecenterPolicy`]: true when the policy is on and
+    /// `norm > RECENTER_CORRECTION_FACTOR · threshold · ‖L₀‖_F`.
+    fn correction_too_large(&self, norm: f64) -> bool {
+        self.opts
+            .recenter
+            .is_some_and(|rp| norm > RECENTER_CORRECTION_FACTOR * rp.threshold * self.l0_norm)
     }
 
     fn step_info(&self) -> GainInfo {
@@ -993,16 +1050,11 @@ fn combine_into(dst: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>, sigm
 
 impl SdreGain for TaylorSdre {
     fn update(&mut self, sys: &mut dyn SdcSystem, x: &DVector<f64>) -> Result<GainInfo, SdreError> {
-        let info = if self.begin_step(sys, x)? {
-            for t in self.l.iter_mut().skip(1) {
-                t.fill(0.0);
-            }
-            self.info0
-        } else {
-            self.gather_coefficients()?;
-            self.series()?;
-            self.step_info()
-        };
+        let mut info = self.series_step(sys, x)?;
+        if !info.recentered && self.correction_too_large(self.correction_norm()) {
+            self.force_recenter = true;
+            info = self.series_step(sys, x)?;
+        }
         self.k.copy_from(&self.l[0]);
         for t in self.l.iter().skip(1) {
             self.k += t;
@@ -1054,6 +1106,18 @@ impl SdreGain for TaylorSdre {
             return Ok(self.info0);
         }
         self.first_order_action(v, kv)?;
+        // ‖L₁‖_F = ‖L̃₁‖_F (orthogonal Schur vectors)
+        if self.correction_too_large(fro(&self.fast.mt)) {
+            self.force_recenter = true;
+            if self.begin_step(sys, x)? {
+                kv.gemv(1.0, &self.l[0], v, 0.0);
+                return Ok(self.info0);
+            }
+            self.first_order_action(v, kv)?;
+            let mut info = self.step_info();
+            info.recentered = true;
+            return Ok(info);
+        }
         Ok(self.step_info())
     }
 

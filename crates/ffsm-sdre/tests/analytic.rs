@@ -911,3 +911,83 @@ fn the_predicted_trajectory_is_what_the_law_does_on_the_frozen_model() {
     assert!(worst_x < 1e-3, "state {worst_x}");
     assert!(worst_u < 1e-2, "input {worst_u}");
 }
+
+// ---------- a CARE far more sensitive to the state than the SDC matrices ----------
+
+/// ẋ₁ = −100 x₁ + u₁, ẋ₂ = (a₂ + x₁) x₂ + u₂ with Q = diag(1, q₂), R = I: the SDC matrices vary
+/// by |Δx₁| against ‖A_cl‖_F ≈ 100 (the fast mode), while the weakly weighted slow mode's
+/// k₂ = a₂ + x₁ + √((a₂ + x₁)² + q₂) changes by about 1.7 |Δx₁| against ‖L₀‖_F ≈ 0.0055.
+const A2: f64 = 1e-3;
+const Q2: f64 = 1e-6;
+
+fn sensitive_system() -> FnSystem<impl FnMut(&DVector<f64>, &mut SdcMatrices)> {
+    FnSystem::new(2, 2, 0, |x: &DVector<f64>, out: &mut SdcMatrices| {
+        out.a.fill(0.0);
+        out.a[(0, 0)] = -100.0;
+        out.a[(1, 1)] = A2 + x[0];
+        out.b.fill_with_identity();
+    })
+    .unwrap()
+}
+
+#[test]
+fn the_taylor_gain_recentres_when_its_correction_grows_and_its_closed_loop_stays_stable() {
+    // along x₁ = 0 → −0.005 the variation stays below 5e-5, far under the threshold 0.01, and
+    // the order-1 series alone reaches k₂ ≈ 0.0024 − 1.7·0.005 < a₂ + x₁ = −0.004: an unstable
+    // slow mode; the correction bound re-centres long before
+    let w = weights(
+        dmatrix![1, 0; 0, Q2],
+        DMatrix::identity(2, 2),
+        DMatrix::zeros(0, 0),
+    );
+    for fast_path in [false, true] {
+        let mut sys = sensitive_system();
+        let opts = TaylorOptions {
+            order: 1,
+            recenter: Some(RecenterPolicy { threshold: 0.01 }),
+            ..TaylorOptions::default()
+        };
+        let mut t = TaylorSdre::new(
+            &mut sys,
+            w.clone(),
+            &dvector![0, 1],
+            opts,
+            Expansion::General,
+        )
+        .unwrap();
+        let mut u = DVector::zeros(2);
+        for i in 0..=50 {
+            let x1 = -1e-4 * i as f64;
+            let x = dvector![x1, 1];
+            let a22 = A2 + x1;
+            let exact = a22 + (a22 * a22 + Q2).sqrt();
+            let k22 = if fast_path {
+                // u = −K x, K diagonal here: u₂ = −k₂₂ · 1
+                t.regulate(&mut sys, &x, &mut u).unwrap();
+                -u[1]
+            } else {
+                t.update(&mut sys, &x).unwrap();
+                t.riccati()[(1, 1)]
+            };
+            assert!(
+                t.last_variation() < 1e-3,
+                "variation {}",
+                t.last_variation()
+            );
+            assert!(
+                a22 - k22 < 0.0,
+                "slow mode unstable at x1 = {x1}: a = {a22}, k = {k22} (exact {exact})"
+            );
+            // the series error stays a fraction of ‖L₀‖_F ≈ 0.0055 (the correction bound is 0.02 of it)
+            assert!(
+                (k22 - exact).abs() < 5e-5,
+                "x1 = {x1}: k = {k22}, exact {exact}"
+            );
+        }
+        assert!(
+            t.recenter_count() >= 10,
+            "{} re-centres",
+            t.recenter_count()
+        );
+    }
+}
