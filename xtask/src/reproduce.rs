@@ -15,7 +15,7 @@ use std::time::Instant;
 /// Stages of the reproduction that are not built or not run here; printed and written to the
 /// report, never faked.
 const NOT_BUILT: &[&str] = &[
-    "payload capacity is not run here (150.69 s measured on a shared 2-core machine, docs/getting-started.md): `ffsm capacity robots/scenarios/paper-7dof.ron`",
+    "payload capacity is not run here (minutes on a 2-core machine; a measured run is in docs/getting-started.md): `ffsm capacity robots/scenarios/paper-7dof.ron`",
     "the paper's own desired path (Figs. 4-5) is not given numerically: the scenario's joint-space quintic (docs/reproduction.md, \"Reproduction scenario\") is used instead",
 ];
 

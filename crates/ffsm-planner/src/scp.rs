@@ -1122,12 +1122,12 @@ fn subproblem<T: JointTrajectory + Clone>(
         }
     };
     for which in 0..2 {
-        for k in 0..kn {
+        for (k, pair) in cones.iter().enumerate() {
             let d = dev(k, which);
             let left = k == 0 || d >= dev(k - 1, which);
             let right = k + 1 == kn || d >= dev(k + 1, which);
             let active = left && right && d >= CONE_ACTIVE;
-            let (cone, _, bound) = if which == 0 { &cones[k].0 } else { &cones[k].1 };
+            let (cone, _, bound) = if which == 0 { &pair.0 } else { &pair.1 };
             if *bound >= 1.0 {
                 rows.add_soc(cone.clone(), (4, k as u64, which), active);
             }
