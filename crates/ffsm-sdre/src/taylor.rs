@@ -1054,6 +1054,7 @@ impl SdreGain for TaylorSdre {
         if !info.recentered && self.correction_too_large(self.correction_norm()) {
             self.force_recenter = true;
             info = self.series_step(sys, x)?;
+            info.recentered = true;
         }
         self.k.copy_from(&self.l[0]);
         for t in self.l.iter().skip(1) {
