@@ -375,7 +375,7 @@ fn lin_excess(r: &Lin, x: &[f64]) -> f64 {
 
 /// How far `x` is outside the cone (relative units; negative inside).
 fn soc_excess(c: &Soc, x: &[f64]) -> f64 {
-    let sv: Vec<f64> = c.iter().map(|(a, b)| b - dot(a, x)).collect();
+    let sv: [f64; 4] = std::array::from_fn(|i| c[i].1 - dot(&c[i].0, x));
     (sv[1] * sv[1] + sv[2] * sv[2] + sv[3] * sv[3]).sqrt() - sv[0]
 }
 
