@@ -76,6 +76,19 @@ pub struct CareOptions {
     /// CARE is ill-conditioned and the doubling's forward error (set by the conditioning of its
     /// Cayley-transformed start) exceeds the Schur method's, while the residual stays small.
     pub sda_min_separation: f64,
+    /// [`care_warm`]: decide that the closed loop of an accepted Newton–Kleinman result is
+    /// Hurwitz by Lyapunov's theorem instead of its eigenvalues when that is conclusive: with
+    /// `W = −(A_cᵀX + XA_c) = 2XGX − (AᵀX + XA)` from the residual's own products, `X ≻ 0` and
+    /// `W ≻ 0` (Cholesky factorizations of `X − δ_X I` and `W − δ_W I`, the shifts covering the
+    /// rounding of the products) prove every eigenvalue of `A_c` to satisfy
+    /// `Re λ ≤ −λ_min(W)/(2λ_max(X))` (from `2 Re λ·v*Xv = −v*Wv` for an eigenvector `v`), and
+    /// [`CareSolution::closed_loop_max_real`] is then that bound, `−(δ_W + 1/‖L_W⁻¹‖_F²)/(2‖X‖₁)`,
+    /// not the abscissa itself. When either factorization fails (e.g. `Q` singular) the
+    /// eigenvalues decide as without it. The solution is the same either way; the check costs two
+    /// Cholesky factorizations and a triangular inverse instead of a Hessenberg reduction and QR
+    /// sweeps. Off by default; ignored with [`CareOptions::estimate_sep`] (which needs the Schur
+    /// form anyway).
+    pub stability_certificate: bool,
 }
 
 /// Algorithm of [`care`].
@@ -114,6 +127,7 @@ impl Default for CareOptions {
             sda_max_iter: 60,
             sda_accept_tol: 1e-13,
             sda_min_separation: 1e-3,
+            stability_certificate: false,
         }
     }
 }
@@ -136,7 +150,9 @@ pub struct CareSolution {
     pub x: Mat<f64>,
     /// `‖AᵀX + XA − XGX + Q‖₁ / (‖Q‖₁ + ‖AᵀX + XA‖₁ + ‖XGX‖₁)`, `G = BR⁻¹Bᵀ` (conventions.md).
     pub relative_residual: f64,
-    /// `max Re λ(A − BR⁻¹BᵀX)`, from this crate's real Schur form of the closed loop.
+    /// `max Re λ(A − BR⁻¹BᵀX)`, from this crate's real Schur form of the closed loop; with
+    /// [`CareOptions::stability_certificate`] on a warm solve, the negative upper bound on it that
+    /// the Lyapunov certificate proves, when it is conclusive.
     pub closed_loop_max_real: f64,
     /// Reciprocal 1-norm condition number `1/(‖U11‖₁‖U11⁻¹‖₁)` of the `U11` block of the
     /// orthonormal stable-subspace basis `[U11; U21]` of the (scaled, balanced) Hamiltonian
@@ -1036,11 +1052,23 @@ fn finish(
     method: CareMethod,
     opts: &CareOptions,
     axis: Option<(f64, f64)>,
+    certified: Option<f64>,
     out: MatMut<'_, f64>,
 ) -> Result<CareInfo, RiccatiError> {
     if !x.all_finite() {
         return Err(RiccatiError::NoStabilizingSolution {
             reason: "the computed X is not finite".into(),
+        });
+    }
+    if let Some(bound) = certified.filter(|b| *b < 0.0 && axis.is_none() && !opts.estimate_sep) {
+        x.write_faer(out);
+        return Ok(CareInfo {
+            relative_residual: rel,
+            closed_loop_max_real: bound,
+            condition_estimate: rcond,
+            sep_estimate: f64::NAN,
+            refinement_steps: steps,
+            method,
         });
     }
     let mut xw = Dm::zeros(sc.pb.n, sc.pb.w.c);
@@ -1090,6 +1118,52 @@ fn finish(
         refinement_steps: steps,
         method,
     })
+}
+
+/// The Lyapunov certificate of [`CareOptions::stability_certificate`] for the closed loop of
+/// `x` (scaled problem `p`, `res` its residual's products at `x`): the bound
+/// `−λ_min(W)/(2λ_max(X))` on `max Re λ(A − GX)` when `X ≻ 0` and `W = 2XGX − (AᵀX + XA) ≻ 0`
+/// are proved by Cholesky factorizations of `X − δ_X I` and `W − δ_W I`, `None` otherwise. The
+/// shifts bound the rounding: `δ_W = 4(n + 2)ε(2‖A‖_F‖X‖_F + 2 tr XGX)` (the products
+/// `XA` and `(XW)(XW)ᵀ`, `‖XW‖_F² = tr XGX`), `δ_X = 4(n + 2)ε‖X‖_F`; then
+/// `λ_min(W) ≥ δ_W + 1/‖L⁻¹‖_F²` for the factor `L` of `W − δ_W I`, and `λ_max(X) ≤ ‖X‖₁`.
+fn lyapunov_certificate(p: &Problem, x: &Dm, res: &Resid) -> Option<f64> {
+    let n = x.r;
+    let fro = |m: &Dm| m.d.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let c = 4.0 * (n as f64 + 2.0) * f64::EPSILON;
+    let tr_xgx: f64 = (0..n).map(|i| res.xgx[(i, i)]).sum();
+    let (xf, af) = (fro(x), fro(&p.a));
+    let dw = c * (2.0 * af * xf + 2.0 * tr_xgx.abs());
+    let dx = c * xf;
+    let mut lx = x.clone();
+    for i in 0..n {
+        lx[(i, i)] -= dx;
+    }
+    cholesky_lower_in_place(&mut lx).ok()?;
+    let mut w = Dm::zeros(n, n);
+    for ((wi, gi), li) in w.d.iter_mut().zip(&res.xgx.d).zip(&res.lin.d) {
+        *wi = 2.0 * gi - li;
+    }
+    for i in 0..n {
+        w[(i, i)] -= dw;
+    }
+    cholesky_lower_in_place(&mut w).ok()?;
+    // ‖L⁻¹‖_F² by forward substitution, column j of L⁻¹ from row j down (lower triangle only)
+    let mut y = vec![0.0; n];
+    let mut inv_fro2 = 0.0;
+    for j in 0..n {
+        for i in j..n {
+            let mut v = if i == j { 1.0 } else { 0.0 };
+            for k in j..i {
+                v -= w[(i, k)] * y[k];
+            }
+            y[i] = v / w[(i, i)];
+            inv_fro2 += y[i] * y[i];
+        }
+    }
+    let lmin = dw + 1.0 / inv_fro2;
+    let bound = -lmin / (2.0 * x.norm1());
+    (bound.is_finite() && bound < 0.0).then_some(bound)
 }
 
 /// [`CareSolution::sep_estimate`] `1/‖Z‖_F`, `A_cᵀZ + ZA_c = −I`, from the standardized real
@@ -1323,6 +1397,7 @@ fn solve_schur(
         CareMethod::Schur,
         opts,
         None,
+        None,
         out,
     )
 }
@@ -1395,6 +1470,7 @@ fn solve_sda(
         CareMethod::Sda,
         opts,
         Some((opts.imag_axis_tol * hn, opts.sda_min_separation * hn)),
+        None,
         out,
     )
 }
@@ -1460,6 +1536,11 @@ pub fn care_warm_in_place(
     }) {
         Ok(o) if o.res.rel <= opts.warm_accept_tol => {
             let steps = o.steps;
+            let certified = if opts.stability_certificate && !opts.estimate_sep {
+                lyapunov_certificate(&sc.pb, &xb, &o.res)
+            } else {
+                None
+            };
             let (xu, rel) = unscale_residual(&sc, &xb, Some(o.res));
             finish(
                 &sc,
@@ -1471,6 +1552,7 @@ pub fn care_warm_in_place(
                 CareMethod::NewtonFromGuess,
                 opts,
                 None,
+                certified,
                 x,
             )
         }

@@ -513,3 +513,59 @@ fn ffsm_14_state_without_balancing_fails_like_sb02md() {
         "{e}"
     );
 }
+
+/// The Lyapunov certificate of a warm solve (CareOptions::stability_certificate). Two decoupled
+/// modes a = (−1, −3), B = R = I, q = (3, 7): X = I, A_c = diag(−2, −4), W = 2XGX − (AᵀX + XA)
+/// = diag(4, 8); the certificate's bound `−(1/‖L_W⁻¹‖_F²)/(2‖X‖₁) = −(8/3)/2 = −4/3` (not the
+/// abscissa −2, which the eigenvalues give without it). With `Q = 0` on a stable A the
+/// solution is X = 0, the certificate is not conclusive (X is not positive definite) and the
+/// eigenvalues decide: the abscissa −1 of A.
+#[test]
+fn the_stability_certificate_bounds_the_abscissa_and_defers_to_the_eigenvalues() {
+    let cert = CareOptions {
+        stability_certificate: true,
+        ..CareOptions::default()
+    };
+    let diag = |d: [f64; 2]| Mat::from_fn(2, 2, |i, j| if i == j { d[i] } else { 0.0 });
+    let (a, q, x0) = (diag([-1.0, -3.0]), diag([3.0, 7.0]), diag([1.1, 0.9]));
+    let solve_with = |opts: &CareOptions| {
+        care_warm(
+            a.as_ref(),
+            eye(2).as_ref(),
+            q.as_ref(),
+            eye(2).as_ref(),
+            x0.as_ref(),
+            opts,
+        )
+        .expect("warm")
+    };
+    let (s, e) = (solve_with(&cert), solve_with(&CareOptions::default()));
+    assert_eq!(s.x, e.x);
+    assert_abs_diff_eq!(s.x[(0, 0)], 1.0, epsilon = 1e-13);
+    assert_abs_diff_eq!(s.x[(1, 1)], 1.0, epsilon = 1e-13);
+    assert_relative_eq!(e.closed_loop_max_real, -2.0, max_relative = 1e-12);
+    // balanced, the certificate holds in the scaled coordinates (another congruence of X and
+    // W, so another bound, still above the abscissa); unbalanced it is the one above
+    assert!(
+        e.closed_loop_max_real < s.closed_loop_max_real && s.closed_loop_max_real < 0.0,
+        "bound {}",
+        s.closed_loop_max_real
+    );
+    let plain = solve_with(&CareOptions {
+        balance: false,
+        ..cert.clone()
+    });
+    assert_relative_eq!(plain.closed_loop_max_real, -4.0 / 3.0, max_relative = 1e-10);
+    let z = Mat::<f64>::zeros(2, 2);
+    let s = care_warm(
+        diag([-1.0, -2.0]).as_ref(),
+        eye(2).as_ref(),
+        z.as_ref(),
+        eye(2).as_ref(),
+        z.as_ref(),
+        &cert,
+    )
+    .expect("warm, Q = 0");
+    assert_abs_diff_eq!(s.x[(0, 0)], 0.0, epsilon = 1e-15);
+    assert_relative_eq!(s.closed_loop_max_real, -1.0, max_relative = 1e-13);
+}

@@ -45,6 +45,7 @@ fn problem(n: usize, m: usize, seed: u64) -> (Mat<f64>, Mat<f64>, Mat<f64>, Mat<
 fn random_care_residual_symmetry_stability() {
     let ran = AtomicUsize::new(0);
     let tight = AtomicUsize::new(0);
+    let certified = AtomicUsize::new(0);
     let mut runner = TestRunner::new_with_rng(
         Config {
             cases: cases(),
@@ -127,6 +128,30 @@ fn random_care_residual_symmetry_stability() {
                 let d = rel_diff(w.x.as_ref(), s.x.as_ref());
                 prop_assert!(d < 1e-10, "warm diff {:e}", d);
             }
+            // the Lyapunov certificate (Q > 0 here): the same X, and a proved bound on the
+            // closed loop's abscissa that the eigenvalues of the warm solve respect
+            let wc = care_warm(
+                a.as_ref(),
+                b.as_ref(),
+                q.as_ref(),
+                r.as_ref(),
+                s2.x.as_ref(),
+                &CareOptions {
+                    stability_certificate: true,
+                    ..CareOptions::default()
+                },
+            )
+            .map_err(|e| TestCaseError::fail(format!("{e}")))?;
+            prop_assert_eq!(&wc.x, &w.x);
+            prop_assert!(
+                w.closed_loop_max_real <= wc.closed_loop_max_real && wc.closed_loop_max_real < 0.0,
+                "bound {:e}, abscissa {:e}",
+                wc.closed_loop_max_real,
+                w.closed_loop_max_real
+            );
+            if wc.closed_loop_max_real != w.closed_loop_max_real {
+                certified.fetch_add(1, Ordering::Relaxed);
+            }
             Ok(())
         })
         .unwrap();
@@ -137,6 +162,11 @@ fn random_care_residual_symmetry_stability() {
         2 * tight.load(Ordering::Relaxed) >= ran.load(Ordering::Relaxed),
         "{:?}",
         tight
+    );
+    // with Q > 0 the certificate is conclusive in most cases
+    assert!(
+        2 * certified.load(Ordering::Relaxed) >= ran.load(Ordering::Relaxed),
+        "certified {certified:?} of {ran:?}"
     );
 }
 

@@ -39,8 +39,12 @@ pub struct PointwiseOptions {
 impl Default for PointwiseOptions {
     fn default() -> Self {
         Self {
+            // the warm solves' closed loop is proved Hurwitz by a Lyapunov certificate where it
+            // is conclusive (ffsm_riccati::CareOptions::stability_certificate): the eigenvalues
+            // of the closed loop took 7.8 % of `ffsm plan` on the paper scenario (perf)
             care: CareOptions {
                 estimate_sep: false,
+                stability_certificate: true,
                 ..CareOptions::default()
             },
             warm_start: true,
