@@ -12,6 +12,7 @@ use ffsm_sdre::{
 };
 use ffsm_spatial::Transform;
 use nalgebra::{DMatrix, DVector};
+use std::sync::{Arc, Mutex};
 
 /// Re-centering threshold of the Taylor-series gain along a planned path: a new expansion point
 /// (and L₀) when max(‖ΔA‖/‖A_cl‖, ‖ΔB‖/‖B₀‖) exceeds it. On ffsm7 an order-1 expansion kept
@@ -76,6 +77,25 @@ pub fn from_spec(
     model: &Model,
     spec: &ControllerSpec,
 ) -> Result<Box<dyn Controller>, PlannerError> {
+    build(model, spec, None)
+}
+
+/// [`from_spec`] with an SDRE controller that takes its prepared state from `cache` when an
+/// earlier run prepared the same inputs, and leaves its own there otherwise
+/// ([`PreparedSdreCache`]); the other controllers keep no prepared state and ignore it.
+pub fn from_spec_shared(
+    model: &Model,
+    spec: &ControllerSpec,
+    cache: &Arc<PreparedSdreCache>,
+) -> Result<Box<dyn Controller>, PlannerError> {
+    build(model, spec, Some(cache))
+}
+
+fn build(
+    model: &Model,
+    spec: &ControllerSpec,
+    cache: Option<&Arc<PreparedSdreCache>>,
+) -> Result<Box<dyn Controller>, PlannerError> {
     Ok(match spec {
         ControllerSpec::ComputedTorquePd {
             natural_frequency,
@@ -90,13 +110,12 @@ pub fn from_spec(
             feedforward,
             penalty,
             gain_update_period,
-        } => Box::new(SdreController::new(
-            model,
-            *gain,
-            *feedforward,
-            *penalty,
-            *gain_update_period,
-        )?),
+        } => {
+            let mut c =
+                SdreController::new(model, *gain, *feedforward, *penalty, *gain_update_period)?;
+            c.shared = cache.cloned();
+            Box::new(c)
+        }
         ControllerSpec::OpenLoop => Box::new(OpenLoopFeedForward),
     })
 }
@@ -227,6 +246,7 @@ impl Controller for ComputedTorquePd {
     }
 }
 
+#[derive(Clone)]
 enum Gain {
     Exact(Box<PointwiseSdre>),
     Taylor(Box<TaylorSdre>),
@@ -281,6 +301,102 @@ pub struct SdreController {
     x: DVector<f64>,
     x_des: DVector<f64>,
     lam: DVector<f64>,
+    /// Prepared states shared with other runs ([`from_spec_shared`]), if any.
+    shared: Option<Arc<PreparedSdreCache>>,
+}
+
+/// What [`SdreController`]'s `prepare` reads: the controller's model and settings, the run's
+/// weights and the tracked path (times, joint positions and rates, torques, grid step). Two
+/// runs with equal keys prepare the same state.
+#[derive(Clone, PartialEq)]
+struct PrepKey {
+    model: Model,
+    gain: SdreGainSpec,
+    feedforward: bool,
+    penalty: TorquePenalty,
+    period: usize,
+    weights: PlanWeights,
+    dt: f64,
+    t: Vec<f64>,
+    q: Vec<DVector<f64>>,
+    qd: Vec<DVector<f64>>,
+    tau: Vec<DVector<f64>>,
+}
+
+/// The state `prepare` leaves in an [`SdreController`]: the gain after the sweep, the sweep or
+/// the planned trajectory with its tracking law, and the run's R.
+#[derive(Clone)]
+struct Prepared {
+    gain: Gain,
+    sweep: Option<CostateSweep>,
+    planned: Option<Planned>,
+    r_profile: Option<Vec<Vec<f64>>>,
+    r_set: Vec<f64>,
+}
+
+/// Most prepared states a [`PreparedSdreCache`] keeps (the oldest goes first).
+const PREPARED_CACHE_CAPACITY: usize = 8;
+
+/// Prepared states of the SDRE controller shared between closed-loop runs: the costate sweep
+/// along the tracked path, the trajectory it plans and the gain's state after it are a function
+/// of the controller's model, its settings, the weights and the path alone, not of the truth
+/// the run simulates. Runs that differ only in the truth (the robustness study's perturbations,
+/// or an end-effector outer loop on top) prepare once; the others find the state of the first
+/// and continue from a copy of it, so that their results are bit for bit those of a fresh
+/// preparation. Thread-safe; two runs that miss at the same time both prepare, and one copy is
+/// kept. At most [`PREPARED_CACHE_CAPACITY`] states are held.
+#[derive(Default)]
+pub struct PreparedSdreCache {
+    entries: Mutex<Vec<(PrepKey, Arc<Prepared>)>>,
+    hits: Mutex<usize>,
+}
+
+impl std::fmt::Debug for PreparedSdreCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PreparedSdreCache")
+            .field("entries", &self.lock_entries().len())
+            .field("hits", &self.hits())
+            .finish()
+    }
+}
+
+impl PreparedSdreCache {
+    /// An empty cache.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// How many preparations were taken from the cache.
+    pub fn hits(&self) -> usize {
+        *self.hits.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn lock_entries(&self) -> std::sync::MutexGuard<'_, Vec<(PrepKey, Arc<Prepared>)>> {
+        self.entries.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn get(&self, key: &PrepKey) -> Option<Arc<Prepared>> {
+        let found = self
+            .lock_entries()
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, p)| Arc::clone(p));
+        if found.is_some() {
+            *self.hits.lock().unwrap_or_else(|e| e.into_inner()) += 1;
+        }
+        found
+    }
+
+    fn insert(&self, key: PrepKey, p: Prepared) {
+        let mut e = self.lock_entries();
+        if e.iter().any(|(k, _)| *k == key) {
+            return;
+        }
+        if e.len() >= PREPARED_CACHE_CAPACITY {
+            e.remove(0);
+        }
+        e.push((key, Arc::new(p)));
+    }
 }
 
 impl SdreController {
@@ -327,49 +443,19 @@ impl SdreController {
             x: DVector::zeros(2 * n),
             x_des: DVector::zeros(2 * n),
             lam: DVector::zeros(2 * n),
+            shared: None,
         })
     }
-}
 
-impl Controller for SdreController {
-    fn info(&self) -> ControllerInfo {
-        let (kind, order) = match self.gain_spec {
-            SdreGainSpec::Exact => ("sdre-exact", None),
-            SdreGainSpec::Taylor(n) => ("sdre-taylor", Some(n)),
-        };
-        ControllerInfo {
-            kind: kind.into(),
-            order,
-            feedforward: self.feedforward,
-            description: format!(
-                "SDRE tracking law ({}), penalty {:?}, costate feed-forward {}, gain update every {} step(s)",
-                match order {
-                    Some(n) => format!("Taylor series, order {n}"),
-                    None => "exact pointwise CARE".into(),
-                },
-                self.law.penalty(),
-                if self.feedforward { "on" } else { "off" },
-                self.law.gain_update_period()
-            ),
-        }
-    }
-
-    fn set_reference_offset(&mut self, dq: &[f64], dqd: &[f64]) {
-        let n = dq.len().min(self.offset.len() / 2);
-        for i in 0..n {
-            self.offset[i] = dq[i];
-            self.offset[n + i] = dqd[i];
-        }
-    }
-
-    fn prepare(
+    /// The preparation itself: the sampling check of the held loop, the gain, and with the
+    /// feed-forward the costate sweep (and, with the total-torque penalty, the trajectory it
+    /// plans and its inverse-dynamics torques).
+    fn prepare_fresh(
         &mut self,
-        _model: &Model,
         desired: &DesiredMotion,
         weights: &PlanWeights,
     ) -> Result<(), PlannerError> {
         let n = self.sys.input_dim();
-        self.offset.fill(0.0);
         let weights_with = |r: &[f64]| {
             Weights::new(
                 2 * n,
@@ -521,6 +607,91 @@ impl Controller for SdreController {
             None
         };
         self.gain = Some(gain);
+        Ok(())
+    }
+
+    /// The key of a preparation with these inputs.
+    fn prep_key(&self, desired: &DesiredMotion, weights: &PlanWeights) -> PrepKey {
+        PrepKey {
+            model: self.sys.model().clone(),
+            gain: self.gain_spec,
+            feedforward: self.feedforward,
+            penalty: self.law.penalty(),
+            period: self.law.gain_update_period(),
+            weights: weights.clone(),
+            dt: desired.dt,
+            t: desired.t.clone(),
+            q: desired.q.clone(),
+            qd: desired.qd.clone(),
+            tau: desired.tau.clone(),
+        }
+    }
+}
+
+impl Controller for SdreController {
+    fn info(&self) -> ControllerInfo {
+        let (kind, order) = match self.gain_spec {
+            SdreGainSpec::Exact => ("sdre-exact", None),
+            SdreGainSpec::Taylor(n) => ("sdre-taylor", Some(n)),
+        };
+        ControllerInfo {
+            kind: kind.into(),
+            order,
+            feedforward: self.feedforward,
+            description: format!(
+                "SDRE tracking law ({}), penalty {:?}, costate feed-forward {}, gain update every {} step(s)",
+                match order {
+                    Some(n) => format!("Taylor series, order {n}"),
+                    None => "exact pointwise CARE".into(),
+                },
+                self.law.penalty(),
+                if self.feedforward { "on" } else { "off" },
+                self.law.gain_update_period()
+            ),
+        }
+    }
+
+    fn set_reference_offset(&mut self, dq: &[f64], dqd: &[f64]) {
+        let n = dq.len().min(self.offset.len() / 2);
+        for i in 0..n {
+            self.offset[i] = dq[i];
+            self.offset[n + i] = dqd[i];
+        }
+    }
+
+    fn prepare(
+        &mut self,
+        _model: &Model,
+        desired: &DesiredMotion,
+        weights: &PlanWeights,
+    ) -> Result<(), PlannerError> {
+        self.offset.fill(0.0);
+        let Some(cache) = self.shared.clone() else {
+            return self.prepare_fresh(desired, weights);
+        };
+        let key = self.prep_key(desired, weights);
+        if let Some(p) = cache.get(&key) {
+            let p = Prepared::clone(&p);
+            self.gain = Some(p.gain);
+            self.sweep = p.sweep;
+            self.planned = p.planned;
+            self.r_profile = p.r_profile;
+            self.r_set = p.r_set;
+            return Ok(());
+        }
+        self.prepare_fresh(desired, weights)?;
+        if let Some(gain) = &self.gain {
+            cache.insert(
+                key,
+                Prepared {
+                    gain: gain.clone(),
+                    sweep: self.sweep.clone(),
+                    planned: self.planned.clone(),
+                    r_profile: self.r_profile.clone(),
+                    r_set: self.r_set.clone(),
+                },
+            );
+        }
         Ok(())
     }
 

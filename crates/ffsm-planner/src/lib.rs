@@ -51,7 +51,8 @@ pub use closed_loop::{
 };
 pub use constraints::{ConstraintCheck, ConstraintKind, ConstraintReport};
 pub use controller::{
-    ComputedTorquePd, Controller, ControllerInfo, OpenLoopFeedForward, SdreController, from_spec,
+    ComputedTorquePd, Controller, ControllerInfo, OpenLoopFeedForward, PreparedSdreCache,
+    SdreController, from_spec, from_spec_shared,
 };
 pub use desired::DesiredMotion;
 pub use error::PlannerError;

@@ -8,7 +8,7 @@
 use crate::PlannerError;
 use crate::adapt::s_update;
 use crate::constraints::ConstraintKind;
-use crate::controller::from_spec;
+use crate::controller::{PreparedSdreCache, from_spec, from_spec_shared};
 use crate::desired::DesiredMotion;
 use crate::file::{ControllerSpec, PenaltySpec, ReplanObjective, SdreGainSpec, TruthSpec};
 use crate::plan::{
@@ -364,11 +364,15 @@ pub fn tradeoff_and_ablations<'a>(
 
 /// Runs every study run in parallel (rayon) and returns the outcomes in list order.
 /// `progress(label, event)` receives each run's stage and iteration events (the per-sample
-/// `Progress::Step` events are not forwarded: several runs share the terminal).
+/// `Progress::Step` events are not forwarded: several runs share the terminal). The runs share
+/// one [`PreparedSdreCache`]: runs whose SDRE controller prepares the same inputs (model,
+/// settings, weights, path — e.g. the robustness study's perturbations of the truth) do the
+/// costate sweep once, with results identical to separate preparations.
 pub fn run_study(
     runs: &[StudyRun<'_>],
     progress: &(dyn Fn(&str, Progress) + Sync),
 ) -> Vec<StudyResult> {
+    let cache = std::sync::Arc::new(PreparedSdreCache::new());
     runs.par_iter()
         .map(|r| {
             let mut pr = |p: Progress| {
@@ -385,7 +389,7 @@ pub fn run_study(
                         &prepared
                     }
                 };
-                let mut c = from_spec(r.problem.model(), r.problem.controller())?;
+                let mut c = from_spec_shared(r.problem.model(), r.problem.controller(), &cache)?;
                 plan_prepared(&r.problem, c.as_mut(), m, &mut pr)
             })();
             StudyResult {

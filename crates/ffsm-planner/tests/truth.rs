@@ -4,8 +4,12 @@ use approx::assert_relative_eq;
 use ffsm_planner::file::{ControllerSpec, TruthSpec};
 use ffsm_planner::plan::prepare_motions;
 use ffsm_planner::study::{RobustnessController, robustness, standard_perturbations};
-use ffsm_planner::{PlanResult, PlannerError, Problem, plan};
+use ffsm_planner::{
+    PlanResult, PlannerError, PreparedSdreCache, Problem, from_spec, from_spec_shared, plan,
+    plan_prepared,
+};
 use std::path::Path;
+use std::sync::Arc;
 
 fn data(name: &str) -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -182,6 +186,52 @@ fn the_robustness_study_runs_every_pair_in_order() {
     assert!(find("nominal", RobustnessController::SdreExact).within_tolerance());
     assert!(!find("viscous", RobustnessController::OpenLoop).within_tolerance());
     assert!(find("viscous", RobustnessController::SdreExact).within_tolerance());
+}
+
+/// Runs that differ only in the truth share the SDRE controller's preparation (the costate
+/// sweep and the trajectory it plans): the second run takes it from the cache, and its torques
+/// and states are bit for bit those of a run prepared afresh; a run with other weights does
+/// not hit.
+#[test]
+fn a_shared_preparation_gives_the_fresh_run_bit_for_bit() {
+    let pb = sat6();
+    let motions = prepare_motions(&pb, &mut |_| {}).unwrap();
+    let heavy = pb
+        .with_truth(Some(&TruthSpec {
+            payload_mass_scale: 1.3,
+            ..TruthSpec::default()
+        }))
+        .unwrap();
+    let cache = Arc::new(PreparedSdreCache::new());
+    let run = |p: &Problem, shared: bool| {
+        let mut c = if shared {
+            from_spec_shared(p.model(), p.controller(), &cache).unwrap()
+        } else {
+            from_spec(p.model(), p.controller()).unwrap()
+        };
+        plan_prepared(p, c.as_mut(), &motions, &mut |_| {}).unwrap()
+    };
+    let nominal = run(&pb, true);
+    assert_eq!(cache.hits(), 0);
+    let shared = run(&heavy, true);
+    assert_eq!(
+        cache.hits(),
+        1,
+        "the heavy truth's run takes the nominal run's preparation"
+    );
+    let fresh = run(&heavy, false);
+    assert_eq!(shared.best_run.tau, fresh.best_run.tau);
+    assert_eq!(
+        shared.best_run.ee_position_error,
+        fresh.best_run.ee_position_error
+    );
+    assert_ne!(
+        shared.best_run.tau, nominal.best_run.tau,
+        "the truth differs, so the runs do"
+    );
+    let heavier_r = heavy.with_r_scaled(2.0).unwrap();
+    let _ = run(&heavier_r, true);
+    assert_eq!(cache.hits(), 1, "other weights prepare afresh");
 }
 
 /// Under a payload mass error the base drifts from the plan and joint tracking cannot see it:
