@@ -160,23 +160,10 @@ pub fn run(args: &[String]) -> Result<(), String> {
     let main_wall = t0.elapsed().as_secs_f64();
     let frac = sc.replan().map_or(0.0, |r| r.tolerance_fraction);
 
-    // The side runs (trade-off and ablations) of ffsm_planner::study, in parallel; stage lines
-    // only (the workers' progress bars would garble each other).
     let no_replan = motions.without_replan();
-    let runs =
-        tradeoff_and_ablations(&sc, &res, &motions, &no_replan).map_err(|e| e.to_string())?;
     let lines = std::sync::Mutex::new(());
-    let results = run_study(&runs, &|label, p| {
-        if let Progress::Stage(s) | Progress::IterationDone(s) = p {
-            let _guard = lines.lock();
-            eprintln!("[{:6.1} s] {label}: {s}", t0.elapsed().as_secs_f64());
-        }
-    });
-    let study = StudyTables::from_results(results);
-    for f in &study.failed {
-        eprintln!("[{:6.1} s] {f}", t0.elapsed().as_secs_f64());
-    }
-    // The trade-off front (ffsm_planner::study::front): both objectives at every fraction.
+    // The trade-off front (ffsm_planner::study::front): both objectives at every fraction, run
+    // first and alone, so that its wall time is the front's own.
     let front_t0 = std::time::Instant::now();
     let front_runs = front(&sc, &motions.desired, &FRONT_FRACTIONS, &|label, p| {
         if let Progress::Stage(s) | Progress::IterationDone(s) = p {
@@ -187,6 +174,52 @@ pub fn run(args: &[String]) -> Result<(), String> {
     .map_err(|e| e.to_string())?;
     let front_wall = front_t0.elapsed().as_secs_f64();
     let (front_points, front_failed) = FrontPoint::from_runs(&front_runs);
+
+    // The side studies of ffsm_planner::study, side by side (rayon::join over their parallel
+    // runs, so that the paper method's long Fig. 2 loops and the many short robustness runs fill
+    // both cores): the trade-off and ablation runs; the paper's method alone (the Fig. 2 loop
+    // with eq. 29 and the time-varying R(t) of eq. 30 on the desired path, over an R sweep); the
+    // robustness of every controller on the re-planned path under each perturbation of the
+    // truth. Stage lines only (the workers' progress bars would garble each other). Each
+    // section's wall time is its own branch's, while sharing the machine with the others.
+    let stage_lines = |label: &str, p: Progress| {
+        if let Progress::Stage(s) | Progress::IterationDone(s) = p {
+            let _guard = lines.lock();
+            eprintln!("[{:6.1} s] {label}: {s}", t0.elapsed().as_secs_f64());
+        }
+    };
+    let runs =
+        tradeoff_and_ablations(&sc, &res, &motions, &no_replan).map_err(|e| e.to_string())?;
+    let perturbations = standard_perturbations(&sc, &motions.desired);
+    let (results, (pm, rob)) = rayon::join(
+        || run_study(&runs, &stage_lines),
+        || {
+            rayon::join(
+                || {
+                    let t = Instant::now();
+                    let r =
+                        paper_method_alone(&sc, &no_replan, &PAPER_METHOD_R_SCALES, &stage_lines);
+                    (r, t.elapsed().as_secs_f64())
+                },
+                || {
+                    let t = Instant::now();
+                    let r = robustness(
+                        &sc,
+                        &res,
+                        &motions,
+                        &perturbations,
+                        &RobustnessController::ALL,
+                        &stage_lines,
+                    );
+                    (r, t.elapsed().as_secs_f64())
+                },
+            )
+        },
+    );
+    let study = StudyTables::from_results(results);
+    for f in &study.failed {
+        eprintln!("[{:6.1} s] {f}", t0.elapsed().as_secs_f64());
+    }
     let mut tradeoff = vec![TradeoffPoint::from_plan(
         format!("scenario as given (re-planning within {frac} × tolerance)"),
         &res,
@@ -196,41 +229,16 @@ pub fn run(args: &[String]) -> Result<(), String> {
     let mut failed = study.failed;
     failed.extend(front_failed);
 
-    // The paper's method alone (ffsm_planner::study::paper_method_alone): the Fig. 2 loop with
-    // eq. 29 and the time-varying R(t) of eq. 30 on the desired path, over an R sweep.
-    let pm_t0 = std::time::Instant::now();
-    let pm_runs = paper_method_alone(&sc, &no_replan, &PAPER_METHOD_R_SCALES, &|label, p| {
-        if let Progress::IterationDone(s) = p {
-            let _guard = lines.lock();
-            eprintln!("[{:6.1} s] {label}: {s}", t0.elapsed().as_secs_f64());
-        }
-    })
-    .map_err(|e| e.to_string())?;
-    let paper_method = PaperMethod::from_runs(&pm_runs, pm_t0.elapsed().as_secs_f64());
-
-    // Robustness to model error (ffsm_planner::study::robustness): every controller on the
-    // re-planned path under each perturbation of the truth.
-    let rob_t0 = std::time::Instant::now();
-    let perturbations = standard_perturbations(&sc, &motions.desired);
-    let rob_runs = robustness(
-        &sc,
-        &res,
-        &motions,
-        &perturbations,
-        &RobustnessController::ALL,
-        &|label, p| {
-            if let Progress::Stage(s) | Progress::IterationDone(s) = p {
-                let _guard = lines.lock();
-                eprintln!("[{:6.1} s] {label}: {s}", t0.elapsed().as_secs_f64());
-            }
-        },
-    )
-    .map_err(|e| e.to_string())?;
+    let (pm_runs, pm_wall) = pm;
+    let pm_runs = pm_runs.map_err(|e| e.to_string())?;
+    let paper_method = PaperMethod::from_runs(&pm_runs, pm_wall);
+    let (rob_runs, rob_wall) = rob;
+    let rob_runs = rob_runs.map_err(|e| e.to_string())?;
     let lim = sc.limits();
     let robustness = Robustness::from_runs(
         &rob_runs,
         (lim.ee_position_tol, lim.ee_orientation_tol.to_degrees()),
-        rob_t0.elapsed().as_secs_f64(),
+        rob_wall,
     );
 
     let wall = t0.elapsed().as_secs_f64();
