@@ -429,8 +429,10 @@ pub struct FrontRun {
 /// objective is non-increasing along the front (an SCP that ends worse than its start keeps the
 /// start, marked [`FrontRun::kept_previous`]). Each plan is then tracked by the scenario's
 /// controller in the closed loop (one iteration of the Fig. 2 loop, like the trade-off runs).
-/// The two objectives' chains run in parallel, then every tracking run (rayon); the result is
-/// in the order peak then energy, each by ascending fraction, whatever the number of threads.
+/// The two objectives' chains run in parallel, and each plan's tracking run is spawned as soon
+/// as the plan is there (a rayon scope: a core whose chain is done goes on with tracking runs);
+/// the result is in the order peak then energy, each by ascending fraction, whatever the number
+/// of threads.
 /// Errors: a problem without a `replan` section or not a joint polynomial, invalid fractions,
 /// and the re-planning's errors; a tracking run's error is kept in its point.
 pub fn front(
@@ -460,86 +462,115 @@ pub fn front(
     fr.sort_by(f64::total_cmp);
     fr.dedup();
     let dt = pb.grid().dt;
-    type Chain = Vec<(f64, CorrectedTrajectory<PolynomialMove>, ScpSummary, bool)>;
     let objectives = [ReplanObjective::Peak, ReplanObjective::Energy];
-    let chains: Vec<Result<Chain, PlannerError>> = objectives
-        .par_iter()
-        .map(|&objective| {
-            let name = front_label(objective);
-            let mut out: Chain = Vec::new();
-            for &f in &fr {
-                let start = out.last().map(|p| p.2.coeffs.clone());
-                let sp = ScpSpec {
-                    objective,
-                    tolerance_fraction: f,
-                    ..ScpSpec::from_replan(spec)
-                };
-                let (traj, s) =
-                    scp_replan(&rp, &sp, pb.limits(), dt, start.as_deref(), &mut |_| {})?;
-                // judged at this (looser) fraction, the previous plan may be better still
-                let previous = match out.last() {
-                    Some(prev) if s.result.objective > prev.2.result.objective => {
-                        let a = assess(&rp, &sp, pb.limits(), &prev.2.coeffs, dt)?;
-                        (a.feasible && a.objective <= s.result.objective).then(|| {
-                            let mut kept = prev.2.clone();
-                            kept.result = a;
-                            (prev.1.clone(), kept)
-                        })
-                    }
-                    _ => None,
-                };
-                let kept = previous.is_some();
-                let (traj, s) = previous.unwrap_or((traj, s));
-                progress(
-                    &format!("front {name} {f}"),
-                    Progress::Stage(format!(
-                        "re-planned: peak ratio {:.4}, energy ratio {:.4}, feasible {}{}, {:.2} s",
-                        s.result.torque_ratio,
-                        s.result.energy_ratio,
-                        s.result.feasible,
-                        if kept { " (the tighter plan kept)" } else { "" },
-                        s.wall_time_s
-                    )),
-                );
-                out.push((f, traj, s, kept));
-            }
-            Ok(out)
-        })
+    let one = pb.with_max_iterations(1)?;
+    let nf = fr.len();
+    // one slot per (objective, fraction), in that order; a chain's error in its own slot
+    let slots: Vec<std::sync::Mutex<Option<FrontRun>>> = (0..objectives.len() * nf)
+        .map(|_| std::sync::Mutex::new(None))
         .collect();
-    let mut plans = Vec::new();
-    for (objective, chain) in objectives.iter().zip(chains) {
-        for (f, traj, s, kept) in chain? {
-            plans.push((*objective, f, traj, s, kept));
+    let chain_errors: Vec<std::sync::Mutex<Option<PlannerError>>> = objectives
+        .iter()
+        .map(|_| std::sync::Mutex::new(None))
+        .collect();
+    // The chains (one per objective, warm-started along the fractions) run side by side; each
+    // plan's tracked run is spawned as soon as the plan is there, so that a core that finishes
+    // its chain first goes on with the tracked runs.
+    rayon::scope(|scope| {
+        for (oi, &objective) in objectives.iter().enumerate() {
+            let (slots, chain_errors, fr, rp, one) = (&slots, &chain_errors, &fr, &rp, &one);
+            scope.spawn(move |scope| {
+                let name = front_label(objective);
+                let mut last: Option<(CorrectedTrajectory<PolynomialMove>, ScpSummary)> = None;
+                for (fi, &f) in fr.iter().enumerate() {
+                    let planned = (|| {
+                        let start = last.as_ref().map(|p| p.1.coeffs.clone());
+                        let sp = ScpSpec {
+                            objective,
+                            tolerance_fraction: f,
+                            ..ScpSpec::from_replan(spec)
+                        };
+                        let (traj, s) =
+                            scp_replan(rp, &sp, pb.limits(), dt, start.as_deref(), &mut |_| {})?;
+                        // judged at this (looser) fraction, the previous plan may be better still
+                        let previous = match &last {
+                            Some(prev) if s.result.objective > prev.1.result.objective => {
+                                let a = assess(rp, &sp, pb.limits(), &prev.1.coeffs, dt)?;
+                                (a.feasible && a.objective <= s.result.objective).then(|| {
+                                    let mut kept = prev.1.clone();
+                                    kept.result = a;
+                                    (prev.0.clone(), kept)
+                                })
+                            }
+                            _ => None,
+                        };
+                        let kept = previous.is_some();
+                        let (traj, s) = previous.unwrap_or((traj, s));
+                        Ok::<_, PlannerError>((traj, s, kept))
+                    })();
+                    let (traj, s, kept) = match planned {
+                        Ok(p) => p,
+                        Err(e) => {
+                            *lock(&chain_errors[oi]) = Some(e);
+                            return;
+                        }
+                    };
+                    progress(
+                        &format!("front {name} {f}"),
+                        Progress::Stage(format!(
+                            "re-planned: peak ratio {:.4}, energy ratio {:.4}, feasible {}{}, {:.2} s",
+                            s.result.torque_ratio,
+                            s.result.energy_ratio,
+                            s.result.feasible,
+                            if kept { " (the tighter plan kept)" } else { "" },
+                            s.wall_time_s
+                        )),
+                    );
+                    last = Some((traj.clone(), s.clone()));
+                    let slot = &slots[oi * nf + fi];
+                    scope.spawn(move |_| {
+                        let label = format!("front {name} {f}");
+                        let mut pr = |p: Progress| {
+                            if !matches!(p, Progress::Step { .. }) {
+                                progress(&label, p)
+                            }
+                        };
+                        let result = (|| {
+                            let motions = Motions {
+                                desired: desired.clone(),
+                                ik: None,
+                                replanned: Some((tracked_motion(pb, &traj, desired)?, s.clone())),
+                            };
+                            let mut c = from_spec(one.model(), one.controller())?;
+                            plan_prepared(one, c.as_mut(), &motions, &mut pr)
+                        })();
+                        *lock(slot) = Some(FrontRun {
+                            objective,
+                            tolerance_fraction: f,
+                            replan: s,
+                            kept_previous: kept,
+                            result,
+                        });
+                    });
+                }
+            });
+        }
+    });
+    for e in chain_errors {
+        if let Some(e) = e.into_inner().unwrap_or_else(|p| p.into_inner()) {
+            return Err(e);
         }
     }
-    let one = pb.with_max_iterations(1)?;
-    Ok(plans
-        .into_par_iter()
-        .map(|(objective, f, traj, s, kept)| {
-            let label = format!("front {} {f}", front_label(objective));
-            let mut pr = |p: Progress| {
-                if !matches!(p, Progress::Step { .. }) {
-                    progress(&label, p)
-                }
-            };
-            let result = (|| {
-                let motions = Motions {
-                    desired: desired.clone(),
-                    ik: None,
-                    replanned: Some((tracked_motion(pb, &traj, desired)?, s.clone())),
-                };
-                let mut c = from_spec(one.model(), one.controller())?;
-                plan_prepared(&one, c.as_mut(), &motions, &mut pr)
-            })();
-            FrontRun {
-                objective,
-                tolerance_fraction: f,
-                replan: s,
-                kept_previous: kept,
-                result,
-            }
-        })
+    Ok(slots
+        .into_iter()
+        .filter_map(|s| s.into_inner().unwrap_or_else(|p| p.into_inner()))
         .collect())
+}
+
+/// A mutex's guard, also after a panic in another holder (the data are whole values written
+/// in one assignment).
+fn lock<T>(m: &std::sync::Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
 /// `"peak"`, `"energy"` or `"mix"`: the objective's name in the front's tables and JSON.
