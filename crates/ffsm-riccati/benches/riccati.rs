@@ -267,6 +267,30 @@ fn main() {
         println!("kernel hessenberg n={n:2} faer              {}", fmt(t));
     }
 
+    // The matrix exponential at the SDRE sweep's order (15 = 14 states + the affine column),
+    // a random matrix at 1-norm 8 with a stable shift, as the sweep's step matrices A_cl·h are.
+    {
+        let n = 15;
+        let mut rng = Rng(15);
+        let a0 = rng.mat(n, n);
+        let n1 = (0..n)
+            .map(|j| (0..n).map(|i| a0[(i, j)].abs()).sum::<f64>())
+            .fold(0.0, f64::max);
+        let a = Mat::from_fn(n, n, |i, j| {
+            a0[(i, j)] * 8.0 / n1 - if i == j { 2.0 } else { 0.0 }
+        });
+        let mut ws = ffsm_riccati::ExpmWorkspace::new(n);
+        let t = median(|| {
+            black_box(ws.expm(black_box(a.as_ref())).map(|e| e[(0, 0)]).ok());
+        });
+        println!("expm n={n} ours                            {}", fmt(t));
+        let na = nalgebra::DMatrix::from_fn(n, n, |i, j| a[(i, j)]);
+        let t = median(|| {
+            black_box(black_box(&na).exp());
+        });
+        println!("expm n={n} nalgebra exp                    {}", fmt(t));
+    }
+
     for &n in &[4usize, 8, 16, 32, 64, 100] {
         let mut rng = Rng(100 + n as u64);
         let m = (n / 2).max(1);

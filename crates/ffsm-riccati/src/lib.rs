@@ -1,4 +1,4 @@
-//! Dense continuous-time algebraic Riccati (CARE), Lyapunov and Sylvester solvers on faer.
+//! Dense continuous-time algebraic Riccati (CARE), Lyapunov and Sylvester solvers on faer, and the matrix exponential their SDRE users step with.
 //!
 //! Self-contained: depends on no robotics crate. All kernels are sequential (`faer::Par::Seq`)
 //! and written for small dense problems (n ≈ 1..200), where thread hand-off would dominate.
@@ -18,6 +18,8 @@
 //!   [`LyapunovFactor::prepare_column_systems`] prepares the symmetric kernel once per Schur form
 //!   for many solves, also in the Schur coordinates ([`LyapunovFactor::solve_schur_symmetric`]),
 //!   the Taylor SDRE's step.
+//! * [`ExpmWorkspace`]: the matrix exponential by scaling and squaring with Padé approximants
+//!   (Higham 2005) in a held workspace, which the SDRE sweep uses to step its frozen closed loop.
 //!
 //! The real Schur form, its reordering and the quasi-triangular Sylvester kernel are this
 //! crate's own (Householder Hessenberg reduction, Francis double-shift QR, Bai–Demmel block
@@ -51,6 +53,7 @@
 mod care;
 mod check;
 mod dense;
+mod expm;
 #[doc(hidden)]
 pub mod kernel_bench;
 mod schur;
@@ -63,6 +66,7 @@ pub use care::{
     CareAlgorithm, CareInfo, CareMethod, CareOptions, CareSolution, CareWorkspace, care,
     care_in_place, care_relative_residual, care_warm, care_warm_in_place,
 };
+pub use expm::ExpmWorkspace;
 pub use sylv::{LyapunovFactor, LyapunovWorkspace, lyapunov, sylvester};
 
 /// Errors of the Riccati, Lyapunov and Sylvester solvers.
@@ -195,4 +199,8 @@ pub enum RiccatiError {
         /// Final relative residual.
         relative_residual: f64,
     },
+    /// The denominator `V − U` of the matrix exponential's Padé approximant is exactly singular
+    /// (an exactly zero pivot; not expected for the degrees and bounds of Higham 2005).
+    #[error("matrix exponential: the Padé denominator V − U is singular")]
+    SingularPade,
 }

@@ -6,6 +6,7 @@ use crate::SdreError;
 use crate::gain::{GainInfo, SdreGain};
 use crate::system::SdcSystem;
 use crate::util::{check_finite_vec, check_len, mm};
+use ffsm_riccati::ExpmWorkspace;
 use nalgebra::{DMatrix, DVector};
 
 /// Which torque the cost penalises (docs/theory.md §3).
@@ -122,6 +123,7 @@ impl CostateSweep {
         let mut u = vec![DVector::zeros(sys.input_dim()); len];
         x[0].copy_from(x0);
         let mut aug = DMatrix::zeros(n + 1, n + 1);
+        let mut expm = ExpmWorkspace::new(n + 1);
         // steps were stored backward: step k is steps[len - 2 - k]
         for k in 0..len - 1 {
             let st = &steps[len - 2 - k];
@@ -145,7 +147,9 @@ impl CostateSweep {
                 }
                 aug[(j, n)] = g[j] * h;
             }
-            let ex = aug.exp();
+            let ex = expm
+                .expm(mat_ref(&aug))
+                .map_err(SdreError::riccati("the predicted state's step exponential"))?;
             let mut next = DVector::zeros(n);
             for i in 0..n {
                 let mut v = ex[(i, n)];
@@ -193,6 +197,7 @@ impl CostateSweep {
         let len = desired.len();
         let mut lambda = vec![DVector::zeros(n); len];
         let mut aug = DMatrix::zeros(n + 1, n + 1);
+        let mut expm = ExpmWorkspace::new(n + 1);
         let mut acl = DMatrix::zeros(n, n);
         let mut r = DVector::zeros(n);
         let mut bu = DVector::zeros(n);
@@ -233,7 +238,9 @@ impl CostateSweep {
                 }
                 aug[(j, n)] = -r[j] * h;
             }
-            let e = aug.exp();
+            let e = expm
+                .expm(mat_ref(&aug))
+                .map_err(SdreError::riccati("the costate step exponential"))?;
             let (head, tail) = lambda.split_at_mut(k + 1);
             let next = &tail[0];
             let cur = &mut head[k];
@@ -509,4 +516,9 @@ fn finish(
 
 fn check_shape_vec(v: &DVector<f64>, n: usize) -> Result<(), SdreError> {
     check_len("tracking-law workspace (built for another n)", v, n)
+}
+
+/// A faer view of a column-major nalgebra matrix (for ffsm_riccati's kernels).
+fn mat_ref(m: &DMatrix<f64>) -> faer::MatRef<'_, f64> {
+    faer::MatRef::from_column_major_slice(m.as_slice(), m.nrows(), m.ncols())
 }
