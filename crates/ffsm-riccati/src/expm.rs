@@ -11,7 +11,8 @@
 //! degree 13 with one or two squarings) `cargo bench -p ffsm-riccati --bench riccati`, rows
 //! `expm n=15 ours` and `expm n=15 nalgebra exp` (a random matrix at 1-norm 8 with a stable
 //! shift), measured 6.08 µs against nalgebra's 20.31 µs; the exponentials were 9.9 % of
-//! `ffsm plan` on the paper scenario before (perf).
+//! `ffsm plan` on the paper scenario before (perf). The planner's sampled-loop check before a
+//! run (40 exponentials of order 3n) keeps nalgebra's, off the hot path.
 
 use crate::RiccatiError;
 use crate::check::{check_finite, check_square};
