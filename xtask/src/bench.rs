@@ -6,6 +6,10 @@
 //! Every figure is a median over ≥ 15 batches, each batch sized to last ≥ 1 ms, with p10/p90
 //! and the median absolute deviation (see `bench/timing.rs`). Speed claims are ratios against
 //! peers measured in the same run on the same machine; nothing here is a test.
+//!
+//! `--only dynamics` (for iterating on ffsm-dynamics) times only the dynamics and derivative
+//! rows, on ffsm7 + payload and on the random chains (`--chains 2,7,18` picks the lengths), in
+//! paired rounds against Pinocchio with `--peers`, prints their table and writes nothing.
 
 mod chain;
 mod ours;
@@ -70,7 +74,13 @@ into target/bench/reproduce (target/reproduce is left alone); writes target/benc
   --python also time the Python bindings' overhead (crates/ffsm-py/bench/overhead.py in the venv
            target/py-venv that .ci/run creates, with the ffsm package installed)
   --quick  reduced set for a smoke test (1 ms batches x 15, fewer sizes)
-  --docs   also write docs/performance.md and docs/img/bench_*.svg from this run";
+  --docs   also write docs/performance.md and docs/img/bench_*.svg from this run
+  --only dynamics
+           only the dynamics and derivative rows (ffsm7 + payload and the random chains, in
+           paired rounds with Pinocchio under --peers): no Riccati, SDRE, planner, reproduce or
+           capacity figures; prints the table and writes no file (not with --docs or --json)
+  --chains N,N,..
+           with --only dynamics: the chain lengths (default: those of the full run)";
 
 struct Opts {
     json: bool,
@@ -78,6 +88,10 @@ struct Opts {
     python: bool,
     quick: bool,
     docs: bool,
+    /// `--only dynamics`.
+    only_dynamics: bool,
+    /// `--chains`: chain lengths for `--only dynamics`.
+    chains: Option<Vec<usize>>,
 }
 
 fn parse(args: &[String]) -> Result<Opts, BenchError> {
@@ -87,9 +101,34 @@ fn parse(args: &[String]) -> Result<Opts, BenchError> {
         python: false,
         quick: false,
         docs: false,
+        only_dynamics: false,
+        chains: None,
     };
-    for a in args {
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
         match a.as_str() {
+            "--only" => match it.next().map(String::as_str) {
+                Some("dynamics") => o.only_dynamics = true,
+                Some(v) => {
+                    return Err(BenchError::Usage(format!(
+                        "--only takes `dynamics`, not `{v}`"
+                    )));
+                }
+                None => return Err(BenchError::Usage("--only needs a value".into())),
+            },
+            "--chains" => {
+                let v = it
+                    .next()
+                    .ok_or_else(|| BenchError::Usage("--chains needs a list".into()))?;
+                let sizes = v
+                    .split(',')
+                    .map(|x| x.trim().parse::<usize>().ok().filter(|&n| n >= 1))
+                    .collect::<Option<Vec<usize>>>()
+                    .ok_or_else(|| {
+                        BenchError::Usage(format!("--chains: `{v}` is not a list of lengths >= 1"))
+                    })?;
+                o.chains = Some(sizes);
+            }
             "--json" => o.json = true,
             "--peers" => o.peers = true,
             "--python" => o.python = true,
@@ -98,6 +137,14 @@ fn parse(args: &[String]) -> Result<Opts, BenchError> {
 
             other => return Err(BenchError::Usage(format!("unknown flag {other}"))),
         }
+    }
+    if o.only_dynamics && (o.docs || o.json || o.python) {
+        return Err(BenchError::Usage(
+            "--only dynamics takes neither --docs, --json nor --python".into(),
+        ));
+    }
+    if o.chains.is_some() && !o.only_dynamics {
+        return Err(BenchError::Usage("--chains is for --only dynamics".into()));
     }
     Ok(o)
 }
@@ -492,6 +539,9 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
             batches: 31,
         }
     };
+    if o.only_dynamics {
+        return run_dynamics_only(&root, &o, plan);
+    }
     let meta = meta(&root, &o);
     let say = |s: &str| eprintln!("bench: {s}");
 
@@ -939,5 +989,136 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
         print!("{table}");
         println!("wrote {}", out_dir.join("bench.json").display());
     }
+    Ok(())
+}
+
+/// The ffsm7 model with its payload and its `ee` frame.
+fn ffsm7(root: &Path) -> Result<(ffsm_dynamics::Model, usize), BenchError> {
+    let urdf = root.join("robots/ffsm7.urdf");
+    let ron = root.join("robots/ffsm7.payload.ron");
+    let model = ffsm_dynamics::Model::from_urdf_file(&urdf)
+        .and_then(|m| m.with_payload(&ffsm_dynamics::Payload::from_ron_file(&ron)?))
+        .map_err(|e| BenchError::Model(format!("robots/ffsm7 + payload: {e}")))?;
+    let ee = model
+        .frame_index("ee")
+        .ok_or_else(|| BenchError::Model("ffsm7 has no `ee` frame".into()))?;
+    Ok((model, ee))
+}
+
+/// `--only dynamics`: the dynamics and derivative rows alone, ffsm7 + payload and the random
+/// chains, each in paired rounds (ffsm, then Pinocchio under `--peers`); prints the table.
+fn run_dynamics_only(root: &Path, o: &Opts, plan: Plan) -> Result<(), BenchError> {
+    let say = |s: &str| eprintln!("bench: {s}");
+    let urdf = root.join("robots/ffsm7.urdf");
+    let (model, ee) = ffsm7(root)?;
+    let state = State::random(model.nq(), 20_240_601);
+    let pin = if o.peers {
+        say("peers: Python venv");
+        let env = peers::pyenv(root)?;
+        Some(peers::build_pin_bench(root, &env)?.0)
+    } else {
+        None
+    };
+    let pin_run = |path: &Path,
+                   m: &ffsm_dynamics::Model,
+                   s: &State,
+                   payload: bool|
+     -> Result<Option<Value>, BenchError> {
+        let Some(bin) = &pin else { return Ok(None) };
+        let joints: Vec<String> = m.joint_names().iter().map(|s| s.to_string()).collect();
+        let p = if payload {
+            m.payload().map(|p| peers::PinPayload {
+                link: m.bodies()[p.body].name.clone(),
+                mass: p.mass,
+                com: [p.com.x, p.com.y, p.com.z],
+                inertia: [0, 1, 2].map(|i| [0, 1, 2].map(|j| p.inertia[(i, j)])),
+            })
+        } else {
+            None
+        };
+        peers::run_pin_bench(bin, path, &joints, s, p.as_ref(), plan).map(Some)
+    };
+    let ours_of = |f: &ours::DynFigures| {
+        [
+            f.bundle,
+            f.aba,
+            f.crba,
+            f.rnea,
+            f.rnea_derivatives,
+            f.aba_derivatives,
+        ]
+    };
+    let pin_of = |v: &Value| {
+        report::CHAIN_ALGOS.map(|(key, _, _)| {
+            let label = v[format!("{key}_variant")].as_str().unwrap_or("?");
+            stat(v, key).map(|s| (s, label.to_string()))
+        })
+    };
+    let rounds7 = if o.quick { 2 } else { 5 };
+    let rounds = if o.quick { 1 } else { 3 };
+    let mut agree: f64 = 0.0;
+    let mut rows = Vec::new();
+    let mut per = Vec::new();
+    for r in 0..rounds7 {
+        say(&format!("ffsm7 round {}/{rounds7}", r + 1));
+        let f = ours::dynamics(plan, &model, ee, &state, false)?;
+        let v = pin_run(&urdf, &model, &state, true)?;
+        if let Some(v) = &v {
+            agree = agree.max(check_agreement(&f.check, v, "ffsm7")?);
+        }
+        per.push((ours_of(&f), v.as_ref().map(pin_of)));
+    }
+    let row7 = report::ChainRow::from_rounds(
+        model.nq(),
+        &per.iter().map(|p| p.0).collect::<Vec<_>>(),
+        &per.iter().filter_map(|p| p.1.clone()).collect::<Vec<_>>(),
+    );
+    let sizes = o.chains.clone().unwrap_or_else(|| {
+        if o.quick {
+            vec![2, 7, 15, 30]
+        } else {
+            vec![2, 3, 4, 5, 6, 7, 8, 10, 12, 15, 18, 21, 25, 30]
+        }
+    });
+    let chain_dir = root.join("target/bench/chains");
+    std::fs::create_dir_all(&chain_dir).map_err(|e| BenchError::Io(chain_dir.clone(), e))?;
+    for &n in &sizes {
+        let text = chain::random_chain_urdf(n, 11);
+        let path = chain_dir.join(format!("chain{n}.urdf"));
+        std::fs::write(&path, &text).map_err(|e| BenchError::Io(path.clone(), e))?;
+        let m = ffsm_dynamics::Model::from_urdf_str(&text, &path.display().to_string())
+            .map_err(|e| BenchError::Model(format!("chain{n}: {e}")))?;
+        let e = m
+            .frame_index("ee")
+            .ok_or_else(|| BenchError::Model(format!("chain{n}: no ee")))?;
+        let s = State::random(n, 1000 + n as u64);
+        let mut per = Vec::new();
+        for r in 0..rounds {
+            say(&format!("chain n = {n}, round {}/{rounds}", r + 1));
+            let f = ours::dynamics(plan, &m, e, &s, false)?;
+            let v = pin_run(&path, &m, &s, false)?;
+            if let Some(v) = &v {
+                agree = agree.max(check_agreement(&f.check, v, &format!("chain{n}"))?);
+            }
+            per.push((ours_of(&f), v.as_ref().map(pin_of)));
+        }
+        rows.push(report::ChainRow::from_rounds(
+            n,
+            &per.iter().map(|p| p.0).collect::<Vec<_>>(),
+            &per.iter().filter_map(|p| p.1.clone()).collect::<Vec<_>>(),
+        ));
+    }
+    println!(
+        "== cargo xtask bench --only dynamics == git {} load {:?}",
+        meta(root, o)["git_rev"].as_str().unwrap_or("?"),
+        loadavg()
+    );
+    if pin.is_some() {
+        println!("ffsm and Pinocchio agree to {agree:.1e} (max rel.)");
+    }
+    println!("-- ffsm7 + payload, {rounds7} paired round(s) --");
+    print!("{}", report::chain_table(std::slice::from_ref(&row7)));
+    println!();
+    print!("{}", report::chain_table(&rows));
     Ok(())
 }

@@ -580,74 +580,7 @@ pub fn table(
         );
     }
     let _ = writeln!(s);
-    let _ = writeln!(
-        s,
-        "-- scaling: random chains, free-flyer root (median per call; ratio = ffsm / Pinocchio, goal <= {CHAIN_GOAL} at every n; pin = Pinocchio's fastest variant, named below) --"
-    );
-    let rounds = chains.iter().map(|r| r.rounds).max().unwrap_or(0);
-    if rounds > 0 {
-        let _ = writeln!(
-            s,
-            "(each ratio: the median over {rounds} paired round(s), each timing ffsm and then Pinocchio back to back; times: the median round)"
-        );
-    }
-    for pair in CHAIN_ALGOS.chunks(2) {
-        let ks: Vec<usize> = pair
-            .iter()
-            .filter_map(|a| CHAIN_ALGOS.iter().position(|b| b.0 == a.0))
-            .collect();
-        let mut head = format!("{:>4}", "n");
-        for &k in &ks {
-            let l = CHAIN_ALGOS[k].1;
-            let _ = write!(
-                head,
-                " | {:>11} {:>11} {:>7} {:<15}",
-                format!("ffsm {}", short(l)),
-                format!("pin {}", short(l)),
-                "ratio",
-                "pin variant"
-            );
-        }
-        let _ = writeln!(s, "{head}");
-        for r in chains {
-            let mut line = format!("{:>4}", r.n);
-            for &k in &ks {
-                let _ = write!(
-                    line,
-                    " | {:>11} {:>11} {:>7} {:<15}",
-                    t(r.ours[k].median_ns),
-                    opt_t(r.pin[k].as_ref().map(|p| p.0)),
-                    r.ratio(k).map_or("-".into(), |v| format!(
-                        "{v:.3}{}",
-                        if v <= CHAIN_GOAL { "" } else { "!" }
-                    )),
-                    r.pin[k].as_ref().map_or("-", |p| p.1.as_str())
-                );
-            }
-            let _ = writeln!(s, "{line}");
-        }
-        let _ = writeln!(s);
-    }
-    let _ = writeln!(s, "(a ratio marked ! misses the goal)");
-    for (k, (_, label, _)) in CHAIN_ALGOS.iter().enumerate() {
-        let measured = chains.iter().filter(|r| r.ratio(k).is_some()).count();
-        if measured == 0 {
-            continue;
-        }
-        let meet = chains
-            .iter()
-            .filter(|r| r.ratio(k).is_some_and(|v| v <= CHAIN_GOAL))
-            .count();
-        let worst = chain_worst(chains, k);
-        let _ = writeln!(
-            s,
-            "{:<18} ratio <= {CHAIN_GOAL} at {meet} of {measured} lengths; worst {} at n = {}  {}",
-            label,
-            worst.map_or("-".into(), |w| format!("{:.3}", w.1)),
-            worst.map_or("-".into(), |w| w.0.to_string()),
-            if meet == measured { "PASS" } else { "MISS" }
-        );
-    }
+    s.push_str(&chain_table(chains));
     let _ = writeln!(s);
     let _ = writeln!(
         s,
@@ -729,6 +662,81 @@ pub fn table(
 }
 
 /// A label short enough for a table column: "RNEA derivatives" becomes "∂RNEA".
+/// The scaling table of the random chains: per pair of [`CHAIN_ALGOS`] ffsm, Pinocchio, their
+/// ratio and Pinocchio's variant per length, then the goal line of every algorithm.
+pub fn chain_table(chains: &[ChainRow]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "-- scaling: random chains, free-flyer root (median per call; ratio = ffsm / Pinocchio, goal <= {CHAIN_GOAL} at every n; pin = Pinocchio's fastest variant, named below) --"
+    );
+    let rounds = chains.iter().map(|r| r.rounds).max().unwrap_or(0);
+    if rounds > 0 {
+        let _ = writeln!(
+            s,
+            "(each ratio: the median over {rounds} paired round(s), each timing ffsm and then Pinocchio back to back; times: the median round)"
+        );
+    }
+    for pair in CHAIN_ALGOS.chunks(2) {
+        let ks: Vec<usize> = pair
+            .iter()
+            .filter_map(|a| CHAIN_ALGOS.iter().position(|b| b.0 == a.0))
+            .collect();
+        let mut head = format!("{:>4}", "n");
+        for &k in &ks {
+            let l = CHAIN_ALGOS[k].1;
+            let _ = write!(
+                head,
+                " | {:>11} {:>11} {:>7} {:<15}",
+                format!("ffsm {}", short(l)),
+                format!("pin {}", short(l)),
+                "ratio",
+                "pin variant"
+            );
+        }
+        let _ = writeln!(s, "{head}");
+        for r in chains {
+            let mut line = format!("{:>4}", r.n);
+            for &k in &ks {
+                let _ = write!(
+                    line,
+                    " | {:>11} {:>11} {:>7} {:<15}",
+                    t(r.ours[k].median_ns),
+                    opt_t(r.pin[k].as_ref().map(|p| p.0)),
+                    r.ratio(k).map_or("-".into(), |v| format!(
+                        "{v:.3}{}",
+                        if v <= CHAIN_GOAL { "" } else { "!" }
+                    )),
+                    r.pin[k].as_ref().map_or("-", |p| p.1.as_str())
+                );
+            }
+            let _ = writeln!(s, "{line}");
+        }
+        let _ = writeln!(s);
+    }
+    let _ = writeln!(s, "(a ratio marked ! misses the goal)");
+    for (k, (_, label, _)) in CHAIN_ALGOS.iter().enumerate() {
+        let measured = chains.iter().filter(|r| r.ratio(k).is_some()).count();
+        if measured == 0 {
+            continue;
+        }
+        let meet = chains
+            .iter()
+            .filter(|r| r.ratio(k).is_some_and(|v| v <= CHAIN_GOAL))
+            .count();
+        let worst = chain_worst(chains, k);
+        let _ = writeln!(
+            s,
+            "{:<18} ratio <= {CHAIN_GOAL} at {meet} of {measured} lengths; worst {} at n = {}  {}",
+            label,
+            worst.map_or("-".into(), |w| format!("{:.3}", w.1)),
+            worst.map_or("-".into(), |w| w.0.to_string()),
+            if meet == measured { "PASS" } else { "MISS" }
+        );
+    }
+    s
+}
+
 fn short(label: &str) -> String {
     label
         .strip_suffix(" derivatives")
