@@ -292,6 +292,35 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
 
+    /// [`cholesky_into`] and [`cholesky_solve`] against nalgebra's Cholesky, and the refusal of
+    /// matrices that are not positive definite.
+    #[test]
+    fn cholesky_matches_nalgebra_and_refuses_indefinite() {
+        for n in [1, 2, 5, 13] {
+            let g = DMatrix::from_fn(n, n, |i, j| ((i * 5 + j * 3) % 7) as f64 - 3.0);
+            let a = &g * g.transpose() + DMatrix::identity(n, n) * (n as f64);
+            let mut l = DMatrix::from_element(n, n, f64::NAN);
+            assert!(cholesky_into(&a, &mut l));
+            let want = nalgebra::Cholesky::new(a.clone()).map(|c| c.l());
+            let Some(want) = want else {
+                panic!("nalgebra refused an SPD matrix");
+            };
+            assert_relative_eq!(
+                l.lower_triangle(),
+                want,
+                epsilon = 1e-12,
+                max_relative = 1e-12
+            );
+            let b = DVector::from_fn(n, |i, _| i as f64 - 1.5);
+            let mut x = b.clone();
+            cholesky_solve(&l, &mut x);
+            assert_relative_eq!(&a * &x, b, epsilon = 1e-10, max_relative = 1e-10);
+            let mut bad = a.clone();
+            bad[(n - 1, n - 1)] = -1.0 - (&g * g.transpose())[(n - 1, n - 1)] * 10.0;
+            assert!(!cholesky_into(&bad, &mut l));
+        }
+    }
+
     /// Both instantiations of [`neg_mul_into`]'s blocks (the fused one the dispatch picks on
     /// AVX2 + FMA machines, the scalar fallback) against the plain product, at sizes that use
     /// every block shape, with leading zero columns.
