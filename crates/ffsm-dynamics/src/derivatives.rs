@@ -90,7 +90,37 @@ fn e_tr_mul(e22: &Mat3, pl: &Vec3, s: &Motion) -> Force {
 /// and `crba_base` (`b_ic`, `b_hbm`): fills the scratch vectors and the n×n blocks `dq`, `dv`
 /// (module documentation), and with `want_mq` the momentum's joint derivative `M^q_j` of
 /// [`momentum_composites`] (the reduced derivatives need it, the RNEA and ABA ones do not).
+///
+/// Compiled for AVX2 + FMA and chosen at run time where the CPU has them (pulp's dispatch, as
+/// `linalg::neg_mul_into`; no operation is fused or reordered, so the results are those of the
+/// baseline build).
 pub(crate) fn held_base_core(data: &mut Data, fill_mass: bool, want_mq: bool) {
+    pulp::Arch::new().dispatch(HeldBaseCore {
+        data,
+        fill_mass,
+        want_mq,
+    });
+}
+
+/// [`held_base_core`] as a [`pulp::WithSimd`] operation.
+struct HeldBaseCore<'a> {
+    data: &'a mut Data,
+    fill_mass: bool,
+    want_mq: bool,
+}
+
+impl pulp::WithSimd for HeldBaseCore<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        held_base_core_body(self.data, self.fill_mass, self.want_mq);
+    }
+}
+
+/// The body of [`held_base_core`] (inlined into pulp's target-feature context).
+#[inline(always)]
+fn held_base_core_body(data: &mut Data, fill_mass: bool, want_mq: bool) {
     let nb = data.nb;
     // the body momenta once, for E_i and for the composite momenta of momentum_terms
     let d = &mut data.der;

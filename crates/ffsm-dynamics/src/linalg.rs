@@ -192,7 +192,33 @@ fn block<const R: usize, const C: usize, const F: bool>(
 /// (each tile's sixteen sums `Σ_{k ≥ r} U[r + a, k] U[c + b, k]` kept in registers over the
 /// contiguous columns of `U`, as in [`neg_mul_into`]), mirrored: about n³/3 multiply-adds,
 /// against the 2n³/3 of solving `L Lᵀ X = 1` column by column.
+///
+/// Compiled for AVX2 + FMA and chosen at run time where the CPU has them (pulp's dispatch, as
+/// [`neg_mul_into`]; the loops are element-wise axpys and per-entry sums, so the wider vectors
+/// change no rounding).
 pub(crate) fn spd_inverse_into(l: &DMatrix<f64>, w: &mut DMatrix<f64>, s: &mut DMatrix<f64>) {
+    pulp::Arch::new().dispatch(SpdInverse { l, w, s });
+}
+
+/// [`spd_inverse_into`] as a [`pulp::WithSimd`] operation.
+struct SpdInverse<'a> {
+    l: &'a DMatrix<f64>,
+    w: &'a mut DMatrix<f64>,
+    s: &'a mut DMatrix<f64>,
+}
+
+impl pulp::WithSimd for SpdInverse<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        spd_inverse_body(self.l, self.w, self.s);
+    }
+}
+
+/// The body of [`spd_inverse_into`] (inlined into pulp's target-feature context).
+#[inline(always)]
+fn spd_inverse_body(l: &DMatrix<f64>, w: &mut DMatrix<f64>, s: &mut DMatrix<f64>) {
     let n = l.nrows();
     let ls = l.as_slice();
     let us = w.as_mut_slice();
