@@ -776,7 +776,8 @@ const EXPLAIN: &str = r#"## How the costs grow
 - **The RNEA and ABA derivatives are O(n·d)** for depth d: the recursions fill the
   (6+n)×(6+n) matrices column by column along each joint's path to the base (Carpentier &
   Mansard 2018), so on a serial chain (d = n) they grow like n²; `aba_derivatives` adds H⁻¹
-  (a Cholesky factorization and 6+n solves) and the two products −H⁻¹·∂τ/∂q, −H⁻¹·∂τ/∂v of
+  (by blocks through H* = H_m + H_bmᵀJ_bm: an n×n Cholesky factorization and its explicit
+  inverse) and the two products −H⁻¹·∂τ/∂q, −H⁻¹·∂τ/∂v of
   (6+n)×(6+n) matrices, O(n³) terms that Pinocchio's `computeABADerivatives` has too (its
   −M⁻¹·∂τ/∂q products).
 - **CARE is O(n³)**: by default the structure-preserving doubling on n×n matrices (per
