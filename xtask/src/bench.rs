@@ -1116,8 +1116,13 @@ fn run_dynamics_only(root: &Path, o: &Opts, plan: Plan) -> Result<(), BenchError
     if pin.is_some() {
         println!("ffsm and Pinocchio agree to {agree:.1e} (max rel.)");
     }
-    println!("-- ffsm7 + payload, {rounds7} paired round(s) --");
-    print!("{}", report::chain_table(std::slice::from_ref(&row7)));
+    println!("-- ffsm7 + payload (n = 7), {rounds7} paired round(s); ratio = ffsm / Pinocchio --");
+    // the chain table's layout without its heading (which names the random chains)
+    let t7 = report::chain_table(std::slice::from_ref(&row7));
+    print!(
+        "{}",
+        t7.split_once('\n').map_or(t7.as_str(), |(_, rest)| rest)
+    );
     println!();
     print!("{}", report::chain_table(&rows));
     Ok(())
