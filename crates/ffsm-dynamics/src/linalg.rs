@@ -54,6 +54,27 @@ pub(crate) fn cholesky_solve(l: &DMatrix<f64>, b: &mut DVector<f64>) {
     }
 }
 
+/// Runs `f` inside pulp's run-time dispatch: compiled for AVX2 + FMA where the CPU has them (the
+/// baseline otherwise), with the `#[inline]` code it calls inlined into that context. Rust
+/// emits no contraction, so nothing is fused or reordered: the results are the baseline build's,
+/// only the instruction selection (wider vectors) changes.
+#[inline(always)]
+pub(crate) fn wide<R>(f: impl FnOnce() -> R) -> R {
+    pulp::Arch::new().dispatch(Wide(f))
+}
+
+/// [`wide`]'s closure as a [`pulp::WithSimd`] operation.
+struct Wide<F>(F);
+
+impl<R, F: FnOnce() -> R> pulp::WithSimd for Wide<F> {
+    type Output = R;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> R {
+        (self.0)()
+    }
+}
+
 /// `out = −a·b` (`a` n×n, `b` and `out` n×m, column-major), the columns `0..c0` of `out` set
 /// to zero instead (for a `b` whose leading columns are known to be zero). Register-blocked:
 /// each 8×4 block of `out` keeps its 32 partial sums in registers while `k` runs over the
