@@ -112,7 +112,7 @@ pub(crate) fn check_pose(pose: &Transform) -> Result<(), DynamicsError> {
 /// `|r| ≤ π/4`, so the result is within
 /// about one ulp of the libm pair), and the quadrant `k mod 4`. Arguments beyond `|x| ≤ 10⁵`
 /// (and NaN) go to [`f64::sin_cos`]. Every algorithm's kinematics pass takes one per revolute
-/// joint: with libm's pair, [`crate::crba`] on the random chain of n = 18 took 1703 ns, 1543 ns
+/// joint: with libm's pair, [`crate::crba`] on the random chain of n = 18 took 1660 ns, 1543 ns
 /// with this one (fastest of 11 runs each, 2026-12-18); Horner's chain of eight dependent
 /// multiply-adds in place of Estrin's scheme was no faster than libm.
 #[inline]
