@@ -54,6 +54,27 @@ pub(crate) fn cholesky_solve(l: &DMatrix<f64>, b: &mut DVector<f64>) {
     }
 }
 
+/// Runs `f` inside pulp's run-time dispatch: compiled for AVX2 + FMA where the CPU has them (the
+/// baseline otherwise), with the `#[inline]` code it calls inlined into that context. Rust
+/// emits no contraction, so nothing is fused or reordered: the results are the baseline build's,
+/// only the instruction selection (wider vectors) changes.
+#[inline(always)]
+pub(crate) fn wide<R>(f: impl FnOnce() -> R) -> R {
+    pulp::Arch::new().dispatch(Wide(f))
+}
+
+/// [`wide`]'s closure as a [`pulp::WithSimd`] operation.
+struct Wide<F>(F);
+
+impl<R, F: FnOnce() -> R> pulp::WithSimd for Wide<F> {
+    type Output = R;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> R {
+        (self.0)()
+    }
+}
+
 /// `out = −a·b` (`a` n×n, `b` and `out` n×m, column-major), the columns `0..c0` of `out` set
 /// to zero instead (for a `b` whose leading columns are known to be zero). Register-blocked:
 /// each 8×4 block of `out` keeps its 32 partial sums in registers while `k` runs over the
@@ -192,7 +213,33 @@ fn block<const R: usize, const C: usize, const F: bool>(
 /// (each tile's sixteen sums `Σ_{k ≥ r} U[r + a, k] U[c + b, k]` kept in registers over the
 /// contiguous columns of `U`, as in [`neg_mul_into`]), mirrored: about n³/3 multiply-adds,
 /// against the 2n³/3 of solving `L Lᵀ X = 1` column by column.
+///
+/// Compiled for AVX2 + FMA and chosen at run time where the CPU has them (pulp's dispatch, as
+/// [`neg_mul_into`]; the loops are element-wise axpys and per-entry sums, so the wider vectors
+/// change no rounding).
 pub(crate) fn spd_inverse_into(l: &DMatrix<f64>, w: &mut DMatrix<f64>, s: &mut DMatrix<f64>) {
+    pulp::Arch::new().dispatch(SpdInverse { l, w, s });
+}
+
+/// [`spd_inverse_into`] as a [`pulp::WithSimd`] operation.
+struct SpdInverse<'a> {
+    l: &'a DMatrix<f64>,
+    w: &'a mut DMatrix<f64>,
+    s: &'a mut DMatrix<f64>,
+}
+
+impl pulp::WithSimd for SpdInverse<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        spd_inverse_body(self.l, self.w, self.s);
+    }
+}
+
+/// The body of [`spd_inverse_into`] (inlined into pulp's target-feature context).
+#[inline(always)]
+fn spd_inverse_body(l: &DMatrix<f64>, w: &mut DMatrix<f64>, s: &mut DMatrix<f64>) {
     let n = l.nrows();
     let ls = l.as_slice();
     let us = w.as_mut_slice();
@@ -291,6 +338,35 @@ fn syrk_tile<const R: usize, const C: usize>(
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    /// [`cholesky_into`] and [`cholesky_solve`] against nalgebra's Cholesky, and the refusal of
+    /// matrices that are not positive definite.
+    #[test]
+    fn cholesky_matches_nalgebra_and_refuses_indefinite() {
+        for n in [1, 2, 5, 13] {
+            let g = DMatrix::from_fn(n, n, |i, j| ((i * 5 + j * 3) % 7) as f64 - 3.0);
+            let a = &g * g.transpose() + DMatrix::identity(n, n) * (n as f64);
+            let mut l = DMatrix::from_element(n, n, f64::NAN);
+            assert!(cholesky_into(&a, &mut l));
+            let want = nalgebra::Cholesky::new(a.clone()).map(|c| c.l());
+            let Some(want) = want else {
+                panic!("nalgebra refused an SPD matrix");
+            };
+            assert_relative_eq!(
+                l.lower_triangle(),
+                want,
+                epsilon = 1e-12,
+                max_relative = 1e-12
+            );
+            let b = DVector::from_fn(n, |i, _| i as f64 - 1.5);
+            let mut x = b.clone();
+            cholesky_solve(&l, &mut x);
+            assert_relative_eq!(&a * &x, b, epsilon = 1e-10, max_relative = 1e-10);
+            let mut bad = a.clone();
+            bad[(n - 1, n - 1)] = -1.0 - (&g * g.transpose())[(n - 1, n - 1)] * 10.0;
+            assert!(!cholesky_into(&bad, &mut l));
+        }
+    }
 
     /// Both instantiations of [`neg_mul_into`]'s blocks (the fused one the dispatch picks on
     /// AVX2 + FMA machines, the scalar fallback) against the plain product, at sizes that use
