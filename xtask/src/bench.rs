@@ -518,6 +518,27 @@ fn stat(v: &Value, key: &str) -> Option<Stats> {
     Stats::from_json(v.get(key)?)
 }
 
+/// ffsm's figures of one chain length in the order of `report::CHAIN_ALGOS`.
+fn ours_of(f: &ours::DynFigures) -> [Stats; 6] {
+    [
+        f.bundle,
+        f.aba,
+        f.crba,
+        f.rnea,
+        f.rnea_derivatives,
+        f.aba_derivatives,
+    ]
+}
+
+/// Pinocchio's figures and variant labels of one chain length (its JSON), in the order of
+/// `report::CHAIN_ALGOS`.
+fn pin_of(v: &Value) -> [Option<(Stats, String)>; 6] {
+    report::CHAIN_ALGOS.map(|(key, _, _)| {
+        let label = v[format!("{key}_variant")].as_str().unwrap_or("?");
+        stat(v, key).map(|s| (s, label.to_string()))
+    })
+}
+
 /// The `cargo xtask bench` entry point for the task table.
 pub fn task(args: &[String]) -> Result<(), String> {
     run(args).map_err(|e| e.to_string())
@@ -902,22 +923,6 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
     );
 
     // scaling
-    let ours_of = |f: &ours::DynFigures| {
-        [
-            f.bundle,
-            f.aba,
-            f.crba,
-            f.rnea,
-            f.rnea_derivatives,
-            f.aba_derivatives,
-        ]
-    };
-    let pin_of = |v: &Value| {
-        report::CHAIN_ALGOS.map(|(key, _, _)| {
-            let label = v[format!("{key}_variant")].as_str().unwrap_or("?");
-            stat(v, key).map(|s| (s, label.to_string()))
-        })
-    };
     let chain_rows: Vec<report::ChainRow> = chains
         .iter()
         .enumerate()
@@ -1037,22 +1042,6 @@ fn run_dynamics_only(root: &Path, o: &Opts, plan: Plan) -> Result<(), BenchError
             None
         };
         peers::run_pin_bench(bin, path, &joints, s, p.as_ref(), plan).map(Some)
-    };
-    let ours_of = |f: &ours::DynFigures| {
-        [
-            f.bundle,
-            f.aba,
-            f.crba,
-            f.rnea,
-            f.rnea_derivatives,
-            f.aba_derivatives,
-        ]
-    };
-    let pin_of = |v: &Value| {
-        report::CHAIN_ALGOS.map(|(key, _, _)| {
-            let label = v[format!("{key}_variant")].as_str().unwrap_or("?");
-            stat(v, key).map(|s| (s, label.to_string()))
-        })
     };
     let rounds7 = if o.quick { 2 } else { 5 };
     let rounds = if o.quick { 1 } else { 3 };
