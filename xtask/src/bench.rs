@@ -518,6 +518,24 @@ fn stat(v: &Value, key: &str) -> Option<Stats> {
     Stats::from_json(v.get(key)?)
 }
 
+/// The random chain of `n` joints of the scaling study (seed 11): its URDF written to `dir`
+/// (Pinocchio loads the same file), the model, its `ee` frame and the random state (seed
+/// 1000 + n) both sides are timed at.
+fn chain_case(
+    dir: &Path,
+    n: usize,
+) -> Result<(PathBuf, ffsm_dynamics::Model, usize, State), BenchError> {
+    let text = chain::random_chain_urdf(n, 11);
+    let path = dir.join(format!("chain{n}.urdf"));
+    std::fs::write(&path, &text).map_err(|e| BenchError::Io(path.clone(), e))?;
+    let m = ffsm_dynamics::Model::from_urdf_str(&text, &path.display().to_string())
+        .map_err(|e| BenchError::Model(format!("chain{n}: {e}")))?;
+    let e = m
+        .frame_index("ee")
+        .ok_or_else(|| BenchError::Model(format!("chain{n}: no ee")))?;
+    Ok((path, m, e, State::random(n, 1000 + n as u64)))
+}
+
 /// ffsm's figures of one chain length in the order of `report::CHAIN_ALGOS`.
 fn ours_of(f: &ours::DynFigures) -> [Stats; 6] {
     [
@@ -624,15 +642,7 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
     let mut chains = Vec::new();
     for &n in &chain_sizes {
         say(&format!("chain n = {n}"));
-        let text = chain::random_chain_urdf(n, 11);
-        let path = chain_dir.join(format!("chain{n}.urdf"));
-        std::fs::write(&path, &text).map_err(|e| BenchError::Io(path.clone(), e))?;
-        let m = ffsm_dynamics::Model::from_urdf_str(&text, &path.display().to_string())
-            .map_err(|e| BenchError::Model(format!("chain{n}: {e}")))?;
-        let e = m
-            .frame_index("ee")
-            .ok_or_else(|| BenchError::Model(format!("chain{n}: no ee")))?;
-        let s = State::random(n, 1000 + n as u64);
+        let (path, m, e, s) = chain_case(&chain_dir, n)?;
         let f = ours::dynamics(plan, &m, e, &s, false)?;
         chains.push((n, path, m, s, f));
     }
@@ -1072,15 +1082,7 @@ fn run_dynamics_only(root: &Path, o: &Opts, plan: Plan) -> Result<(), BenchError
     let chain_dir = root.join("target/bench/chains");
     std::fs::create_dir_all(&chain_dir).map_err(|e| BenchError::Io(chain_dir.clone(), e))?;
     for &n in &sizes {
-        let text = chain::random_chain_urdf(n, 11);
-        let path = chain_dir.join(format!("chain{n}.urdf"));
-        std::fs::write(&path, &text).map_err(|e| BenchError::Io(path.clone(), e))?;
-        let m = ffsm_dynamics::Model::from_urdf_str(&text, &path.display().to_string())
-            .map_err(|e| BenchError::Model(format!("chain{n}: {e}")))?;
-        let e = m
-            .frame_index("ee")
-            .ok_or_else(|| BenchError::Model(format!("chain{n}: no ee")))?;
-        let s = State::random(n, 1000 + n as u64);
+        let (path, m, e, s) = chain_case(&chain_dir, n)?;
         let mut per = Vec::new();
         for r in 0..rounds {
             say(&format!("chain n = {n}, round {}/{rounds}", r + 1));
