@@ -553,6 +553,85 @@ impl PathSensitivity {
         }
         Ok(())
     }
+
+    /// [`PathSensitivity::propagate`] for joint-wise basis directions from a fixed start
+    /// (`δP₀ = 0`): direction `c = j·B + b` moves joint `j` alone by `δq_j = φ_b`, `δq̇_j = φ_b'`,
+    /// given at node `i` as `phi[2(i·B + b)]` and `phi[2(i·B + b) + 1]` (`B = basis`, 2K+1 nodes).
+    /// The dense directions' `2n × nB` matrices have two nonzero rows per column; this skips
+    /// their zeros (`J_m δq = J_m[:, j] φ_b`, the step's `z` columns `j` and `n + j`), in the
+    /// dense version's order of summation, so `out` is the same to the bit. `out` holds K+1
+    /// matrices of 6 × nB. Errors: [`DynamicsError::DimensionMismatch`] when a size does not fit.
+    pub fn propagate_joint_basis(
+        &self,
+        phi: &[f64],
+        basis: usize,
+        out: &mut [DMatrix<f64>],
+    ) -> Result<(), DynamicsError> {
+        let (n, k_steps) = (self.n, self.steps());
+        let m = n * basis;
+        let nodes = 2 * k_steps + 1;
+        let bad = |what, expected: usize, got: usize| DynamicsError::DimensionMismatch {
+            what,
+            expected,
+            got,
+        };
+        if phi.len() != 2 * basis * nodes {
+            return Err(bad(
+                "basis values (2 × basis × nodes)",
+                2 * basis * nodes,
+                phi.len(),
+            ));
+        }
+        if out.len() != k_steps + 1 || out.iter().any(|o| o.nrows() != 6 || o.ncols() != m) {
+            return Err(bad(
+                "output tangents (K+1 of 6 × n·basis)",
+                k_steps + 1,
+                out.len(),
+            ));
+        }
+        let at =
+            |node: usize, b: usize| (phi[2 * (node * basis + b)], phi[2 * (node * basis + b) + 1]);
+        let mut p = DMatrix::zeros(6, m);
+        let mut next = DMatrix::zeros(6, m);
+        for (k, o) in out.iter_mut().enumerate() {
+            let jb = &self.ee_base[k];
+            let jm = &self.ee_joint[k];
+            for c in 0..m {
+                let (j, b) = (c / basis, c % basis);
+                let (f, _) = at(2 * k, b);
+                for a in 0..6 {
+                    let mut v = 0.0;
+                    for r in 0..6 {
+                        v += jb[(a, r)] * p[(r, c)];
+                    }
+                    v += jm[(a, j)] * f;
+                    o[(a, c)] = v;
+                }
+            }
+            if k == k_steps {
+                break;
+            }
+            let st = &self.step[k];
+            for c in 0..m {
+                let (j, b) = (c / basis, c % basis);
+                let slots = [at(2 * k, b), at(2 * k + 1, b), at(2 * k + 2, b)];
+                for a in 0..6 {
+                    let mut v = 0.0;
+                    for r in 0..6 {
+                        v += st[(a, r)] * p[(r, c)];
+                    }
+                    for (slot, (f, f1)) in slots.iter().enumerate() {
+                        let off = 6 + 2 * n * slot;
+                        v += st[(a, off + j)] * f;
+                        v += st[(a, off + n + j)] * f1;
+                    }
+                    next[(a, c)] = v;
+                }
+            }
+            std::mem::swap(&mut p, &mut next);
+        }
+        Ok(())
+    }
 }
 
 /// The attitude's left tangent from the RKMK increment's: `δθ = J_l(Θ) δΘ + exp([Θ]×) δθ₀`, the

@@ -315,3 +315,56 @@ fn chained_step_jacobians_match_a_whole_simulated_run() {
         Ok(())
     });
 }
+
+/// The joint-wise basis propagation equals the dense propagation of the same directions to the
+/// bit, on random trees; a wrong size of its basis values is a typed error.
+#[test]
+fn joint_basis_propagation_is_the_dense_one_bit_for_bit() {
+    run("path_joint_basis", 16, model_and_state(1..=6), |(m, s)| {
+        let n = m.nq();
+        let (k, h, basis) = (5usize, 0.1, 3usize);
+        let nodes = 2 * k + 1;
+        let ee = m.frames().len() - 1;
+        let (q, qd) = path(n, k, h, &s.q);
+        let mut d = Data::new(&m);
+        let mut ps = PathSensitivity::new(&m, k);
+        ps.compute(&m, &mut d, &s.pose, h, &q, &qd, ee).unwrap();
+        let phi: Vec<f64> = (0..2 * basis * nodes)
+            .map(|i| ((i * 7 + 3) % 13) as f64 / 13.0 - 0.4)
+            .collect();
+        let md = n * basis;
+        let dz: Vec<DMatrix<f64>> = (0..nodes)
+            .map(|i| {
+                let mut z = DMatrix::zeros(2 * n, md);
+                for j in 0..n {
+                    for b in 0..basis {
+                        z[(j, j * basis + b)] = phi[2 * (i * basis + b)];
+                        z[(n + j, j * basis + b)] = phi[2 * (i * basis + b) + 1];
+                    }
+                }
+                z
+            })
+            .collect();
+        let mut dense = vec![DMatrix::zeros(6, md); k + 1];
+        ps.propagate(&dz, &DMatrix::zeros(6, md), &mut dense)
+            .unwrap();
+        let mut sparse = vec![DMatrix::from_element(6, md, f64::NAN); k + 1];
+        ps.propagate_joint_basis(&phi, basis, &mut sparse).unwrap();
+        for (a, b) in dense.iter().zip(&sparse) {
+            prop_assert!(
+                a.iter()
+                    .zip(b.iter())
+                    .all(|(x, y)| x.to_bits() == y.to_bits() || x == y),
+                "dense {a} sparse {b}"
+            );
+        }
+        let err = ps
+            .propagate_joint_basis(&phi[1..], basis, &mut sparse)
+            .unwrap_err();
+        prop_assert!(
+            matches!(err, DynamicsError::DimensionMismatch { .. }),
+            "{err}"
+        );
+        Ok(())
+    });
+}

@@ -380,6 +380,16 @@ fn soc_excess(c: &Soc, x: &[f64]) -> f64 {
 }
 
 impl Rows {
+    /// No rows yet; `memory`: the keys active from the start.
+    fn new(memory: std::collections::BTreeSet<Key>) -> Self {
+        Self {
+            lin: Vec::new(),
+            soc: Vec::new(),
+            lin_pool: Vec::new(),
+            soc_pool: Vec::new(),
+            memory,
+        }
+    }
     fn add_lin(&mut self, r: Lin, key: Key, active: bool) {
         if active || self.memory.contains(&key) {
             self.lin.push((r, key));
@@ -541,7 +551,8 @@ pub fn scp_replan<T: JointTrajectory + Clone>(
         budget: spec.max_iterations,
         extra_times: Vec::new(),
     };
-    let mut data = Data::new(pb.model);
+    // one workspace per half of a subproblem built side by side
+    let (mut data, mut data2) = (Data::new(pb.model), Data::new(pb.model));
     let steps = ctx.reference_check.k_final;
     let mut path = PathSensitivity::new(pb.model, steps);
     let mut c = match start {
@@ -571,6 +582,7 @@ pub fn scp_replan<T: JointTrajectory + Clone>(
         iterate(
             &ctx,
             &mut data,
+            &mut data2,
             &mut path,
             &mut c,
             cur,
@@ -639,6 +651,7 @@ pub fn scp_replan<T: JointTrajectory + Clone>(
 fn iterate<T: JointTrajectory + Clone>(
     ctx: &Ctx<'_, T>,
     data: &mut Data,
+    data2: &mut Data,
     path: &mut PathSensitivity,
     c: &mut Vec<f64>,
     mut cur: Eval,
@@ -663,6 +676,7 @@ fn iterate<T: JointTrajectory + Clone>(
             None => model.insert(subproblem(
                 ctx,
                 data,
+                data2,
                 path,
                 c,
                 &cur,
@@ -857,39 +871,81 @@ fn assess_motion<T: JointTrajectory + Clone>(
 
 /// The convex subproblem at `c` (module documentation): constraint rows over
 /// `x = [δc (m); t; σ]`, the quadratic objective's `P` (upper triangle used) and linear part.
+/// The torque rows and the energy model (on `data`) and the end-effector cones and base-rate
+/// rows (on `data2`, `path`) are built side by side (`rayon::join`); the rows are then joined in
+/// the one order a sequential build gives (torque, then base rate), so the subproblem is the
+/// same to the bit whichever runs first, and so is the error when both parts fail (the torque
+/// rows'). The energy model reuses the torque rows' linearization at the linearization grid's
+/// nodes.
+#[allow(clippy::too_many_arguments)]
 fn subproblem<T: JointTrajectory + Clone>(
     ctx: &Ctx<'_, T>,
     data: &mut Data,
+    data2: &mut Data,
     path: &mut PathSensitivity,
     c: &[f64],
     cur: &Eval,
     radius: f64,
     memory: std::collections::BTreeSet<Key>,
 ) -> Result<(Rows, DMatrix<f64>, DVector<f64>), PlannerError> {
+    let traj = ctx.trajectory(c);
+    let mut rows = Rows::new(memory.clone());
+    let mut path_rows = Rows::new(memory);
+    let (first, second) = rayon::join(
+        || -> Result<_, PlannerError> {
+            let lin_grid = torque_rows(ctx, data, &traj, cur, radius, &mut rows)?;
+            Ok(energy_model(ctx, &lin_grid))
+        },
+        || end_effector_rows(ctx, data2, path, &traj, radius, &mut path_rows),
+    );
+    let (pmat, qvec) = first?;
+    second?;
+    rows.lin.extend(path_rows.lin);
+    rows.lin_pool.extend(path_rows.lin_pool);
+    rows.soc = path_rows.soc;
+    rows.soc_pool = path_rows.soc_pool;
+    Ok((rows, pmat, qvec))
+}
+
+/// The reduced inverse dynamics and its derivatives at one sample: `τ*`, `∂τ*/∂q`, `∂τ*/∂q̇`,
+/// `H*` and the joint rates `q̇` there.
+struct Linearized {
+    tau: Vec<f64>,
+    dq: DMatrix<f64>,
+    dqd: DMatrix<f64>,
+    h_star: DMatrix<f64>,
+    qd: Vec<f64>,
+}
+
+/// A row `Σ coef·x ≤ rhs` over `x` of `nx` entries from its nonzero coefficients.
+fn dense_row(nx: usize, coef: &[(usize, f64)], rhs: f64) -> Lin {
+    let mut a = vec![0.0; nx];
+    for (i, v) in coef {
+        a[*i] += v;
+    }
+    (a, rhs)
+}
+
+/// The torque (peak epigraph and limits), joint-rate and joint-position rows of the subproblem
+/// into `rows`; returns the linearization at every node of the linearization grid (for the
+/// energy model).
+fn torque_rows<T: JointTrajectory + Clone>(
+    ctx: &Ctx<'_, T>,
+    data: &mut Data,
+    traj: &CorrectedTrajectory<T>,
+    cur: &Eval,
+    radius: f64,
+    rows: &mut Rows,
+) -> Result<Vec<Linearized>, PlannerError> {
     let (n, m) = (ctx.n, ctx.m);
     let nx = m + 2;
     let (it, is) = (m, m + 1);
     let spec = ctx.spec;
     let lim = ctx.limits;
-    let traj = ctx.trajectory(c);
-    let mut rows = Rows {
-        lin: Vec::new(),
-        soc: Vec::new(),
-        lin_pool: Vec::new(),
-        soc_pool: Vec::new(),
-        memory,
-    };
-    let row = |coef: &[(usize, f64)], rhs: f64| {
-        let mut a = vec![0.0; nx];
-        for (i, v) in coef {
-            a[*i] += v;
-        }
-        (a, rhs)
-    };
+    let row = |coef: &[(usize, f64)], rhs: f64| dense_row(nx, coef, rhs);
     let dyn_err = |what| PlannerError::dynamics(what, None);
     let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let want_peak = !matches!(spec.objective, ReplanObjective::Energy);
-    let want_energy = !matches!(spec.objective, ReplanObjective::Peak);
     // Torque and joint-rate samples: the linearization grid and the check grid's local maxima
     // of |τ_j| and |q̇_j| near activity.
     let mut times: Vec<f64> = ctx.reference_lin.t[..=ctx.reference_lin.k_final].to_vec();
@@ -921,6 +977,8 @@ fn subproblem<T: JointTrajectory + Clone>(
     times.sort_by(f64::total_cmp);
     times.dedup();
     let tau_scale = ctx.peak_ref;
+    let kl = ctx.reference_lin.k_final;
+    let mut lin_grid = Vec::with_capacity(kl + 1);
     for &t in &times {
         traj.sample(t, &mut q, &mut qd, &mut qdd);
         reduced_inverse_derivatives(ctx.pb.model, data, &Transform::identity(), &q, &qd, &qdd)
@@ -928,6 +986,18 @@ fn subproblem<T: JointTrajectory + Clone>(
         let phi = ctx.basis_at(t);
         let d = &data.deriv;
         let hs = &data.ff.h_star;
+        // the linearization grid's nodes (k·dt, the energy model's samples) are kept
+        if lin_grid.len() <= kl
+            && t.to_bits() == (lin_grid.len() as f64 * spec.dt_linearize).to_bits()
+        {
+            lin_grid.push(Linearized {
+                tau: data.tau.as_slice().to_vec(),
+                dq: d.dtau_star_dq.clone(),
+                dqd: d.dtau_star_dqd.clone(),
+                h_star: hs.clone(),
+                qd: qd.clone(),
+            });
+        }
         for r in 0..n {
             let tau = data.tau[r];
             // g = ∂τ_r/∂c
@@ -1031,27 +1101,55 @@ fn subproblem<T: JointTrajectory + Clone>(
             }
         }
     }
+    // every node of the linearization grid is among the sorted times
+    if lin_grid.len() != kl + 1 {
+        return Err(PlannerError::InvalidArgument {
+            name: "linearization grid",
+            reason: format!(
+                "{} of its {} nodes found among the torque samples",
+                lin_grid.len(),
+                kl + 1
+            ),
+        });
+    }
+    Ok(lin_grid)
+}
+
+/// The end-effector position and orientation cones and the base angular-rate rows of the
+/// subproblem into `rows` (the path's sensitivities on the check grid, on `data` and `path`).
+fn end_effector_rows<T: JointTrajectory + Clone>(
+    ctx: &Ctx<'_, T>,
+    data: &mut Data,
+    path: &mut PathSensitivity,
+    traj: &CorrectedTrajectory<T>,
+    radius: f64,
+    rows: &mut Rows,
+) -> Result<(), PlannerError> {
+    let (n, m) = (ctx.n, ctx.m);
+    let nx = m + 2;
+    let is = m + 1;
+    let spec = ctx.spec;
+    let lim = ctx.limits;
+    let row = |coef: &[(usize, f64)], rhs: f64| dense_row(nx, coef, rhs);
+    let dyn_err = |what| PlannerError::dynamics(what, None);
+    let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     // The end-effector path and the base rate on the check grid (the deviation between coarser
     // samples would escape), the cones screened to the nodes near the tolerance.
     let h = spec.dt_check;
     let k_steps = path.steps();
     let nodes = 2 * k_steps + 1;
     let (mut qn, mut qdn) = (DMatrix::zeros(n, nodes), DMatrix::zeros(n, nodes));
-    let mut dz = Vec::with_capacity(nodes);
+    // per node, (φ_b, φ_b') of every basis function: the directions δc_jb move joint j alone
+    let mut phi_nodes = Vec::with_capacity(2 * spec.basis * nodes);
     for i in 0..nodes {
         let t = i as f64 * 0.5 * h;
         traj.sample(t, &mut q, &mut qd, &mut qdd);
         qn.column_mut(i).copy_from_slice(&q);
         qdn.column_mut(i).copy_from_slice(&qd);
-        let phi = ctx.basis_at(t);
-        let mut z = DMatrix::zeros(2 * n, m);
-        for j in 0..n {
-            for (b, (f, f1, _)) in phi.iter().enumerate() {
-                z[(j, j * spec.basis + b)] = *f;
-                z[(n + j, j * spec.basis + b)] = *f1;
-            }
+        for (f, f1, _) in ctx.basis_at(t) {
+            phi_nodes.push(f);
+            phi_nodes.push(f1);
         }
-        dz.push(z);
     }
     path.compute(
         ctx.pb.model,
@@ -1064,7 +1162,7 @@ fn subproblem<T: JointTrajectory + Clone>(
     )
     .map_err(dyn_err("linearizing the end-effector path"))?;
     let mut dx = vec![DMatrix::zeros(6, m); k_steps + 1];
-    path.propagate(&dz, &DMatrix::zeros(6, m), &mut dx)
+    path.propagate_joint_basis(&phi_nodes, spec.basis, &mut dx)
         .map_err(dyn_err("propagating the end-effector sensitivities"))?;
     let f = ctx.fraction;
     let (tp, to) = (f * ctx.pb.tolerances.0, f * ctx.pb.tolerances.1);
@@ -1179,6 +1277,19 @@ fn subproblem<T: JointTrajectory + Clone>(
             }
         }
     }
+    Ok(())
+}
+
+/// The energy model (module documentation) over `x = [δc; t; σ]` from the linearization at the
+/// linearization grid's nodes: `P` and the linear part (zero for the peak objective).
+fn energy_model<T: JointTrajectory + Clone>(
+    ctx: &Ctx<'_, T>,
+    lin_grid: &[Linearized],
+) -> (DMatrix<f64>, DVector<f64>) {
+    let (n, m) = (ctx.n, ctx.m);
+    let nx = m + 2;
+    let spec = ctx.spec;
+    let want_energy = !matches!(spec.objective, ReplanObjective::Peak);
     // The energy model (Gauss–Newton on w = q̇ τ, trapezoid on the linearization grid, relative
     // to the reference energy), P and q over x.
     let mut pmat = DMatrix::zeros(nx, nx);
@@ -1190,25 +1301,19 @@ fn subproblem<T: JointTrajectory + Clone>(
         };
         let kl = ctx.reference_lin.k_final;
         let h = spec.dt_linearize;
-        for k in 0..=kl {
+        for (k, l) in lin_grid.iter().enumerate().take(kl + 1) {
             let t = k as f64 * h;
-            traj.sample(t, &mut q, &mut qd, &mut qdd);
-            reduced_inverse_derivatives(ctx.pb.model, data, &Transform::identity(), &q, &qd, &qdd)
-                .map_err(dyn_err("linearizing the energy"))?;
+            let qd = &l.qd;
             let phi = ctx.basis_at(t);
             let wtrap = if k == 0 || k == kl { 0.5 * h } else { h };
             let scale = weight * wtrap / ctx.energy_ref;
-            let d = &data.deriv;
-            let hs = &data.ff.h_star;
             for r in 0..n {
-                let tau = data.tau[r];
+                let tau = l.tau[r];
                 let w0 = qd[r] * tau;
                 let mut g = vec![0.0; m];
                 for i in 0..n {
                     for (b, (fv, f1, f2)) in phi.iter().enumerate() {
-                        let dtau = d.dtau_star_dq[(r, i)] * fv
-                            + d.dtau_star_dqd[(r, i)] * f1
-                            + hs[(r, i)] * f2;
+                        let dtau = l.dq[(r, i)] * fv + l.dqd[(r, i)] * f1 + l.h_star[(r, i)] * f2;
                         g[i * spec.basis + b] = qd[r] * dtau;
                     }
                 }
@@ -1228,7 +1333,7 @@ fn subproblem<T: JointTrajectory + Clone>(
             }
         }
     }
-    Ok((rows, pmat, qvec))
+    (pmat, qvec)
 }
 
 /// Solves the subproblem with the trust region `|δc| ≤ radius` added; `None` if the solver found

@@ -41,8 +41,9 @@ impl Profile {
     }
 }
 
-/// A joint-space trajectory q(t), q̇(t), q̈(t).
-pub trait JointTrajectory {
+/// A joint-space trajectory q(t), q̇(t), q̈(t). `Sync`, so that the re-planning can sample it
+/// from two threads at once.
+pub trait JointTrajectory: Sync {
     /// Number of joints.
     fn dof(&self) -> usize;
     /// Writes q, q̇, q̈ at time t (each of length `dof()`).
