@@ -141,7 +141,8 @@ pub struct PlanArgs {
     /// separately, the least energy (eq. 31) within each tolerance fraction 0.1, 0.2, …, 1.0
     /// (the scenario's `replan` settings otherwise; it needs a `replan` section and a joint
     /// polynomial motion), each tracked in the closed loop, into report.md, front.svg and
-    /// summary.json's `front`. Twenty re-plannings: about 80 s on the paper scenario.
+    /// summary.json's `front`. Twenty re-plannings and twenty closed-loop runs (their wall time
+    /// on the paper scenario: docs/performance.md, `front_wall_s`).
     #[arg(long)]
     pub front: bool,
 }
