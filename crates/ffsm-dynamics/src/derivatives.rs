@@ -641,7 +641,22 @@ fn mass_inverse(
     data: &mut Data,
     base_pose: &Transform,
 ) -> Result<nalgebra::Matrix6<f64>, DynamicsError> {
-    crate::linalg::wide(|| mass_inverse_body(data, base_pose))
+    crate::linalg::wide(MassInverse { data, base_pose })
+}
+
+/// [`mass_inverse`] as a [`crate::linalg::Wide`] operation.
+struct MassInverse<'a> {
+    data: &'a mut Data,
+    base_pose: &'a Transform,
+}
+
+impl crate::linalg::Wide for MassInverse<'_> {
+    type Output = Result<nalgebra::Matrix6<f64>, DynamicsError>;
+
+    #[inline(always)]
+    fn run(self) -> Self::Output {
+        mass_inverse_body(self.data, self.base_pose)
+    }
 }
 
 /// The body of [`mass_inverse`], run through `linalg::wide` (AVX2 + FMA where available, the

@@ -11,28 +11,89 @@ use nalgebra::{DMatrix, DVector};
 /// nothing after `Data::new`), and because it is slower here: `cargo bench -p ffsm-dynamics
 /// --bench dynamics`, rows `kernel cholesky n=7 (ours)` / `(nalgebra)`, factor and solve of the
 /// ffsm7 H*: 240–247 ns against 319–334 ns (two runs, 2026-12-18).
+///
+/// Left-looking, column by column (Golub & Van Loan 2013, Alg. 4.2.1): entry `(i, j)` below the
+/// diagonal is `(a_ij − Σ_{k<j} l_ik l_jk) / l_jj`, its sum in the order `k = 0, 1, …` (the
+/// bits of the textbook row-dot form), kept for eight rows at a time in registers while `k`
+/// runs over the contiguous columns of `L` ([`chol_rows`]). Compiled for AVX2 + FMA and chosen
+/// at run time where the CPU has them (pulp's dispatch; nothing fused, so the same results):
+/// `aba_derivatives` on the random chain of n = 30 ran 33.6k instructions in this factorization
+/// in the row-dot form with 2-D indexing, outside the wide context (callgrind).
 pub(crate) fn cholesky_into(a: &DMatrix<f64>, l: &mut DMatrix<f64>) -> bool {
-    let n = a.nrows();
     l.copy_from(a);
+    let n = a.nrows();
+    wide(CholeskyOp {
+        ls: l.as_mut_slice(),
+        n,
+    })
+}
+
+/// [`cholesky_into`]'s factorization as a [`Wide`] operation.
+struct CholeskyOp<'a> {
+    ls: &'a mut [f64],
+    n: usize,
+}
+
+impl Wide for CholeskyOp<'_> {
+    type Output = bool;
+
+    #[inline(always)]
+    fn run(self) -> bool {
+        cholesky_body(self.ls, self.n)
+    }
+}
+
+/// The body of [`cholesky_into`] on the flat column-major `l` (entry `(i, j)` at `j·n + i`).
+#[inline(always)]
+fn cholesky_body(ls: &mut [f64], n: usize) -> bool {
     for j in 0..n {
-        let mut d = l[(j, j)];
+        let mut d = ls[j * n + j];
         for k in 0..j {
-            d -= l[(j, k)] * l[(j, k)];
+            let x = ls[k * n + j];
+            d -= x * x;
         }
         if d.is_nan() || d <= 0.0 || !d.is_finite() {
             return false;
         }
         let d = d.sqrt();
-        l[(j, j)] = d;
-        for i in (j + 1)..n {
-            let mut s = l[(i, j)];
-            for k in 0..j {
-                s -= l[(i, k)] * l[(j, k)];
+        ls[j * n + j] = d;
+        let mut i = j + 1;
+        while i < n {
+            let w = n - i;
+            if w >= 8 {
+                chol_rows::<8>(ls, n, i, j, d);
+                i += 8;
+            } else if w >= 4 {
+                chol_rows::<4>(ls, n, i, j, d);
+                i += 4;
+            } else if w >= 2 {
+                chol_rows::<2>(ls, n, i, j, d);
+                i += 2;
+            } else {
+                chol_rows::<1>(ls, n, i, j, d);
+                i += 1;
             }
-            l[(i, j)] = s / d;
         }
     }
     true
+}
+
+/// Rows `i..i+R` of column `j` in [`cholesky_body`]: `l_tj = (a_tj − Σ_{k<j} l_tk l_jk) / d`,
+/// the `R` partial sums in registers over `k` (in order).
+#[inline(always)]
+fn chol_rows<const R: usize>(ls: &mut [f64], n: usize, i: usize, j: usize, d: f64) {
+    let mut acc = [0.0f64; R];
+    acc.copy_from_slice(&ls[j * n + i..j * n + i + R]);
+    for k in 0..j {
+        let f = ls[k * n + j];
+        let col = &ls[k * n + i..k * n + i + R];
+        for t in 0..R {
+            acc[t] -= col[t] * f;
+        }
+    }
+    for (o, a) in ls[j * n + i..j * n + i + R].iter_mut().zip(acc) {
+        *o = a / d;
+    }
 }
 
 /// Solves `L Lᵀ x = b` in place (LAPACK DPOTRS 'L') with `l` from [`cholesky_into`].
@@ -54,24 +115,35 @@ pub(crate) fn cholesky_solve(l: &DMatrix<f64>, b: &mut DVector<f64>) {
     }
 }
 
-/// Runs `f` inside pulp's run-time dispatch: compiled for AVX2 + FMA where the CPU has them (the
-/// baseline otherwise), with the `#[inline]` code it calls inlined into that context. Rust
-/// emits no contraction, so nothing is fused or reordered: the results are the baseline build's,
-/// only the instruction selection (wider vectors) changes.
-#[inline(always)]
-pub(crate) fn wide<R>(f: impl FnOnce() -> R) -> R {
-    pulp::Arch::new().dispatch(Wide(f))
+/// An operation that [`wide`] runs in pulp's AVX2 + FMA context; `run` must be
+/// `#[inline(always)]`, with everything it calls that should share the context.
+pub(crate) trait Wide {
+    /// What the operation returns.
+    type Output;
+    /// The operation.
+    fn run(self) -> Self::Output;
 }
 
-/// [`wide`]'s closure as a [`pulp::WithSimd`] operation.
-struct Wide<F>(F);
+/// Runs `op` inside pulp's run-time dispatch: compiled for AVX2 + FMA where the CPU has them (the
+/// baseline otherwise), with the `#[inline(always)]` code it calls inlined into that context.
+/// Rust emits no contraction, so nothing is fused or reordered: the results are the baseline
+/// build's, only the instruction selection (VEX encoding, wider vectors) changes. A trait rather
+/// than a closure: the closure this took before was not inlined into the target-feature
+/// function (its body stayed a baseline SSE2 symbol of its own, so it ran no wider).
+#[inline(always)]
+pub(crate) fn wide<W: Wide>(op: W) -> W::Output {
+    pulp::Arch::new().dispatch(WideOp(op))
+}
 
-impl<R, F: FnOnce() -> R> pulp::WithSimd for Wide<F> {
-    type Output = R;
+/// [`wide`]'s operation as a [`pulp::WithSimd`] operation.
+struct WideOp<W>(W);
+
+impl<W: Wide> pulp::WithSimd for WideOp<W> {
+    type Output = W::Output;
 
     #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _simd: S) -> R {
-        (self.0)()
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> W::Output {
+        self.0.run()
     }
 }
 
