@@ -660,8 +660,11 @@ impl crate::linalg::Wide for MassInverse<'_> {
 }
 
 /// The body of [`mass_inverse`], run through `linalg::wide` (AVX2 + FMA where available, the
-/// same results): `aba_derivatives` on the random chains of n = 2 / 12 / 30 took 2123 / 8312 /
-/// 29151 ns, 1998 / 8154 / 28760 ns so (fastest of 30 runs each, 2026-12-18).
+/// same results). The timings first given here (`aba_derivatives` on the random chains of
+/// n = 2 / 12 / 30: 2123 / 8312 / 29151 ns before, 1998 / 8154 / 28760 ns after) measured a
+/// `wide` whose closure was not inlined, so this body still ran baseline code; with the trait
+/// form it does run in the AVX2 context (with the blocked Cholesky, `aba_derivatives` on
+/// ffsm7 5.28 → 4.9 µs, n = 30 31.7 → 30.0 µs, fastest of 30 batches, 2026-12-18).
 #[inline(always)]
 fn mass_inverse_body(
     data: &mut Data,
