@@ -292,6 +292,11 @@ pub(crate) struct DerivScratch {
     /// `[I^C_k S_k; (E^Cᵀ_k S_k)_ang; A^q_k; A^v_k]`.
     pub pair_j: Vec<[f64; 18]>,
     pub pair_k: Vec<[f64; 21]>,
+    /// The same operands by component for a long serial chain's pair loop (each component a
+    /// contiguous run over the joints, entry `c·n + j`): `[I^C_k S_k; (E^Cᵀ_k S_k)_ang]` (9
+    /// components) and `S_j` (6).
+    pub soa_k: Vec<f64>,
+    pub soa_s: Vec<f64>,
     /// Held-base joint blocks `∂τ/∂q`, `∂τ/∂q̇` (n×n).
     pub dq: DMatrix<f64>,
     pub dv: DMatrix<f64>,
@@ -322,6 +327,8 @@ impl DerivScratch {
             mq: vec![Force::zero(); nb],
             pair_j: vec![[0.0; 18]; nb],
             pair_k: vec![[0.0; 21]; nb],
+            soa_k: vec![0.0; 9 * n],
+            soa_s: vec![0.0; 6 * n],
             dq: DMatrix::zeros(n, n),
             dv: DMatrix::zeros(n, n),
             vq: DMatrix::zeros(6, n),

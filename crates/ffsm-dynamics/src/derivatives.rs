@@ -136,6 +136,8 @@ fn held_base_core_body(data: &mut Data, fill_mass: bool, want_mq: bool) {
         d.e22[p] += e;
     }
     momentum_composites(data, want_mq);
+    // a serial chain from CHAIN_PAIRS_MIN joints on: the pair loop by columns (chain_pairs)
+    let by_columns = data.chain && nb > CHAIN_PAIRS_MIN;
     let d = &mut data.der;
     for j in 1..nb {
         let p = data.consts[j].parent;
@@ -171,6 +173,20 @@ fn held_base_core_body(data: &mut Data, fill_mass: bool, want_mq: bool) {
         for (dst, v) in pk.chunks_exact_mut(3).zip(parts) {
             dst.copy_from_slice(v.as_slice());
         }
+        if by_columns {
+            let (n, jj) = (nb - 1, j - 1);
+            let (sk, ss) = (&mut d.soa_k, &mut d.soa_s);
+            for (c, x) in pk[..9].iter().enumerate() {
+                sk[c * n + jj] = *x;
+            }
+            for (c, x) in d.pair_j[j][..6].iter().enumerate() {
+                ss[c * n + jj] = *x;
+            }
+        }
+    }
+    if by_columns {
+        chain_pairs(data, fill_mass);
+        return;
     }
     // Entries of joints on different branches stay zero (cleared unless the model is a serial
     // chain, where every entry is written). Flat column-major slices: entry
@@ -211,6 +227,83 @@ fn held_base_core_body(data: &mut Data, fill_mass: bool, want_mq: bool) {
                 dv[kk * n + jj] = dot6(s, avk);
             }
             j = data.consts[j].parent;
+        }
+    }
+}
+
+/// The joint count from which [`held_base_core_body`] takes a serial chain's pairs by columns
+/// ([`chain_pairs`]): below it the short vector loops ran more instructions than the
+/// entry-by-entry dots (callgrind, `aba_derivatives`: +4 % at n = 7, −2 % at n = 18).
+const CHAIN_PAIRS_MIN: usize = 16;
+
+/// The pair loop of [`held_base_core_body`] for a serial chain (the ancestors of joint `k` are
+/// joints `1..=k`), by columns: column `j` of `dq`, `dv` (and `H_m`) on and below the diagonal
+/// is, over the contiguous rows `k ≥ j`, a sum of the `k`-side components (`der.soa_k`) scaled
+/// by `j`'s (`pair_j`), and column `k` above the diagonal a sum of the `S_j` components
+/// (`der.soa_s`) scaled by `k`'s (`pair_k`): the same products summed in the same order as
+/// [`dot6`] and [`dot3`] per entry (so the same results), as element-wise loops over contiguous
+/// runs that the AVX2 context vectorizes, where the entry-by-entry dots ran one pair at a time.
+#[inline(always)]
+fn chain_pairs(data: &mut Data, fill_mass: bool) {
+    let n = data.nb - 1;
+    let d = &mut data.der;
+    let (sk, ss) = (&d.soa_k, &d.soa_s);
+    let (dq, dv) = (d.dq.as_mut_slice(), d.dv.as_mut_slice());
+    let hm = data.ff.h_m.as_mut_slice();
+    if fill_mass {
+        let hbm = data.b_hbm.as_mut_slice();
+        for k in 1..=n {
+            hbm[6 * (k - 1)..6 * k].copy_from_slice(&d.pair_k[k][..6]);
+        }
+    }
+    for jj in 0..n {
+        let jv = &d.pair_j[jj + 1];
+        let (s, u, y) = (&jv[..6], &jv[6..12], &jv[12..18]);
+        let len = n - jj;
+        let comp = |c: usize| &sk[c * n + jj..c * n + jj + len];
+        let (p0, p1, p2, p3, p4, p5) = (comp(0), comp(1), comp(2), comp(3), comp(4), comp(5));
+        let (q0, q1, q2) = (comp(6), comp(7), comp(8));
+        let cq = &mut dq[jj * n + jj..jj * n + n];
+        let cv = &mut dv[jj * n + jj..jj * n + n];
+        for t in 0..len {
+            let (a0, a1, a2, a3, a4, a5) = (p0[t], p1[t], p2[t], p3[t], p4[t], p5[t]);
+            let (b0, b1, b2) = (q0[t], q1[t], q2[t]);
+            // dot6(pk, y) + dot3(qa, u_ang); 2·dot6(pk, u) + dot3(qa, s_ang)
+            cq[t] = ((a0 * y[0] + a1 * y[1] + a2 * y[2]) + (a3 * y[3] + a4 * y[4] + a5 * y[5]))
+                + (b0 * u[3] + b1 * u[4] + b2 * u[5]);
+            cv[t] = 2.0
+                * ((a0 * u[0] + a1 * u[1] + a2 * u[2]) + (a3 * u[3] + a4 * u[4] + a5 * u[5]))
+                + (b0 * s[3] + b1 * s[4] + b2 * s[5]);
+        }
+        if fill_mass {
+            let ch = &mut hm[jj * n + jj..jj * n + n];
+            for t in 0..len {
+                // dot6(s, pk)
+                ch[t] = (s[0] * p0[t] + s[1] * p1[t] + s[2] * p2[t])
+                    + (s[3] * p3[t] + s[4] * p4[t] + s[5] * p5[t]);
+            }
+        }
+    }
+    for kk in 1..n {
+        let kv = &d.pair_k[kk + 1];
+        let (pk, aq, av) = (&kv[..6], &kv[9..15], &kv[15..21]);
+        let comp = |c: usize| &ss[c * n..c * n + kk];
+        let (s0, s1, s2, s3, s4, s5) = (comp(0), comp(1), comp(2), comp(3), comp(4), comp(5));
+        let cq = &mut dq[kk * n..kk * n + kk];
+        let cv = &mut dv[kk * n..kk * n + kk];
+        for t in 0..kk {
+            let (a0, a1, a2, a3, a4, a5) = (s0[t], s1[t], s2[t], s3[t], s4[t], s5[t]);
+            // dot6(s, aq_k), dot6(s, av_k)
+            cq[t] = (a0 * aq[0] + a1 * aq[1] + a2 * aq[2]) + (a3 * aq[3] + a4 * aq[4] + a5 * aq[5]);
+            cv[t] = (a0 * av[0] + a1 * av[1] + a2 * av[2]) + (a3 * av[3] + a4 * av[4] + a5 * av[5]);
+        }
+        if fill_mass {
+            let ch = &mut hm[kk * n..kk * n + kk];
+            for t in 0..kk {
+                // dot6(s, pk): the mirror of the entry below the diagonal
+                ch[t] = (s0[t] * pk[0] + s1[t] * pk[1] + s2[t] * pk[2])
+                    + (s3[t] * pk[3] + s4[t] * pk[4] + s5[t] * pk[5]);
+            }
         }
     }
 }
@@ -918,4 +1011,68 @@ pub(crate) fn reduced_forward_derivatives_unchecked(
         0,
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A serial chain of `n` revolute joints with tilted axes and offset centres of mass.
+    fn chain_urdf(n: usize) -> String {
+        let mut s = String::from(
+            r#"<robot name="c"><link name="l0"><inertial><origin xyz="0.1 0 0"/><mass value="50"/><inertia ixx="9" iyy="8" izz="7" ixy="0.1" ixz="0" iyz="0.2"/></inertial></link>"#,
+        );
+        for i in 1..=n {
+            let f = i as f64;
+            s += &format!(
+                r#"<link name="l{i}"><inertial><origin xyz="{} 0.02 0.1"/><mass value="{}"/><inertia ixx="0.3" iyy="0.2" izz="0.25" ixy="0.01" ixz="0.02" iyz="0"/></inertial></link><joint name="j{i}" type="revolute"><parent link="l{}"/><child link="l{i}"/><origin xyz="0.05 0.01 0.3" rpy="{} 0.2 -0.1"/><axis xyz="{} 0.6 0.8"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>"#,
+                0.03 * f,
+                2.0 + 0.1 * f,
+                i - 1,
+                0.1 * f,
+                0.1 * (f % 3.0)
+            );
+        }
+        s + "</robot>"
+    }
+
+    /// [`chain_pairs`] (a serial chain from [`CHAIN_PAIRS_MIN`] joints on) gives the RNEA and
+    /// ABA derivatives of the entry-by-entry pair loop to the bit (the model's serial-chain flag
+    /// cleared, so the general loop runs).
+    #[test]
+    fn chain_pairs_match_the_entry_by_entry_loop_bitwise() {
+        let n = CHAIN_PAIRS_MIN + 3;
+        let m = match Model::from_urdf_str(&chain_urdf(n), "chain") {
+            Ok(m) => m,
+            Err(e) => panic!("chain URDF: {e}"),
+        };
+        let q: Vec<f64> = (0..n).map(|i| 0.3 + 0.7 * i as f64).collect();
+        let qd: Vec<f64> = (0..n).map(|i| 0.2 - 0.03 * i as f64).collect();
+        let qdd: Vec<f64> = (0..n).map(|i| -0.1 + 0.02 * i as f64).collect();
+        let pose = Transform::identity();
+        let tw = Motion::new(Vec3::new(0.1, -0.2, 0.05), Vec3::new(0.02, 0.01, -0.03));
+        let acc = Motion::new(Vec3::new(0.01, 0.0, -0.02), Vec3::new(0.0, 0.03, 0.01));
+        let wrench = Force::zero();
+        let outs = |chain: bool| {
+            let mut d = Data::new(&m);
+            assert!(d.chain);
+            d.chain = chain;
+            if let Err(e) = rnea_derivatives(&m, &mut d, &pose, &q, &tw, &qd, &acc, &qdd) {
+                panic!("rnea_derivatives: {e}");
+            }
+            let r = d.deriv.clone();
+            if let Err(e) = aba_derivatives(&m, &mut d, &pose, &q, &tw, &qd, &qdd, &wrench) {
+                panic!("aba_derivatives: {e}");
+            }
+            (r, d.deriv.clone())
+        };
+        let (a, b) = (outs(true), outs(false));
+        for (x, y) in [(&a.0, &b.0), (&a.1, &b.1)] {
+            assert_eq!(x.drnea_dq, y.drnea_dq);
+            assert_eq!(x.drnea_dv, y.drnea_dv);
+            assert_eq!(x.mass, y.mass);
+        }
+        assert_eq!(a.1.daba_dq, b.1.daba_dq);
+        assert_eq!(a.1.daba_dv, b.1.daba_dv);
+    }
 }

@@ -336,14 +336,14 @@ fn full_derivatives_match_finite_differences_on_random_trees() {
     });
 }
 
-/// Serial chains of 10 to 16 joints (the serial-chain path of the pair loop, longer than the
-/// random trees).
+/// Serial chains of 10 to 20 joints (the serial-chain paths of the pair loop, by entries and,
+/// from 16 joints, by columns; longer than the random trees).
 #[test]
 fn full_and_reduced_derivatives_match_finite_differences_on_random_chains() {
     run(
         "chain_derivatives",
         12,
-        chain_and_state(10..=16),
+        chain_and_state(10..=20),
         |(m, s)| {
             check_full(&m, &s)?;
             check_reduced(&m, &s)
