@@ -586,13 +586,7 @@ pub fn run(args: &[String]) -> Result<(), BenchError> {
 
     // ---- ffsm on ffsm7 + payload ------------------------------------------------------------
     let urdf = root.join("robots/ffsm7.urdf");
-    let ron = root.join("robots/ffsm7.payload.ron");
-    let model = ffsm_dynamics::Model::from_urdf_file(&urdf)
-        .and_then(|m| m.with_payload(&ffsm_dynamics::Payload::from_ron_file(&ron)?))
-        .map_err(|e| BenchError::Model(format!("robots/ffsm7 + payload: {e}")))?;
-    let ee = model
-        .frame_index("ee")
-        .ok_or_else(|| BenchError::Model("ffsm7 has no `ee` frame".into()))?;
+    let (model, ee) = ffsm7(&root)?;
     let state = State::random(model.nq(), 20_240_601);
     say("ffsm7 dynamics");
     let dynf = ours::dynamics(plan, &model, ee, &state, true)?;
