@@ -9,7 +9,10 @@ use faer::{Mat, MatMut, MatRef, Par};
 
 use crate::RiccatiError;
 use crate::check::{check_finite, check_finite_dm, check_shape, check_square, check_symmetric_dm};
-use crate::dense::{Dm, cholesky_lower_in_place, gemm, solve_right_lower_t};
+use crate::dense::{
+    Dm, cholesky_lower_in_place, cholesky_lower_in_place_in, cholesky_scratch, gemm,
+    solve_right_lower_t,
+};
 use crate::schur::{eigenvalues, hessenberg, hqr, reorder};
 use crate::sda::{SdaBuffers, sda};
 use crate::smith::{SmithWork, smith};
@@ -223,7 +226,7 @@ impl CareSolution {
 /// `G = W·Wᵀ = BR⁻¹Bᵀ` (exactly symmetric). Products with `G` are evaluated through `W`
 /// (`GX = W(WᵀX)`, `XGX = (XW)(XW)ᵀ`): on badly scaled problems (`G = H*⁻²` spans 1e-12..1e-6)
 /// this avoids the cancellation of `X·(G·X)` and keeps the residual evaluation accurate.
-#[derive(Clone)]
+#[derive(Clone, Debug)]
 pub(crate) struct Problem {
     n: usize,
     a: Dm,
@@ -239,6 +242,27 @@ impl Problem {
         q: MatRef<'_, f64>,
         r: MatRef<'_, f64>,
     ) -> Result<Self, RiccatiError> {
+        let (n, m) = Self::check_shapes(a, b, q, r)?;
+        let mut p = Self::empty(n, m);
+        p.fill(
+            a,
+            b,
+            q,
+            r,
+            &mut Dm::zeros(m, m),
+            &mut Dm::zeros(m, m),
+            &mut Vec::new(),
+        )?;
+        Ok(p)
+    }
+
+    /// `(n, m)` of a problem with these shapes, or the shape error [`Problem::new`] reports.
+    fn check_shapes(
+        a: MatRef<'_, f64>,
+        b: MatRef<'_, f64>,
+        q: MatRef<'_, f64>,
+        r: MatRef<'_, f64>,
+    ) -> Result<(usize, usize), RiccatiError> {
         check_square("A", a)?;
         let n = a.nrows();
         if b.nrows() != n {
@@ -256,28 +280,60 @@ impl Problem {
         }
         check_shape("Q", q, n, n)?;
         check_shape("R", r, m, m)?;
+        Ok((n, m))
+    }
+
+    /// Buffers for `n` states and `m` inputs ([`Problem::fill`] writes every entry).
+    fn empty(n: usize, m: usize) -> Self {
+        Self {
+            n,
+            a: Dm::zeros(n, n),
+            q: Dm::zeros(n, n),
+            w: Dm::zeros(n, m),
+            g: Dm::zeros(n, n),
+        }
+    }
+
+    /// Validates and stores the problem in these buffers (shapes checked by
+    /// [`Problem::check_shapes`]; `rc` and `l` are m×m scratch for `R` and its factor, `chol`
+    /// the factorization's).
+    #[allow(clippy::too_many_arguments)]
+    fn fill(
+        &mut self,
+        a: MatRef<'_, f64>,
+        b: MatRef<'_, f64>,
+        q: MatRef<'_, f64>,
+        r: MatRef<'_, f64>,
+        rc: &mut Dm,
+        l: &mut Dm,
+        chol: &mut Vec<std::mem::MaybeUninit<u8>>,
+    ) -> Result<(), RiccatiError> {
         // contiguous copies first: the checks and everything after run on slices
-        let a = Dm::from_faer(a);
-        let mut w = Dm::from_faer(b);
-        let mut qd = Dm::from_faer(q);
-        let r = Dm::from_faer(r);
-        check_finite_dm("A", &a)?;
-        check_finite_dm("B", &w)?;
-        check_finite_dm("Q", &qd)?;
-        check_finite_dm("R", &r)?;
-        check_symmetric_dm("Q", &qd)?;
-        check_symmetric_dm("R", &r)?;
+        self.a.copy_from_faer(a);
+        self.w.copy_from_faer(b);
+        self.q.copy_from_faer(q);
+        rc.copy_from_faer(r);
+        check_finite_dm("A", &self.a)?;
+        check_finite_dm("B", &self.w)?;
+        check_finite_dm("Q", &self.q)?;
+        check_finite_dm("R", rc)?;
+        check_symmetric_dm("Q", &self.q)?;
+        check_symmetric_dm("R", rc)?;
         // Cholesky R = L·Lᵀ (lower L, column-major)
-        let mut l = Dm::zeros(m, m);
-        cholesky_r(&r, &mut l)
+        cholesky_r_in(rc, l, chol)
             .map_err(|(index, pivot)| RiccatiError::RNotPositiveDefinite { index, pivot })?;
         // W = B·L⁻ᵀ: column j of W from W·Lᵀ = B
-        solve_right_lower_t(&mut w, &l);
-        let mut g = Dm::zeros(n, n);
-        gemm(&mut g, false, w.view(), w.view().transpose(), 1.0);
-        g.symmetrize();
-        qd.symmetrize();
-        Ok(Self { n, a, q: qd, w, g })
+        solve_right_lower_t(&mut self.w, l);
+        gemm(
+            &mut self.g,
+            false,
+            self.w.view(),
+            self.w.view().transpose(),
+            1.0,
+        );
+        self.g.symmetrize();
+        self.q.symmetrize();
+        Ok(())
     }
 
     /// Residual `R(X) = AᵀX + XA − XGX + Q` with its parts and the relative residual of
@@ -328,10 +384,16 @@ impl Problem {
 
     /// `A − G·X = A − W·(XW)ᵀ` (`xw` is n×m scratch).
     fn closed_loop(&self, x: &Dm, xw: &mut Dm) -> Dm {
-        gemm(xw, false, x.view(), self.w.view(), 1.0);
-        let mut ac = self.a.clone();
-        gemm(&mut ac, true, self.w.view(), xw.view().transpose(), -1.0);
+        let mut ac = Dm::zeros(self.n, self.n);
+        self.closed_loop_into(x, xw, &mut ac);
         ac
+    }
+
+    /// [`Problem::closed_loop`] into `ac` (n×n).
+    fn closed_loop_into(&self, x: &Dm, xw: &mut Dm, ac: &mut Dm) {
+        gemm(xw, false, x.view(), self.w.view(), 1.0);
+        ac.d.copy_from_slice(&self.a.d);
+        gemm(ac, true, self.w.view(), xw.view().transpose(), -1.0);
     }
 }
 
@@ -353,6 +415,11 @@ impl Resid {
             xgx: Dm::zeros(n, n),
             rel: f64::NAN,
         }
+    }
+
+    /// No buffers (allocates nothing).
+    fn empty() -> Self {
+        Self::new(0)
     }
 }
 
@@ -448,7 +515,8 @@ fn line_search(r: &Dm, v: &Dm) -> (f64, f64) {
     (best_t, best.max(0.0))
 }
 
-/// Outcome of a Newton–Kleinman run: steps taken and the residual of the final iterate.
+/// Outcome of a Newton–Kleinman run: steps taken and the residual of the final iterate (its
+/// buffers are the workspace's: [`NewtonWork::keep`] gives them back).
 struct NewtonOut {
     steps: usize,
     res: Resid,
@@ -475,7 +543,6 @@ fn newton(
 ) -> Result<NewtonOut, RiccatiError> {
     let smith_tol = if refine { SMITH_TOL_REFINE } else { SMITH_TOL };
     let n = p.n;
-    let mut res = Resid::new(n);
     let NewtonWork {
         s,
         sw,
@@ -483,21 +550,31 @@ fn newton(
         nk,
         v,
         xn,
+        res_store,
+        ac,
     } = work;
+    // the residual's buffers: the workspace's, unless a caller kept the last ones
+    let mut res = std::mem::replace(res_store, Resid::empty());
+    if res.r.r != n {
+        res = Resid::new(n);
+    }
+    if ac.r != n {
+        *ac = Dm::zeros(n, n);
+    }
     p.residual_into(x, &mut s.xw, &mut res);
     let mut steps = 0;
     while res.rel > tol && steps < max_steps {
-        let ac = p.closed_loop(x, &mut s.xw);
+        p.closed_loop_into(x, &mut s.xw, ac);
         nk.d.copy_from_slice(&res.r.d);
         let tail_abs = if refine {
             REFINE_TAIL_ULPS * f64::EPSILON * x.norm1()
         } else {
             0.0
         };
-        if smith(&ac, nk, sw, smith_tol, tail_abs, SMITH_MAX_ITER, gamma).is_none() {
+        if smith(ac, nk, sw, smith_tol, tail_abs, SMITH_MAX_ITER, gamma).is_none() {
             // The squared Smith iteration did not converge: the Schur form decides whether the
             // closed loop is stable and, if so, solves the Lyapunov equation by Bartels–Stewart.
-            let fac = SchurFactor::new(ac)?;
+            let fac = SchurFactor::new(ac.clone())?;
             let abscissa = fac.spectral_abscissa();
             if !(abscissa < 0.0) {
                 if steps == 0 {
@@ -551,6 +628,10 @@ struct NewtonWork {
     nk: Dm,
     v: Dm,
     xn: Dm,
+    /// The residual's buffers between runs ([`NewtonOut::res`] while the caller holds them).
+    res_store: Resid,
+    /// The closed loop `A − GX` of a step.
+    ac: Dm,
 }
 
 impl NewtonWork {
@@ -570,7 +651,14 @@ impl NewtonWork {
             nk: empty(),
             v: Dm::zeros(n, n),
             xn: Dm::zeros(n, n),
+            res_store: Resid::new(n),
+            ac: Dm::zeros(n, n),
         }
+    }
+
+    /// Takes back the residual buffers of a [`NewtonOut`] for the next run.
+    fn keep(&mut self, res: Resid) {
+        self.res_store = res;
     }
 
     /// The n×n buffers the workspace lends in (the squared Smith iteration's six, the trial
@@ -588,13 +676,62 @@ impl NewtonWork {
 /// iteration, reused by every solve of that size (the faer pattern of an explicit scratch
 /// argument; no per-thread cache). The two phases never run at once, so the Newton phase
 /// borrows ten of the doubling's n×n matrices and its augmented rows instead of owning its own:
-/// one set of allocations for both, which is what [`care`] pays for on every call.
+/// one set of allocations for both, which is what [`care`] pays for on every call. It also
+/// holds the warm path's buffers (the problem and its scaling, the balancing's and the Lyapunov
+/// certificate's scratch), so that a [`care_warm_in_place`] solve whose closed loop the
+/// certificate proves stable allocates nothing (`tests/care_warm_no_alloc.rs`).
 #[derive(Clone, Debug)]
 pub struct CareWorkspace {
     n: usize,
     m: usize,
     sda: SdaBuffers,
     newton: NewtonWork,
+    warm: WarmBuffers,
+}
+
+/// The buffers of [`care_warm_in_place`] besides the Newton phase's: the problem and its
+/// scaling, `R`'s copy and factor, the guess and the scaled iterate, the balancing's and the
+/// certificate's scratch, the unscaled result. With them a warm solve whose closed loop the
+/// certificate proves stable allocates nothing.
+#[derive(Clone, Debug)]
+struct WarmBuffers {
+    sc: Scaled,
+    rc: Dm,
+    l: Dm,
+    x0: Dm,
+    xb: Dm,
+    bal: BalanceScratch,
+    cert: CertScratch,
+    xu: Dm,
+    inv_d: Vec<f64>,
+}
+
+impl WarmBuffers {
+    fn new(n: usize, m: usize) -> Self {
+        Self {
+            sc: Scaled {
+                pb: Problem::empty(n, m),
+                s: 1.0,
+                d: vec![1.0; n],
+                q_norm1: 0.0,
+            },
+            rc: Dm::zeros(m, m),
+            l: Dm::zeros(m, m),
+            x0: Dm::zeros(n, n),
+            xb: Dm::zeros(n, n),
+            bal: BalanceScratch::new(n),
+            cert: CertScratch::new(n),
+            xu: Dm::zeros(n, n),
+            inv_d: Vec::with_capacity(n),
+        }
+    }
+}
+
+impl Default for WarmBuffers {
+    /// No buffers (allocates nothing): the placeholder while a solve holds the real ones.
+    fn default() -> Self {
+        Self::new(0, 0)
+    }
 }
 
 impl CareWorkspace {
@@ -605,6 +742,7 @@ impl CareWorkspace {
             m,
             sda: SdaBuffers::new(n),
             newton: NewtonWork::borrowing(n, m),
+            warm: WarmBuffers::new(n, m),
         }
     }
 
@@ -652,15 +790,29 @@ impl CareWorkspace {
 /// current scaling applied in the norms (`‖Â[:,i]‖ = d_i·Σ_k |a_ki|/d_k`, and so on), so that a
 /// step costs four inner products and `A`, `G`, `Q` are scaled once at the end (the scalings
 /// are powers of two: the result is the same as scaling after every step).
-fn balance(a: &mut Dm, g: &mut Dm, q: &mut Dm) -> Vec<f64> {
+///
+/// The scaling `d` is written into `d` (re-sized to `n`), the scratch is the caller's: nothing
+/// is allocated when it and `d` already have that size.
+fn balance_into(a: &mut Dm, g: &mut Dm, q: &mut Dm, bs: &mut BalanceScratch, d: &mut Vec<f64>) {
     let n = a.r;
+    d.clear();
     if n == 0 {
-        return Vec::new();
+        return;
     }
     let nn = n * n;
+    if bs.mags.len() != 4 * nn || bs.e.len() != n {
+        *bs = BalanceScratch::new(n);
+    }
     // one buffer for |A| by columns and by rows (as the columns of |Aᵀ|), both without the
-    // diagonal, |G| and |Q| (symmetric, so that their columns are their rows)
-    let mut mags = vec![0.0f64; 4 * nn];
+    // diagonal, |G| and |Q| (symmetric, so that their columns are their rows); every entry is
+    // written below
+    let BalanceScratch {
+        mags,
+        e,
+        u,
+        history,
+        ..
+    } = bs;
     let (ac, rest) = mags.split_at_mut(nn);
     let (ar, rest) = rest.split_at_mut(nn);
     let (ga, qa) = rest.split_at_mut(nn);
@@ -683,12 +835,12 @@ fn balance(a: &mut Dm, g: &mut Dm, q: &mut Dm) -> Vec<f64> {
         }
     }
     // the scaling as exponents of two, d[i] = 2^e[i], and its reciprocal u
-    let mut e = vec![0i32; n];
-    let mut d = vec![1.0f64; n];
-    let mut u = vec![1.0f64; n];
+    e.fill(0);
+    d.resize(n, 1.0);
+    u.fill(1.0);
     const MAX_EXP: i32 = 60;
     // the exponents before each of the last BALANCE_HISTORY sweeps (a ring)
-    let mut history = vec![0i32; BALANCE_HISTORY * n];
+    history.fill(0);
     let mut stored = 0usize;
     for sweep in 0..30 {
         if history
@@ -699,15 +851,15 @@ fn balance(a: &mut Dm, g: &mut Dm, q: &mut Dm) -> Vec<f64> {
             break;
         }
         let slot = sweep % BALANCE_HISTORY;
-        history[slot * n..(slot + 1) * n].copy_from_slice(&e);
+        history[slot * n..(slot + 1) * n].copy_from_slice(e);
         stored = (stored + 1).min(BALANCE_HISTORY);
         let mut changed = false;
         let mut coarse = false;
         for i in 0..n {
             // off-diagonal 1-norms of column i (Â, Q̂) and row i (Â, Ĝ) of the scaled Hamiltonian
             let cols = i * n..(i + 1) * n;
-            let c = d[i] * (dot4(&ac[cols.clone()], &u) + dot4(&qa[cols.clone()], &d));
-            let r = u[i] * (dot4(&ar[cols.clone()], &d) + dot4(&ga[cols], &u));
+            let c = d[i] * (dot4(&ac[cols.clone()], u) + dot4(&qa[cols.clone()], d));
+            let r = u[i] * (dot4(&ar[cols.clone()], d) + dot4(&ga[cols], u));
             if c == 0.0 || r == 0.0 {
                 continue;
             }
@@ -740,14 +892,37 @@ fn balance(a: &mut Dm, g: &mut Dm, q: &mut Dm) -> Vec<f64> {
             .iter_mut()
             .zip(g.col_mut(j).iter_mut())
             .zip(q.col_mut(j).iter_mut())
-            .zip(d.iter().zip(&u))
+            .zip(d.iter().zip(u.iter()))
         {
             *x *= ui * dj;
             *y *= ui * uj;
             *z *= di * dj;
         }
     }
-    d
+}
+
+/// Scratch of [`balance_into`] for order `n`: the entries' magnitudes, the exponents, the
+/// reciprocal scaling and the sweeps' history.
+#[derive(Clone, Debug, Default)]
+struct BalanceScratch {
+    mags: Vec<f64>,
+    e: Vec<i32>,
+    u: Vec<f64>,
+    history: Vec<i32>,
+    /// `√s/d_i`, the factors of `W`'s rows ([`Scaled::rescale`]).
+    f: Vec<f64>,
+}
+
+impl BalanceScratch {
+    fn new(n: usize) -> Self {
+        Self {
+            mags: vec![0.0; 4 * n * n],
+            e: vec![0; n],
+            u: vec![1.0; n],
+            history: vec![0; BALANCE_HISTORY * n],
+            f: vec![0.0; n],
+        }
+    }
 }
 
 /// `Σ x_i·y_i` with four partial sums (four independent dependency chains).
@@ -797,6 +972,7 @@ fn half_log2_round(x: f64) -> i32 {
 /// `Â = D⁻¹AD`, `Ŵ = √s·D⁻¹W` (so `Ĝ = s·D⁻¹GD⁻¹`), `Q̂ = DQD/s`, and `X = s·D⁻¹X̂D⁻¹`.
 /// Schur method, Newton refinement and the closed-loop diagnostics all work on `Â, Ĝ, Q̂`: the
 /// closed loop `Â − ĜX̂ = D⁻¹(A − GX)D` is similar to the original one but well scaled.
+#[derive(Clone, Debug)]
 struct Scaled {
     pb: Problem,
     s: f64,
@@ -808,22 +984,28 @@ struct Scaled {
 impl Scaled {
     fn new(p: Problem, balance_on: bool) -> Self {
         let n = p.n;
-        let q_norm1 = p.q.norm1();
+        let mut sc = Self {
+            pb: p,
+            s: 1.0,
+            d: Vec::with_capacity(n),
+            q_norm1: 0.0,
+        };
+        sc.rescale(balance_on, &mut BalanceScratch::new(n));
+        sc
+    }
+
+    /// Scales and balances `self.pb`, which holds the unscaled problem, in place (`bs`: the
+    /// balancing's scratch; nothing is allocated when it and `self.d` have the problem's size).
+    fn rescale(&mut self, balance_on: bool, bs: &mut BalanceScratch) {
+        let n = self.pb.n;
+        self.q_norm1 = self.pb.q.norm1();
         if !balance_on {
-            return Self {
-                pb: p,
-                s: 1.0,
-                d: vec![1.0; n],
-                q_norm1,
-            };
+            self.s = 1.0;
+            self.d.clear();
+            self.d.resize(n, 1.0);
+            return;
         }
-        let Problem {
-            n: _,
-            mut a,
-            mut g,
-            mut q,
-            mut w,
-        } = p;
+        let Problem { a, g, q, w, .. } = &mut self.pb;
         // s = 4^k so that √s = 2^k is exact
         let (nq, ng) = (q.norm1(), g.norm1());
         let mut k = 0i32;
@@ -840,44 +1022,40 @@ impl Scaled {
         for v in &mut q.d {
             *v *= inv_s;
         }
-        let d = balance(&mut a, &mut g, &mut q);
-        let f: Vec<f64> = d.iter().map(|di| rs / di).collect();
+        balance_into(a, g, q, bs, &mut self.d);
+        bs.f.clear();
+        bs.f.extend(self.d.iter().map(|di| rs / di));
         for j in 0..w.c {
-            for (v, fi) in w.col_mut(j).iter_mut().zip(&f) {
+            for (v, fi) in w.col_mut(j).iter_mut().zip(&bs.f) {
                 *v *= fi;
             }
         }
-        Self {
-            pb: Problem { n, a, q, w, g },
-            s,
-            d,
-            q_norm1,
-        }
+        self.s = s;
     }
 
-    /// `X = s·D⁻¹X̂D⁻¹` (exact: powers of two).
-    fn unscale(&self, xb: &Dm) -> Dm {
+    /// `X = s·D⁻¹X̂D⁻¹` (exact: powers of two) into `x` (`inv_d`: scratch for the reciprocals
+    /// `1/d_i`).
+    fn unscale_into(&self, xb: &Dm, x: &mut Dm, inv_d: &mut Vec<f64>) {
         // s/(d_i·d_j) = (s/d_j)·(1/d_i), exactly (powers of two)
-        let mut x = xb.clone();
-        let inv_d: Vec<f64> = self.d.iter().map(|di| 1.0 / di).collect();
+        x.d.copy_from_slice(&xb.d);
+        inv_d.clear();
+        inv_d.extend(self.d.iter().map(|di| 1.0 / di));
         for (j, col) in x.d.chunks_exact_mut(xb.r.max(1)).enumerate() {
             let fj = self.s * inv_d[j];
-            for (v, idi) in col.iter_mut().zip(&inv_d) {
+            for (v, idi) in col.iter_mut().zip(inv_d.iter()) {
                 *v *= fj * idi;
             }
         }
-        x
     }
 
-    /// `X̂ = D·X·D/s`.
-    fn scale(&self, x: &Dm) -> Dm {
-        let mut xb = x.clone();
+    /// `X̂ = D·X·D/s` into `xb`.
+    fn scale_into(&self, x: &Dm, xb: &mut Dm) {
+        xb.d.copy_from_slice(&x.d);
         for j in 0..xb.c {
             for i in 0..xb.r {
                 xb[(i, j)] *= self.d[i] * self.d[j] / self.s;
             }
         }
-        xb
     }
 }
 
@@ -1045,7 +1223,7 @@ fn hamiltonian_norm1(p: &Problem) -> f64 {
 fn finish(
     sc: &Scaled,
     xb: &Dm,
-    x: Dm,
+    x: &Dm,
     rel: f64,
     rcond: f64,
     steps: usize,
@@ -1127,29 +1305,32 @@ fn finish(
 /// shifts bound the rounding: `δ_W = 4(n + 2)ε(2‖A‖_F‖X‖_F + 2 tr XGX)` (the products
 /// `XA` and `(XW)(XW)ᵀ`, `‖XW‖_F² = tr XGX`), `δ_X = 4(n + 2)ε‖X‖_F`; then
 /// `λ_min(W) ≥ δ_W + 1/‖L⁻¹‖_F²` for the factor `L` of `W − δ_W I`, and `λ_max(X) ≤ ‖X‖₁`.
-fn lyapunov_certificate(p: &Problem, x: &Dm, res: &Resid) -> Option<f64> {
+fn lyapunov_certificate(p: &Problem, x: &Dm, res: &Resid, cs: &mut CertScratch) -> Option<f64> {
     let n = x.r;
+    if cs.lx.r != n {
+        *cs = CertScratch::new(n);
+    }
+    let CertScratch { lx, w, y, chol } = cs;
     let fro = |m: &Dm| m.d.iter().map(|v| v * v).sum::<f64>().sqrt();
     let c = 4.0 * (n as f64 + 2.0) * f64::EPSILON;
     let tr_xgx: f64 = (0..n).map(|i| res.xgx[(i, i)]).sum();
     let (xf, af) = (fro(x), fro(&p.a));
     let dw = c * (2.0 * af * xf + 2.0 * tr_xgx.abs());
     let dx = c * xf;
-    let mut lx = x.clone();
+    lx.d.copy_from_slice(&x.d);
     for i in 0..n {
         lx[(i, i)] -= dx;
     }
-    cholesky_lower_in_place(&mut lx).ok()?;
-    let mut w = Dm::zeros(n, n);
+    cholesky_lower_in_place_in(lx, chol).ok()?;
     for ((wi, gi), li) in w.d.iter_mut().zip(&res.xgx.d).zip(&res.lin.d) {
         *wi = 2.0 * gi - li;
     }
     for i in 0..n {
         w[(i, i)] -= dw;
     }
-    cholesky_lower_in_place(&mut w).ok()?;
-    // ‖L⁻¹‖_F² by forward substitution, column j of L⁻¹ from row j down (lower triangle only)
-    let mut y = vec![0.0; n];
+    cholesky_lower_in_place_in(w, chol).ok()?;
+    // ‖L⁻¹‖_F² by forward substitution, column j of L⁻¹ from row j down (lower triangle only;
+    // every y[k] read is written before, in the same column)
     let mut inv_fro2 = 0.0;
     for j in 0..n {
         for i in j..n {
@@ -1164,6 +1345,27 @@ fn lyapunov_certificate(p: &Problem, x: &Dm, res: &Resid) -> Option<f64> {
     let lmin = dw + 1.0 / inv_fro2;
     let bound = -lmin / (2.0 * x.norm1());
     (bound.is_finite() && bound < 0.0).then_some(bound)
+}
+
+/// Scratch of [`lyapunov_certificate`] for order `n`: the two factors and a column of `L⁻¹`.
+#[derive(Clone, Debug)]
+struct CertScratch {
+    lx: Dm,
+    w: Dm,
+    y: Vec<f64>,
+    /// The factorizations' scratch (also lent to `R`'s by [`care_warm_in_place`]).
+    chol: Vec<std::mem::MaybeUninit<u8>>,
+}
+
+impl CertScratch {
+    fn new(n: usize) -> Self {
+        Self {
+            lx: Dm::zeros(n, n),
+            w: Dm::zeros(n, n),
+            y: vec![0.0; n],
+            chol: cholesky_scratch(n),
+        }
+    }
 }
 
 /// [`CareSolution::sep_estimate`] `1/‖Z‖_F`, `A_cᵀZ + ZA_c = −I`, from the standardized real
@@ -1188,23 +1390,39 @@ fn sep_estimate(t: &Dm) -> f64 {
 /// `X̂ĜX̂` is the original problem's one times `d_i·d_j/s`, exactly (rounding commutes with
 /// power-of-two scaling, barring underflow): the 1-norms of the original parts follow entrywise,
 /// as [`care_relative_residual`] on `X` would evaluate them.
-fn unscale_residual(sc: &Scaled, xb: &Dm, res: Option<Resid>) -> (Dm, f64) {
+fn unscale_residual(sc: &Scaled, xb: &Dm, res: Option<&Resid>) -> (Dm, f64) {
     let p = &sc.pb;
-    let x = sc.unscale(xb);
-    let res = res.unwrap_or_else(|| {
-        let mut res = Resid::new(p.n);
-        let mut xw = Dm::zeros(p.n, p.w.c);
-        sc.pb.residual_into(xb, &mut xw, &mut res);
-        res
-    });
-    let inv_d: Vec<f64> = sc.d.iter().map(|d| 1.0 / d).collect();
+    let mut x = Dm::zeros(xb.r, xb.c);
+    let rel = match res {
+        Some(res) => unscale_residual_into(sc, xb, res, &mut x, &mut Vec::new()),
+        None => {
+            let mut res = Resid::new(p.n);
+            let mut xw = Dm::zeros(p.n, p.w.c);
+            sc.pb.residual_into(xb, &mut xw, &mut res);
+            unscale_residual_into(sc, xb, &res, &mut x, &mut Vec::new())
+        }
+    };
+    (x, rel)
+}
+
+/// [`unscale_residual`] with the residual given, `X` written into `x` (`inv_d`: scratch).
+fn unscale_residual_into(
+    sc: &Scaled,
+    xb: &Dm,
+    res: &Resid,
+    x: &mut Dm,
+    inv_d: &mut Vec<f64>,
+) -> f64 {
+    let p = &sc.pb;
+    sc.unscale_into(xb, x, inv_d);
+    let inv_d = &*inv_d;
     let norm1 = |m: &Dm| {
         (0..p.n)
             .map(|j| {
                 let f = sc.s * inv_d[j];
                 m.col(j)
                     .iter()
-                    .zip(&inv_d)
+                    .zip(inv_d.iter())
                     .map(|(v, di)| (v * (f * di)).abs())
                     .sum::<f64>()
             })
@@ -1212,21 +1430,26 @@ fn unscale_residual(sc: &Scaled, xb: &Dm, res: Option<Resid>) -> (Dm, f64) {
     };
     let num = norm1(&res.r);
     let den = sc.q_norm1 + norm1(&res.lin) + norm1(&res.xgx);
-    (x, if num == 0.0 { 0.0 } else { num / den })
+    if num == 0.0 { 0.0 } else { num / den }
 }
 
 /// Lower Cholesky factor `R = L·Lᵀ` of the symmetric `r` into `l` (m×m, strict upper triangle
-/// zero) by [`cholesky_lower_in_place`] on `(R + Rᵀ)/2`; `Err((j, d))` for the first pivot
+/// zero) by [`cholesky_lower_in_place_in`] on `(R + Rᵀ)/2`; `Err((j, d))` for the first pivot
 /// `d = l_jj²` (`= r_jj − Σ_{k<j} l_jk²`) that is not above `m·eps·max |diag r|` (R not
 /// numerically positive definite). When faer stops at a non-positive pivot j, `d` is evaluated
 /// from the factor of the leading j×j block: `d = r_jj − ‖L₁₁⁻¹·r_{0..j, j}‖²`.
-pub(crate) fn cholesky_r(r: &Dm, l: &mut Dm) -> Result<(), (usize, f64)> {
+/// The factorization's scratch is `buf` ([`cholesky_lower_in_place_in`]).
+fn cholesky_r_in(
+    r: &Dm,
+    l: &mut Dm,
+    buf: &mut Vec<std::mem::MaybeUninit<u8>>,
+) -> Result<(), (usize, f64)> {
     let m = r.r;
     let maxdiag = (0..m).map(|i| r[(i, i)].abs()).fold(0.0, f64::max);
     let thr = m as f64 * f64::EPSILON * maxdiag;
     l.d.copy_from_slice(&r.d);
     l.symmetrize();
-    let failed = cholesky_lower_in_place(l).err();
+    let failed = cholesky_lower_in_place_in(l, buf).err();
     for j in 0..failed.unwrap_or(m) {
         let d = l[(j, j)] * l[(j, j)];
         if !(d > thr) || maxdiag == 0.0 {
@@ -1386,11 +1609,14 @@ fn solve_schur(
             res = Some(o.res);
         }
     }
-    let (x, rel) = unscale_residual(sc, &xb, res);
+    let (x, rel) = unscale_residual(sc, &xb, res.as_ref());
+    if let Some(r) = res {
+        ws.newton.keep(r);
+    }
     finish(
         sc,
         &xb,
-        x,
+        &x,
         rel,
         rcond,
         steps,
@@ -1437,7 +1663,10 @@ fn solve_sda(
         steps = o.steps;
         res = Some(o.res);
     }
-    let (x, rel) = unscale_residual(sc, &xb, res);
+    let (x, rel) = unscale_residual(sc, &xb, res.as_ref());
+    if let Some(r) = res {
+        ws.newton.keep(r);
+    }
     if !(rel <= opts.sda_accept_tol) {
         return Err(RiccatiError::SdaFailed {
             reason: format!(
@@ -1463,7 +1692,7 @@ fn solve_sda(
     finish(
         sc,
         &xb,
-        x,
+        &x,
         rel,
         rcond,
         steps,
@@ -1515,36 +1744,60 @@ pub fn care_warm_in_place(
     x: MatMut<'_, f64>,
     ws: &mut CareWorkspace,
 ) -> Result<CareInfo, RiccatiError> {
-    let p = Problem::new(a, b, q, r)?;
-    check_shape("X0", x.as_ref(), p.n, p.n)?;
+    let (n, m) = Problem::check_shapes(a, b, q, r)?;
+    ws.fit(n, m);
+    // the warm path's own buffers, out of the workspace while the Newton phase borrows it
+    let mut wb = std::mem::take(&mut ws.warm);
+    let out = warm_with(a, b, q, r, opts, x, ws, &mut wb);
+    ws.warm = wb;
+    out
+}
+
+/// [`care_warm_in_place`] on the workspace's warm-path buffers `wb` (sized for the problem).
+#[allow(clippy::too_many_arguments)]
+fn warm_with(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    opts: &CareOptions,
+    x: MatMut<'_, f64>,
+    ws: &mut CareWorkspace,
+    wb: &mut WarmBuffers,
+) -> Result<CareInfo, RiccatiError> {
+    let WarmBuffers {
+        sc,
+        rc,
+        l,
+        x0,
+        xb,
+        bal,
+        cert,
+        xu,
+        inv_d,
+    } = wb;
+    sc.pb.fill(a, b, q, r, rc, l, &mut cert.chol)?;
+    let n = sc.pb.n;
+    check_shape("X0", x.as_ref(), n, n)?;
     check_finite("X0", x.as_ref())?;
-    ws.fit(p.n, p.w.c);
-    let mut x0 = Dm::from_faer(x.as_ref());
+    x0.copy_from_faer(x.as_ref());
     x0.symmetrize();
-    let sc = Scaled::new(p, opts.balance);
-    let mut xb = sc.scale(&x0);
-    match ws.with_newton(|w| {
-        newton(
-            &sc.pb,
-            &mut xb,
-            opts.max_warm_steps,
-            opts.tol,
-            None,
-            false,
-            w,
-        )
-    }) {
+    sc.rescale(opts.balance, bal);
+    sc.scale_into(x0, xb);
+    let sc = &*sc;
+    match ws.with_newton(|w| newton(&sc.pb, xb, opts.max_warm_steps, opts.tol, None, false, w)) {
         Ok(o) if o.res.rel <= opts.warm_accept_tol => {
             let steps = o.steps;
             let certified = if opts.stability_certificate && !opts.estimate_sep {
-                lyapunov_certificate(&sc.pb, &xb, &o.res)
+                lyapunov_certificate(&sc.pb, xb, &o.res, cert)
             } else {
                 None
             };
-            let (xu, rel) = unscale_residual(&sc, &xb, Some(o.res));
+            let rel = unscale_residual_into(sc, xb, &o.res, xu, inv_d);
+            ws.newton.keep(o.res);
             finish(
-                &sc,
-                &xb,
+                sc,
+                xb,
                 xu,
                 rel,
                 f64::NAN,
@@ -1557,18 +1810,20 @@ pub fn care_warm_in_place(
             )
         }
         Ok(o) => {
+            let (steps, relative_residual) = (o.steps, o.res.rel);
+            ws.newton.keep(o.res);
             if opts.warm_fallback {
-                solve_schur(&sc, opts, x, ws)
+                solve_schur(sc, opts, x, ws)
             } else {
                 Err(RiccatiError::NewtonNoConvergence {
-                    steps: o.steps,
-                    relative_residual: o.res.rel,
+                    steps,
+                    relative_residual,
                 })
             }
         }
         Err(e) => {
             if opts.warm_fallback {
-                solve_schur(&sc, opts, x, ws)
+                solve_schur(sc, opts, x, ws)
             } else {
                 Err(e)
             }

@@ -2,13 +2,14 @@
 //! helpers, LU; Cholesky and triangular solves through faer) that the Schur, Sylvester and
 //! Riccati code is built on.
 
-use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::dyn_stack::MemStack;
 use faer::linalg::cholesky::llt::factor::{
     LltError, LltRegularization, cholesky_in_place, cholesky_in_place_scratch,
 };
 use faer::linalg::matmul::matmul;
 use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
+use std::mem::MaybeUninit;
 
 /// A dense column-major matrix with leading dimension equal to its row count.
 #[derive(Clone, Debug, PartialEq)]
@@ -426,21 +427,40 @@ fn householder_scaled(mut alpha: f64, x: &mut [f64]) -> (f64, f64) {
 /// 2.12 µs and 3.28 µs against 1.52 µs at n = 28; callgrind counted 6391 and 7651 instructions
 /// against faer's 5007 at n = 14.
 pub(crate) fn cholesky_lower_in_place(l: &mut Dm) -> Result<(), usize> {
-    let n = l.r;
-    let mut mem = MemBuffer::new(cholesky_in_place_scratch::<f64>(
-        n,
-        Par::Seq,
-        Default::default(),
-    ));
+    cholesky_lower_in_place_in(l, &mut Vec::new())
+}
+
+/// [`cholesky_lower_in_place`] with faer's scratch in `buf` (grown when it is too small for
+/// the order of `l`, so that a buffer sized once by [`cholesky_scratch`] makes it allocation-free).
+pub(crate) fn cholesky_lower_in_place_in(
+    l: &mut Dm,
+    buf: &mut Vec<MaybeUninit<u8>>,
+) -> Result<(), usize> {
+    let bytes = cholesky_in_place_scratch::<f64>(l.r, Par::Seq, Default::default())
+        .unaligned_bytes_required();
+    if buf.len() < bytes {
+        buf.resize(bytes, MaybeUninit::uninit());
+    }
     cholesky_in_place(
         l.view_mut(),
         LltRegularization::default(),
         Par::Seq,
-        MemStack::new(&mut mem),
+        MemStack::new(buf),
         Default::default(),
     )
     .map(|_| ())
     .map_err(|LltError::NonPositivePivot { index }| index)
+}
+
+/// A scratch buffer for [`cholesky_lower_in_place_in`] on orders up to `n` (empty, allocating
+/// nothing, for `n = 0`).
+pub(crate) fn cholesky_scratch(n: usize) -> Vec<MaybeUninit<u8>> {
+    if n == 0 {
+        return Vec::new();
+    }
+    let bytes = cholesky_in_place_scratch::<f64>(n, Par::Seq, Default::default())
+        .unaligned_bytes_required();
+    vec![MaybeUninit::uninit(); bytes]
 }
 
 /// `X ← X·L⁻ᵀ` for lower triangular `L` (m×m; X n×m), as `Xᵀ ← L⁻¹·Xᵀ` by faer's
