@@ -678,8 +678,11 @@ impl NewtonWork {
 /// borrows ten of the doubling's n×n matrices and its augmented rows instead of owning its own:
 /// one set of allocations for both, which is what [`care`] pays for on every call. It also
 /// holds the warm path's buffers (the problem and its scaling, the balancing's and the Lyapunov
-/// certificate's scratch), so that a [`care_warm_in_place`] solve whose closed loop the
-/// certificate proves stable allocates nothing (`tests/care_warm_no_alloc.rs`).
+/// certificate's scratch), so that [`care_warm_in_place`] solves whose closed loops the
+/// certificate proves stable allocate nothing once faer's kernels have run on the thread
+/// (`tests/care_warm_no_alloc.rs`: twenty such solves back to back after a cold one; a faer
+/// operation of another kind in between was seen to make the next solve allocate its kernels'
+/// scratch once).
 #[derive(Clone, Debug)]
 pub struct CareWorkspace {
     n: usize,

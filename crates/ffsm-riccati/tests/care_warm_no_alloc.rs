@@ -1,4 +1,4 @@
-//! Proves that a warm CARE solve allocates nothing once its `CareWorkspace` exists: a counting global allocator (this test binary only) counts heap allocations on the test thread while `care_warm_in_place` solves a walk of nearby 14-state SDRE problems, its closed loop proved stable by the Lyapunov certificate.
+//! Proves that warm CARE solves back to back allocate nothing once their `CareWorkspace` exists and a cold solve has run: a counting global allocator (this test binary only) counts heap allocations on the test thread while `care_warm_in_place` solves a walk of nearby 14-state SDRE problems, each closed loop proved stable by the Lyapunov certificate.
 // A global allocator must implement the `unsafe` trait `GlobalAlloc`; the workspace denies
 // unsafe code, so it is allowed in this one test file only.
 #![allow(unsafe_code)]
