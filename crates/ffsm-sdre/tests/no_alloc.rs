@@ -2,9 +2,6 @@
 //! included) and the second-order update (its Lyapunov solves on the prepared Schur form)
 //! allocate nothing: a counting global allocator (this test binary only) counts heap
 //! allocations made on the test thread during the steps.
-// A global allocator must implement the `unsafe` trait `GlobalAlloc`; the workspace denies
-// unsafe code, so it is allowed in this one test file only.
-#![allow(unsafe_code)]
 
 use ffsm_dynamics::{Model, Payload};
 use ffsm_sdre::{
@@ -13,51 +10,11 @@ use ffsm_sdre::{
 };
 use ffsm_spatial::Transform;
 use nalgebra::{DMatrix, DVector};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
-struct Counting;
-
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-thread_local! {
-    static ON: Cell<bool> = const { Cell::new(false) };
-}
-
-// SAFETY: every call is forwarded unchanged to the system allocator; the only addition is a
-// counter increment, which cannot violate its contract.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if ON.try_with(|c| c.get()).unwrap_or(false) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: forwarded with the caller's layout.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: `ptr` came from `System.alloc` with this layout.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if ON.try_with(|c| c.get()).unwrap_or(false) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: forwarded unchanged.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn count<R>(f: impl FnOnce() -> R) -> (R, usize) {
-    let before = ALLOCS.load(Ordering::Relaxed);
-    ON.with(|c| c.set(true));
-    let r = f();
-    ON.with(|c| c.set(false));
-    (r, ALLOCS.load(Ordering::Relaxed) - before)
-}
+#[path = "../../../tests/support/counting_alloc.rs"]
+mod counting;
+use counting::count;
 
 #[test]
 fn first_order_taylor_step_does_not_allocate() {
